@@ -81,6 +81,22 @@ foreach(rel IN LISTS MBKIN_TEST_SOURCES)
   endif()
 endforeach()
 
+# tests/batch (the batch solvers) and tests/gpu/batch_gpu include the backhoe model; the batch tests
+# named *opencl* also run the OpenCL batch path (on PoCL in CI) when mbkin::opencl exists.
+file(GLOB _mbkin_batch_tests CONFIGURE_DEPENDS RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}/batch"
+     "${CMAKE_CURRENT_SOURCE_DIR}/batch/*.test.cpp")
+foreach(_f IN LISTS _mbkin_batch_tests)
+  string(REGEX REPLACE "\\.test\\.cpp$" "" _s "${_f}")
+  target_include_directories(test_batch_${_s} PRIVATE "${PROJECT_SOURCE_DIR}/examples/backhoe")
+  if(_s MATCHES "opencl" AND TARGET mbkin::opencl)
+    target_link_libraries(test_batch_${_s} PRIVATE mbkin::opencl)
+    target_compile_definitions(test_batch_${_s} PRIVATE MBKIN_BATCH_HAVE_OPENCL=1)
+  endif()
+endforeach()
+if(TARGET test_gpu_batch_gpu)
+  target_include_directories(test_gpu_batch_gpu PRIVATE "${PROJECT_SOURCE_DIR}/examples/backhoe")
+endif()
+
 # The allocation test also counts malloc calls made from its own code: Eigen allocates with malloc,
 # not operator new, and being header-only its calls are all in that executable's code.
 if(TARGET test_performance_allocation)

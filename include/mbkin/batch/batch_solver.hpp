@@ -1,0 +1,273 @@
+#pragma once
+/// \file
+/// \brief Batched kinematics: N independent poses of one system (N times, or N sets of driver
+///        values) solved in one call, on every core, each with its own status.
+///
+/// The batch is the data-parallel counterpart of a simulation: where KinematicSolver::simulate
+/// follows one motion step by step, a batch solves poses that do not depend on each other (a
+/// workspace grid, a Monte-Carlo set of driver values, the instants of a schedule). Inputs are
+/// struct-of-arrays Eigen matrices, and so are the results (one column per pose), with a status,
+/// iteration count, residual and message per pose: one pose that fails never spoils the others.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "../linalg/sparse_policy.hpp"
+#include "../solvers/kinematic_solver.hpp"
+#include "input.hpp"
+
+namespace mbkin {
+
+/// \brief Where the Newton iteration of each pose starts.
+enum class BatchGuess {
+  /// From the pose's own column of BatchInputs::guesses, or else from BatchInputs::guess.
+  Given,
+  /// From the solution of the pose before it (the last one solved successfully), the first pose of each
+  /// thread's share from its given guess: for sweeps ordered so that neighbours are close (a serpentine
+  /// grid, a fine schedule of times), where it saves most Newton iterations.
+  Chain
+};
+
+/// \brief The poses of a batch, struct-of-arrays: column k of every matrix belongs to pose k.
+///
+/// The number of poses N is the length of \p times, or else the number of columns of \p inputs. A
+/// pose has a time (0 when \p times is empty) and, for systems whose drivers use Input time
+/// functions, the values of the input slots (with their rates and second rates, zero when the
+/// matrices are empty).
+struct BatchInputs {
+  Eigen::VectorXd times;               ///< time of each pose, s (N), or empty: t = 0
+  Eigen::MatrixXd inputs;              ///< m x N values of the Input slots, or empty
+  Eigen::MatrixXd inputRates;          ///< m x N rates of the slots, or empty (zero)
+  Eigen::MatrixXd inputAccelerations;  ///< m x N second rates of the slots, or empty (zero)
+  Eigen::VectorXd guess;               ///< the common initial guess (n coordinates)
+  Eigen::MatrixXd guesses;             ///< n x N guesses, one per pose; overrides \p guess when not empty
+
+  /// \brief The number of poses N.
+  Eigen::Index size() const { return times.size() > 0 ? times.size() : inputs.cols(); }
+};
+
+/// \brief Options of a batch solve.
+struct BatchOptions {
+  SolverOptions solver;               ///< tolerances and Newton step of every pose
+  BatchGuess guess = BatchGuess::Given;  ///< where each pose's Newton iteration starts
+  int threads = 0;                    ///< worker threads; 0: one per hardware thread
+  int minPosesPerThread = 16;         ///< fewer poses than this per thread use fewer threads
+};
+
+/// \brief The results of a batch: positions, velocities and accelerations (n x N, one column per
+///        pose) and a status, iteration count, residual and message per pose.
+///
+/// A failed pose keeps its last iterate in \p q (and zero velocities and accelerations); its message
+/// says why, in the words of KinematicSolver. \p error is set, and N is 0, only when the batch as a
+/// whole is malformed (inconsistent sizes).
+struct BatchResult {
+  Eigen::VectorXd times;            ///< time of each pose
+  Eigen::MatrixXd q;                ///< n x N positions
+  Eigen::MatrixXd qd;               ///< n x N velocities
+  Eigen::MatrixXd qdd;              ///< n x N accelerations
+  std::vector<Status> status;       ///< per pose
+  std::vector<int> iterations;      ///< Newton corrections per pose
+  Eigen::VectorXd residual;         ///< max-norm of \f$\Phi\f$ at each pose's final iterate
+  std::vector<std::string> messages;  ///< per pose: empty on success, else the cause in words
+  std::string error;                ///< a malformed batch: what is wrong (then no pose was solved)
+
+  /// \brief Number of poses.
+  Eigen::Index size() const { return static_cast<Eigen::Index>(status.size()); }
+  /// \brief Number of poses solved.
+  Eigen::Index succeeded() const {
+    return static_cast<Eigen::Index>(std::count(status.begin(), status.end(), Status::Success));
+  }
+  /// \brief Number of poses that failed.
+  Eigen::Index failed() const { return size() - succeeded(); }
+  /// \brief True when the batch was well formed and every pose was solved.
+  explicit operator bool() const { return error.empty() && failed() == 0; }
+  /// \brief Pose \p k as a State (with per-body views).
+  State state(Eigen::Index k) const {
+    State s;
+    s.t = times[k];
+    s.q = q.col(k);
+    s.qd = qd.col(k);
+    s.qdd = qdd.col(k);
+    s.iterations = iterations[static_cast<std::size_t>(k)];
+    s.residual = residual[k];
+    return s;
+  }
+  /// \brief Sizes every array for \p n coordinates and \p poses poses (entries unset).
+  void resize(int n, Eigen::Index poses) {
+    times.resize(poses);
+    q.resize(n, poses);
+    qd.resize(n, poses);
+    qdd.resize(n, poses);
+    status.assign(static_cast<std::size_t>(poses), Status::Success);
+    iterations.assign(static_cast<std::size_t>(poses), 0);
+    residual.resize(poses);
+    messages.assign(static_cast<std::size_t>(poses), std::string());
+    error.clear();
+  }
+};
+
+namespace detail {
+
+/// \brief What is wrong with the shape of a batch for a system of \p n coordinates ("" when nothing).
+inline std::string checkBatchShape(const BatchInputs& in, int n) {
+  const Eigen::Index N = in.size();
+  auto count = [](Eigen::Index v) { return std::to_string(static_cast<long long>(v)); };
+  if (in.times.size() > 0 && in.inputs.size() > 0 && in.inputs.cols() != N)
+    return "the batch has " + count(N) + " times but " + count(in.inputs.cols()) + " columns of inputs";
+  for (const Eigen::MatrixXd* m : {&in.inputRates, &in.inputAccelerations})
+    if (m->size() > 0 && (m->rows() != in.inputs.rows() || m->cols() != in.inputs.cols()))
+      return "the input rates and second rates must be empty or have the shape of the inputs (" +
+             count(in.inputs.rows()) + " x " + count(in.inputs.cols()) + ")";
+  if (in.guesses.size() > 0) {
+    if (in.guesses.rows() != n || in.guesses.cols() != N)
+      return "the per-pose guesses must be " + std::to_string(n) + " x " + count(N) + " (coordinates x poses), not " +
+             count(in.guesses.rows()) + " x " + count(in.guesses.cols());
+  } else if (N > 0 && in.guess.size() != n) {
+    return "the common guess has " + count(in.guess.size()) + " entries, the system has " + std::to_string(n) +
+           " coordinates (or give per-pose guesses)";
+  }
+  return {};
+}
+
+}  // namespace detail
+
+/// \brief Solves batches of independent poses of a System on every core: one KinematicSolver per
+///        worker thread, each solving a contiguous share of the poses.
+///
+/// The solvers (and their sparse analyses) are kept between calls, so repeated batches of the same
+/// system cost no set-up. A BatchSolver is not meant to be shared between threads itself.
+///
+/// \tparam Sys a System<...>
+/// \tparam Policy the linear-algebra policy of every pose (the sparse LU by default)
+template <class Sys, class Policy = SparseLUPolicy>
+class BatchSolver {
+ public:
+  /// \brief Number of coordinates of a pose.
+  static constexpr int kSize = Sys::kCoordinates;
+
+  /// \brief A batch solver for \p system (kept by reference: it must outlive the solver).
+  explicit BatchSolver(const Sys& system, BatchOptions options = {}) : sys_(system), opt_(options) {}
+
+  /// \brief Solves every pose of \p in.
+  BatchResult solve(const BatchInputs& in) {
+    BatchResult out;
+    solve(in, out);
+    return out;
+  }
+
+  /// \brief Solves every pose of \p in into \p out (its buffers are reused when the sizes match).
+  void solve(const BatchInputs& in, BatchResult& out) {
+    const std::string bad = detail::checkBatchShape(in, kSize);
+    if (!bad.empty()) {
+      out.resize(kSize, 0);
+      out.error = "mbkin::BatchSolver: " + bad;
+      return;
+    }
+    const Eigen::Index N = in.size();
+    out.resize(kSize, N);
+    if (N == 0) return;
+    const int threads = threadsFor(N);
+    while (static_cast<int>(solvers_.size()) < threads)
+      solvers_.push_back(std::make_unique<KinematicSolver<Sys, Policy>>(sys_, opt_.solver));
+    if (threads == 1) {
+      solveRange(*solvers_[0], in, out, 0, N);
+      return;
+    }
+    std::vector<std::thread> pool;
+    pool.reserve(static_cast<std::size_t>(threads - 1));
+    for (int w = 1; w < threads; ++w)
+      pool.emplace_back([&, w] { solveRange(*solvers_[static_cast<std::size_t>(w)], in, out, begin(w, threads, N), begin(w + 1, threads, N)); });
+    solveRange(*solvers_[0], in, out, 0, begin(1, threads, N));
+    for (std::thread& t : pool) t.join();
+  }
+
+  /// \brief Solves the poses listed in \p which (indices into \p in) into the same columns of \p out,
+  ///        which must already have the batch's size: for re-solving a subset, one thread.
+  void solveSubset(const BatchInputs& in, const std::vector<Eigen::Index>& which, BatchResult& out) {
+    if (solvers_.empty()) solvers_.push_back(std::make_unique<KinematicSolver<Sys, Policy>>(sys_, opt_.solver));
+    for (Eigen::Index k : which) solveRange(*solvers_[0], in, out, k, k + 1, false);
+  }
+
+  /// \brief The number of threads a batch of \p N poses uses.
+  int threadsFor(Eigen::Index N) const {
+    int t = opt_.threads > 0 ? opt_.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    const Eigen::Index byWork = std::max<Eigen::Index>(1, N / std::max(1, opt_.minPosesPerThread));
+    return static_cast<int>(std::max<Eigen::Index>(1, std::min<Eigen::Index>(t, byWork)));
+  }
+
+  /// \brief The options.
+  const BatchOptions& options() const { return opt_; }
+  /// \brief Changes the options (the solvers are made anew).
+  void setOptions(const BatchOptions& o) {
+    opt_ = o;
+    solvers_.clear();
+  }
+  /// \brief The system.
+  const Sys& system() const { return sys_; }
+
+ private:
+  static Eigen::Index begin(int w, int threads, Eigen::Index N) { return N * w / threads; }
+
+  void solveRange(KinematicSolver<Sys, Policy>& solver, const BatchInputs& in, BatchResult& out, Eigen::Index b,
+                  Eigen::Index e, bool allowChain = true) const {
+    State s;
+    s.q.resize(kSize);
+    s.qd.setZero(kSize);
+    s.qdd.setZero(kSize);
+    Eigen::VectorXd last;  // the last solution of this share, for BatchGuess::Chain
+    const bool chain = allowChain && opt_.guess == BatchGuess::Chain;
+    const int m = static_cast<int>(in.inputs.rows());
+    for (Eigen::Index k = b; k < e; ++k) {
+      const double t = in.times.size() > 0 ? in.times[k] : 0.0;
+      if (chain && last.size() == kSize)
+        s.q = last;
+      else if (in.guesses.size() > 0)
+        s.q = in.guesses.col(k);
+      else
+        s.q = in.guess;
+      SolveReport rep;
+      if (in.inputs.size() > 0) {
+        const InputScope scope(in.inputs.col(k).data(), m,
+                               in.inputRates.size() > 0 ? in.inputRates.col(k).data() : nullptr,
+                               in.inputAccelerations.size() > 0 ? in.inputAccelerations.col(k).data() : nullptr);
+        rep = solver.solve(s, t);
+      } else {
+        rep = solver.solve(s, t);
+      }
+      const std::size_t kk = static_cast<std::size_t>(k);
+      out.times[k] = t;
+      out.q.col(k) = s.q;
+      out.status[kk] = rep.status;
+      out.iterations[kk] = s.iterations;
+      out.residual[k] = s.residual;
+      if (rep) {
+        out.qd.col(k) = s.qd;
+        out.qdd.col(k) = s.qdd;
+        out.messages[kk].clear();
+        if (chain) last = s.q;
+      } else {
+        out.qd.col(k).setZero();
+        out.qdd.col(k).setZero();
+        out.messages[kk] = rep.message;
+        solver.reset();  // a failed pose leaves no factors behind for the next one
+      }
+    }
+  }
+
+  const Sys& sys_;
+  BatchOptions opt_;
+  std::vector<std::unique_ptr<KinematicSolver<Sys, Policy>>> solvers_;
+};
+
+/// \brief Solves every pose of \p in on every core with the sparse LU policy (see BatchSolver).
+template <class Sys>
+BatchResult solveBatch(const Sys& system, const BatchInputs& in, const BatchOptions& options = {}) {
+  return BatchSolver<Sys>(system, options).solve(in);
+}
+
+}  // namespace mbkin

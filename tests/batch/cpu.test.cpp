@@ -1,0 +1,186 @@
+// The CPU batch solver (mbkin/batch/batch_solver.hpp) on the backhoe: every pose against the pose
+// solved alone (the sparse policy and, independently, Eigen's dense LU), positions against the
+// planar closed-form assembly, velocities against central differences of it; failing poses fail
+// alone; N = 0 and N = 1; thread-count independence; the chained guess; malformed batches.
+#include "batch_support.hpp"
+
+using namespace mbkin_batch_test;
+
+TEST_CASE("batch over input slots: every pose equals the pose solved alone, and the planar assembly", "[batch]") {
+  const auto sys = makeInputBackhoe();
+  const BatchInputs in = randomInputs(40, 7u, true);
+  BatchOptions opt;
+  opt.threads = 2;
+  opt.minPosesPerThread = 1;
+  const BatchResult res = BatchSolver<InputBackhoe>(sys, opt).solve(in);
+  REQUIRE(res.error.empty());
+  REQUIRE(res.size() == 40);
+  REQUIRE(res.succeeded() == 40);
+  REQUIRE(static_cast<bool>(res));
+  CHECK(worstAgainstAlone<SparseLUPolicy>(sys, in, res) < 1e-10);
+  CHECK(worstAgainstAlone<EigenPolicy>(sys, in, res) < 1e-10);
+  double worstQ = 0.0, worstQd = 0.0;
+  for (Eigen::Index k = 0; k < res.size(); ++k) {
+    const Eigen::Vector3d l = in.inputs.col(k), ld = in.inputRates.col(k);
+    // independent oracle: the planar loop closure by circle intersections
+    worstQ = std::max(worstQ, relativeError(res.q.col(k), backhoe::initialGuess(l[0], l[1], l[2])));
+    const double h = 1e-5;
+    const Eigen::Vector3d lp = l + h * ld, lm = l - h * ld;
+    const Eigen::VectorXd fd =
+        (backhoe::initialGuess(lp[0], lp[1], lp[2]) - backhoe::initialGuess(lm[0], lm[1], lm[2])) / (2 * h);
+    worstQd = std::max(worstQd, relativeError(res.qd.col(k), fd));
+  }
+  CHECK(worstQ < 1e-10);
+  CHECK(worstQd < 1e-7);  // central differences: truncation about h^2
+}
+
+TEST_CASE("batch over times: the digging cycle, every pose equals the pose solved alone", "[batch]") {
+  const auto sys = backhoe::makeDiggingBackhoe();
+  const backhoe::DiggingCycle cycle = backhoe::diggingCycle();
+  BatchInputs in;
+  const int N = 30;
+  in.times.resize(N);
+  in.guesses.resize(backhoe::kCoordinates, N);
+  for (int k = 0; k < N; ++k) {
+    const double t = backhoe::kCycleDuration * k / (N - 1);
+    in.times[k] = t;
+    in.guesses.col(k) = backhoe::initialGuess(cycle.boom(t).f + 2e-3, cycle.arm(t).f - 2e-3, cycle.bucket(t).f + 1e-3);
+  }
+  const BatchResult res = solveBatch(sys, in);
+  REQUIRE(res.succeeded() == N);
+  CHECK(worstAgainstAlone<SparseLUPolicy>(sys, in, res) < 1e-10);
+  CHECK(worstAgainstAlone<EigenPolicy>(sys, in, res) < 1e-10);
+  for (int k = 0; k < N; ++k) CHECK(res.times[k] == in.times[k]);
+}
+
+TEST_CASE("batch: bad poses fail alone, with their own status and message", "[batch]") {
+  const auto sys = makeInputBackhoe();
+  BatchInputs in = randomInputs(12, 11u, true);
+  in.inputs(0, 3) = 2.5;                                             // boom cylinder beyond its stroke
+  in.inputs(1, 6) = std::numeric_limits<double>::quiet_NaN();        // a NaN driver value
+  in.inputs(2, 9) = 1.03;                                            // inside the stroke, below the toggle
+  in.guesses.col(9) = backhoe::initialGuess(in.inputs(0, 9), in.inputs(1, 9), 1.10);
+  BatchOptions opt;
+  opt.threads = 2;
+  opt.minPosesPerThread = 1;
+  const BatchResult res = BatchSolver<InputBackhoe>(sys, opt).solve(in);
+  REQUIRE(res.size() == 12);
+  CHECK(res.failed() == 3);
+  CHECK_FALSE(static_cast<bool>(res));
+  CHECK(res.status[3] == Status::InvalidInput);
+  CHECK_THAT(res.messages[3], Catch::Contains("boom cylinder") && Catch::Contains("outside the admissible range"));
+  CHECK(res.status[6] == Status::InvalidInput);
+  CHECK_THAT(res.messages[6], Catch::Contains("arm cylinder"));
+  CHECK(res.status[9] != Status::Success);
+  CHECK_FALSE(res.messages[9].empty());
+  for (Eigen::Index k : {3, 6, 9}) {
+    CHECK(res.qd.col(k).isZero());
+    CHECK(res.qdd.col(k).isZero());
+  }
+  // the others are untouched by their neighbours' failures
+  CHECK(worstAgainstAlone<SparseLUPolicy>(sys, in, res) < 1e-10);
+}
+
+TEST_CASE("batch: N = 0 and N = 1", "[batch]") {
+  const auto sys = makeInputBackhoe();
+  BatchSolver<InputBackhoe> solver(sys);
+  BatchInputs none;
+  none.inputs.resize(3, 0);
+  const BatchResult empty = solver.solve(none);
+  CHECK(empty.error.empty());
+  CHECK(empty.size() == 0);
+  CHECK(empty.q.cols() == 0);
+  CHECK(static_cast<bool>(empty));
+
+  const BatchInputs one = randomInputs(1, 3u, false);
+  BatchInputs withGuess = one;
+  withGuess.guess = backhoe::initialGuess(one.inputs(0, 0), one.inputs(1, 0), one.inputs(2, 0));
+  const BatchResult res = solver.solve(withGuess);
+  REQUIRE(res.size() == 1);
+  REQUIRE(res.status[0] == Status::Success);
+  CHECK(res.q.rows() == backhoe::kCoordinates);
+  CHECK(worstAgainstAlone<SparseLUPolicy>(sys, withGuess, res) < 1e-10);
+  const State s = res.state(0);
+  CHECK(relativeError(s.q, res.q.col(0)) == 0.0);
+}
+
+TEST_CASE("batch: results do not depend on the number of threads", "[batch]") {
+  const auto sys = makeInputBackhoe();
+  const BatchInputs in = randomInputs(30, 5u, true);
+  BatchResult ref;
+  for (int threads : {1, 2, 3, 7}) {
+    BatchOptions opt;
+    opt.threads = threads;
+    opt.minPosesPerThread = 1;
+    const BatchResult res = BatchSolver<InputBackhoe>(sys, opt).solve(in);
+    INFO("threads " << threads);
+    REQUIRE(res.succeeded() == 30);
+    if (threads == 1) {
+      ref = res;
+      continue;
+    }
+    for (Eigen::Index k = 0; k < res.size(); ++k) {
+      CHECK(relativeError(res.q.col(k), ref.q.col(k)) < 1e-12);
+      CHECK(relativeError(res.qd.col(k), ref.qd.col(k)) < 1e-12);
+      CHECK(relativeError(res.qdd.col(k), ref.qdd.col(k)) < 1e-12);
+      CHECK(res.iterations[static_cast<std::size_t>(k)] == ref.iterations[static_cast<std::size_t>(k)]);
+    }
+  }
+}
+
+TEST_CASE("batch: a chained sweep from one guess gives the same poses in fewer iterations", "[batch]") {
+  const auto sys = makeInputBackhoe();
+  using namespace backhoe::geometry;
+  const int N = 24;
+  BatchInputs in;
+  in.inputs.resize(3, N);
+  for (int k = 0; k < N; ++k) {  // a line through the workspace in 1 cm steps of every cylinder
+    in.inputs(0, k) = kBoomStroke.min + 0.05 + 0.01 * k;
+    in.inputs(1, k) = kArmStroke.min + 0.05 + 0.01 * k;
+    in.inputs(2, k) = kBucketWorkingMin + 0.05 + 0.01 * k;
+  }
+  in.guess = backhoe::initialGuess(in.inputs(0, 0), in.inputs(1, 0), in.inputs(2, 0));
+  BatchOptions chained;
+  chained.guess = BatchGuess::Chain;
+  chained.threads = 1;
+  const BatchResult a = BatchSolver<InputBackhoe>(sys, chained).solve(in);
+  BatchOptions given;
+  given.threads = 1;
+  const BatchResult b = BatchSolver<InputBackhoe>(sys, given).solve(in);
+  REQUIRE(a.succeeded() == N);
+  REQUIRE(b.succeeded() == N);
+  long ia = 0, ib = 0;
+  for (int k = 0; k < N; ++k) {
+    CHECK(relativeError(a.q.col(k), backhoe::initialGuess(in.inputs(0, k), in.inputs(1, k), in.inputs(2, k))) < 1e-10);
+    CHECK(relativeError(a.q.col(k), b.q.col(k)) < 1e-10);
+    ia += a.iterations[static_cast<std::size_t>(k)];
+    ib += b.iterations[static_cast<std::size_t>(k)];
+  }
+  CHECK(ia < ib);
+}
+
+TEST_CASE("batch: a malformed batch says what is wrong and solves nothing", "[batch]") {
+  const auto sys = makeInputBackhoe();
+  BatchInputs in = randomInputs(4, 1u, true);
+  in.guesses.conservativeResize(backhoe::kCoordinates, 3);
+  const BatchResult res = solveBatch(sys, in);
+  CHECK(res.size() == 0);
+  CHECK_THAT(res.error, Catch::Contains("per-pose guesses must be 66 x 4"));
+  CHECK_FALSE(static_cast<bool>(res));
+
+  BatchInputs noGuess = randomInputs(2, 1u, false);
+  CHECK_THAT(solveBatch(sys, noGuess).error, Catch::Contains("common guess has 0 entries"));
+}
+
+TEST_CASE("input(k): the fallback outside a batch, and a missing slot named", "[batch]") {
+  const Input in = input(2, 1.5);
+  CHECK(in(0.0).f == 1.5);
+  const double v[2] = {1.0, 2.0};
+  {
+    const InputScope scope(v, 2);
+    CHECK_THROWS_WITH(in(0.0), Catch::Contains("input slot 2 is not given"));
+    CHECK(input(1)(3.0).f == 2.0);
+    CHECK(input(1)(3.0).df == 0.0);
+  }
+  CHECK(in(0.0).f == 1.5);
+}
