@@ -2,7 +2,14 @@
 #
 #   gemm_opencl        GEMM through mbkin's OpenCL kernels, with CLBlast as the peer when found
 #   mbkin_opencl_tune  the OpenCL tuner's command-line front end
+#   gemm_cpu           GEMM and GEMV on the host: classical loop, threads, Eigen, OpenBLAS when found
+#
+# benchmarks/run builds these, runs them and draws the charts (docs/benchmarks.md).
 find_package(benchmark QUIET)
+
+# -march for gemm_cpu alone (e.g. native, x86-64-v4): empty means CMake's flags as they are, which
+# keeps the default build runnable on any x86-64; benchmarks/run passes native.
+set(MBKIN_BENCHMARK_ARCH "" CACHE STRING "-march value for the gemm_cpu benchmark (empty: none)")
 
 if(TARGET mbkin::opencl)
   add_executable(mbkin_opencl_tune opencl_tune.cpp)
@@ -30,6 +37,29 @@ if(TARGET mbkin::opencl)
     endif()
   else()
     message(STATUS "mbkin: Google Benchmark not found: gemm_opencl is not built")
+  endif()
+endif()
+
+# GEMM on the host CPU; OpenBLAS is an optional peer (its cblas.h and openblas_config.h, and the library)
+if(benchmark_FOUND)
+  find_package(Threads REQUIRED)
+  add_executable(gemm_cpu gemm_cpu.cpp)
+  target_link_libraries(gemm_cpu PRIVATE mbkin::mbkin benchmark::benchmark Threads::Threads)
+  if(MBKIN_BENCHMARK_ARCH)
+    # GCC 12's own AVX-512 intrinsics headers warn -Wmaybe-uninitialized in Eigen's kernels (GCC bug 105593)
+    target_compile_options(gemm_cpu PRIVATE "-march=${MBKIN_BENCHMARK_ARCH}"
+                           $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+    target_compile_definitions(gemm_cpu PRIVATE "MBKIN_BENCHMARK_ARCH=\"-march=${MBKIN_BENCHMARK_ARCH}\"")
+  endif()
+  find_path(MBKIN_OPENBLAS_INCLUDE_DIR openblas_config.h PATH_SUFFIXES openblas-pthread openblas)
+  find_library(MBKIN_OPENBLAS_LIBRARY openblas)
+  if(MBKIN_OPENBLAS_INCLUDE_DIR AND MBKIN_OPENBLAS_LIBRARY AND EXISTS "${MBKIN_OPENBLAS_INCLUDE_DIR}/cblas.h")
+    target_include_directories(gemm_cpu PRIVATE "${MBKIN_OPENBLAS_INCLUDE_DIR}")
+    target_link_libraries(gemm_cpu PRIVATE "${MBKIN_OPENBLAS_LIBRARY}")
+    target_compile_definitions(gemm_cpu PRIVATE MBKIN_HAVE_OPENBLAS=1)
+    message(STATUS "mbkin: gemm_cpu compares with OpenBLAS (${MBKIN_OPENBLAS_LIBRARY})")
+  else()
+    message(STATUS "mbkin: OpenBLAS not found: gemm_cpu runs without the OpenBLAS peer")
   endif()
 endif()
 

@@ -1,12 +1,22 @@
-// gemm_opencl: C = A B in double precision through mbkin's OpenCL kernels and, when found, CLBlast's
-// DGEMM on the same device, in the same run. Data resident on the device; each timing covers
-// enqueue to finish of a batch of products (so launch latency counts, for both): one benchmark
-// iteration is one batch (counter batch), and GFLOP/s and us_per_product are per product. Names: gemm/<backend>/<variant>/<n> (mbkin-cpu, mbkin-gpu) and gemm/<peer>/<n>
-// (clblast-cpu, clblast-gpu), counter GFLOP/s = 2 n^3 / time. Results are checked against the host
-// (entries sampled as the tuner does) and reported as max_rel_err. applyInverse/<backend>/66 times
-// the policies' Newton-step product x = J^{-1} b for n = 66, round trip included.
+// gemm_opencl: C = A B and y = A x in double precision through mbkin's OpenCL kernels and, when found,
+// CLBlast's DGEMM and DGEMV on the same device, in the same run. Each timing covers enqueue to finish
+// of a batch of products (so launch latency counts, for both): one benchmark iteration is one batch
+// (counter batch), and GFLOP/s and us_per_product are per product.
 //
-//   gemm_opencl [--devices=cpu,gpu] [--sizes=256,512,1024,2048,4096]
+// Names: <op>/<backend>[/<variant>]/<n>/<mode>, where
+//   op       gemm (n x n times n x n, GFLOP/s = 2 n^3 / time) or gemv (n x n times an n-vector, 2 n^2)
+//   backend  mbkin-cpu, mbkin-gpu (with the kernel variant: naive, rowwise, tiled, regblock; gemv has
+//            one kernel and no variant), clblast-cpu, clblast-gpu
+//   mode     resident: operands and result stay in device buffers, only the kernel is timed;
+//            transfer: every product also writes its inputs from host memory (blocking writes,
+//            pageable Eigen storage) and reads its result back (blocking read), as a caller with
+//            host matrices pays.
+// Results are checked against the host (entries sampled as the tuner does) and reported as
+// max_rel_err; a wrong result fails the benchmark. applyInverse/<backend>/66 times the policies'
+// Newton-step product x = J^{-1} b for n = 66 with J^{-1} kept on the device (b there, x back).
+//
+//   gemm_opencl [--devices=cpu,gpu] [--sizes=8,16,32,64,66,128,132,256,512,1024,2048,4096]
+//               [--gemv-sizes=66] [--modes=resident,transfer]
 //               [--variants=naive,rowwise,tiled,regblock] [--tuning-file=PATH] [--no-clblast]
 //               [--batch-seconds=0.005] [--max-seconds=3] [Google Benchmark flags, e.g. --benchmark_out=x.json]
 //
@@ -123,22 +133,23 @@ Operands& operands(Device& dev, int n, int Mp, int Np, int Kp) {
   return resident.emplace(key, std::move(o)).first->second;
 }
 
-// Times `run` (which enqueues one product) in batches; reports GFLOP/s and checks C.
-template <class Run>
-void timeProducts(benchmark::State& state, const std::string& backend, Device& dev, Operands& o, int n, int ldc, Run&& run) {
+// Fills a result buffer with NaN, so that an entry the product does not write fails the check.
+void poison(Device& dev, const cl::Buffer& buf, std::size_t count, double value = std::numeric_limits<double>::quiet_NaN()) {
+  detail::check(dev.rt->queue().enqueueFillBuffer(buf, value, 0, count * sizeof(double)), ErrorKind::Runtime, "poison the result");
+}
+
+// Times `run` (which enqueues one product, or does one whole round trip) in batches; `check`, called
+// after the warm-up product, returns its relative error. Reports GFLOP/s (flops per product).
+template <class Run, class Check>
+void timeProducts(benchmark::State& state, const std::string& backend, Device& dev, int n, double flops, Run&& run,
+                  Check&& check) {
   using clock = std::chrono::steady_clock;
-  cl::CommandQueue& q = dev.rt->queue();
-  double nan = std::numeric_limits<double>::quiet_NaN();
-  detail::check(q.enqueueFillBuffer(o.c, nan, 0, std::size_t(ldc) * n * sizeof(double)), ErrorKind::Runtime, "poison C");
   // warm-up: builds programs, and measures how many products make a batch
   auto t0 = clock::now();
   run();
   dev.rt->finish();
   const double first = std::chrono::duration<double>(clock::now() - t0).count();
-  Mat C(n, n);
-  detail::readMatrix(q, o.c, C, ldc);
-  std::mt19937 rng(99u);
-  const double err = detail::productError(o.A, o.B, C, false, rng);
+  const double err = check();
   const int batch = std::max(1, std::min(200, static_cast<int>(batchSeconds / std::max(first, 1e-7))));
   double total = 0.0;
   std::int64_t products = 0;
@@ -152,7 +163,6 @@ void timeProducts(benchmark::State& state, const std::string& backend, Device& d
     total += t;
     products += batch;
   }
-  const double flops = 2.0 * n * double(n) * n;
   state.counters["GFLOP/s"] = benchmark::Counter(flops * double(products) / total * 1e-9);
   state.counters["us_per_product"] = benchmark::Counter(total / double(products) * 1e6);
   state.SetItemsProcessed(products);
@@ -162,10 +172,18 @@ void timeProducts(benchmark::State& state, const std::string& backend, Device& d
   if (!(err <= 1e-12)) state.SkipWithError(("wrong result: relative error " + std::to_string(err)).c_str());
 }
 
-void mbkinGemm(benchmark::State& state, std::string tag, GemmVariant v, int n) {
+// The product's error from C in host memory (sampled entries, as the tuner checks).
+double gemmError(const Operands& o, const Mat& C) {
+  std::mt19937 rng(99u);
+  return detail::productError(o.A, o.B, C, false, rng);
+}
+
+double gemmFlops(int n) { return 2.0 * n * double(n) * n; }
+
+void mbkinGemm(benchmark::State& state, std::string tag, GemmVariant v, int n, bool transfer) {
   try {
     Device& dev = devices().at(tag);
-    const std::string backend = tag + "/" + toString(v);
+    const std::string backend = tag + "/" + toString(v) + (transfer ? "/transfer" : "/resident");
     if (tooSlow(state, backend, n)) return;
     const GemmConfig cfg = chooseConfig(&tuning(), v, dev.rt->info(), Precision::Double, n);
     const GemmMultiples mu = multiples(cfg);
@@ -175,7 +193,27 @@ void mbkinGemm(benchmark::State& state, std::string tag, GemmVariant v, int n) {
     Operands& o = operands(dev, n, lda, Np, ldb);
     dev.blas->prepare(cfg);
     state.SetLabel(cfg.describe() + " lda=" + std::to_string(lda));
-    timeProducts(state, backend, dev, o, n, lda, [&] { dev.blas->gemm(cfg, Mp, Np, Kp, o.a, lda, o.b, ldb, o.c, lda); });
+    cl::CommandQueue& q = dev.rt->queue();
+    poison(dev, o.c, std::size_t(lda) * Np);
+    Mat C(n, n);
+    // the padding of A and B stays zero: a transfer writes the n x n block only
+    auto product = [&] { dev.blas->gemm(cfg, Mp, Np, Kp, o.a, lda, o.b, ldb, o.c, lda); };
+    if (transfer) {
+      timeProducts(
+          state, backend, dev, n, gemmFlops(n),
+          [&] {
+            detail::writeMatrix(q, o.a, o.A, lda);
+            detail::writeMatrix(q, o.b, o.B, ldb);
+            product();
+            detail::readMatrix(q, o.c, C, lda);
+          },
+          [&] { return gemmError(o, C); });
+    } else {
+      timeProducts(state, backend, dev, n, gemmFlops(n), product, [&] {
+        detail::readMatrix(q, o.c, C, lda);
+        return gemmError(o, C);
+      });
+    }
   } catch (const std::exception& e) {
     state.SkipWithError(e.what());
   }
@@ -207,20 +245,133 @@ void applyInverse(benchmark::State& state, Policy policy, int n) {
 }
 
 #ifdef MBKIN_HAVE_CLBLAST
-void clblastGemm(benchmark::State& state, std::string tag, int n) {
+void clblastGemm(benchmark::State& state, std::string tag, int n, bool transfer) {
   try {
     Device& dev = devices().at(tag);
-    const std::string backend = tag + "/clblast";
+    const std::string backend = tag + "/clblast" + (transfer ? "/transfer" : "/resident");
     if (tooSlow(state, backend, n)) return;
     Operands& o = operands(dev, n, n, n, n);
-    cl_command_queue q = dev.rt->queue()();
+    cl::CommandQueue& queue = dev.rt->queue();
+    cl_command_queue q = queue();
     state.SetLabel("CLBlast DGEMM, column-major, no transposes");
-    timeProducts(state, backend, dev, o, n, n, [&] {
+    poison(dev, o.c, std::size_t(n) * n);
+    Mat C(n, n);
+    auto product = [&] {
       const auto s = clblast::Gemm<double>(clblast::Layout::kColMajor, clblast::Transpose::kNo, clblast::Transpose::kNo,
                                            std::size_t(n), std::size_t(n), std::size_t(n), 1.0, o.a(), 0, std::size_t(n),
                                            o.b(), 0, std::size_t(n), 0.0, o.c(), 0, std::size_t(n), &q, nullptr);
       if (s != clblast::StatusCode::kSuccess)
         throw std::runtime_error("CLBlast Gemm failed with status " + std::to_string(static_cast<int>(s)));
+    };
+    if (transfer) {
+      timeProducts(
+          state, backend, dev, n, gemmFlops(n),
+          [&] {
+            detail::writeMatrix(queue, o.a, o.A, n);
+            detail::writeMatrix(queue, o.b, o.B, n);
+            product();
+            detail::readMatrix(queue, o.c, C, n);
+          },
+          [&] { return gemmError(o, C); });
+    } else {
+      timeProducts(state, backend, dev, n, gemmFlops(n), product, [&] {
+        detail::readMatrix(queue, o.c, C, n);
+        return gemmError(o, C);
+      });
+    }
+  } catch (const std::exception& e) {
+    state.SkipWithError(e.what());
+  }
+}
+#endif
+
+// y = A x for the paper's product: A an inverted, well-conditioned n x n matrix (the kept J^{-1}), x the
+// right-hand side. The device buffers are allocated per benchmark; every transfer moves A, x and y.
+struct GemvOperands {
+  Mat A, x;
+  cl::Buffer a, xb, y;
+};
+
+GemvOperands gemvOperands(Device& dev, int n) {
+  std::mt19937 rng(77u + static_cast<unsigned>(n));
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Mat J(n, n);
+  for (Eigen::Index i = 0; i < J.size(); ++i) J.data()[i] = u(rng);
+  J.diagonal().array() += 4.0;
+  GemvOperands o;
+  o.A = J.inverse();
+  o.x = Mat(n, 1);
+  for (int i = 0; i < n; ++i) o.x(i, 0) = u(rng);
+  o.a = dev.rt->allocate(std::size_t(n) * n * sizeof(double));
+  o.xb = dev.rt->allocate(std::size_t(n) * sizeof(double));
+  o.y = dev.rt->allocate(std::size_t(n) * sizeof(double));
+  detail::writeMatrix(dev.rt->queue(), o.a, o.A, n);
+  detail::writeMatrix(dev.rt->queue(), o.xb, o.x, n);
+  poison(dev, o.y, std::size_t(n));
+  return o;
+}
+
+// The largest error of y against the host's product, relative to sum_j |a_ij x_j|.
+double gemvError(const GemvOperands& o, const Mat& y) {
+  const Mat ref = o.A * o.x, mag = o.A.cwiseAbs() * o.x.cwiseAbs();
+  if (!y.allFinite()) return std::numeric_limits<double>::infinity();
+  return ((y - ref).cwiseAbs().array() / mag.array().max(1e-300)).maxCoeff();
+}
+
+// Times one GEMV `product` on resident operands, or as a round trip (A and x there, y back).
+template <class Product>
+void timeGemv(benchmark::State& state, const std::string& backend, Device& dev, GemvOperands& o, int n, bool transfer,
+              Product&& product) {
+  cl::CommandQueue& q = dev.rt->queue();
+  Mat y(n, 1);
+  const double flops = 2.0 * n * double(n);
+  auto check = [&] {
+    if (!transfer) detail::readMatrix(q, o.y, y, n);
+    return gemvError(o, y);
+  };
+  if (transfer) {
+    timeProducts(
+        state, backend, dev, n, flops,
+        [&] {
+          detail::writeMatrix(q, o.a, o.A, n);
+          detail::writeMatrix(q, o.xb, o.x, n);
+          product();
+          detail::readMatrix(q, o.y, y, n);
+        },
+        check);
+  } else {
+    timeProducts(state, backend, dev, n, flops, product, check);
+  }
+}
+
+void mbkinGemv(benchmark::State& state, std::string tag, int n, bool transfer) {
+  try {
+    Device& dev = devices().at(tag);
+    const GemvConfig cfg = chooseGemvConfig(&tuning(), dev.rt->info(), Precision::Double, n);
+    GemvOperands o = gemvOperands(dev, n);
+    state.SetLabel("gemv " + cfg.describe());
+    timeGemv(state, "gemv/" + tag + (transfer ? "/transfer" : "/resident"), dev, o, n, transfer,
+             [&] { dev.blas->gemv(cfg, n, n, o.a, n, o.xb, o.y); });
+  } catch (const std::exception& e) {
+    state.SkipWithError(e.what());
+  }
+}
+
+#ifdef MBKIN_HAVE_CLBLAST
+void clblastGemv(benchmark::State& state, std::string tag, int n, bool transfer) {
+  try {
+    Device& dev = devices().at(tag);
+    GemvOperands o = gemvOperands(dev, n);
+    // CLBlast's DGEMV computes beta * y even for beta = 0, so a NaN there would stay: zeros instead
+    // (an unwritten y then fails the check with a relative error of 1)
+    poison(dev, o.y, std::size_t(n), 0.0);
+    cl_command_queue q = dev.rt->queue()();
+    state.SetLabel("CLBlast DGEMV, column-major, no transpose");
+    timeGemv(state, "gemv/" + tag + "/clblast" + (transfer ? "/transfer" : "/resident"), dev, o, n, transfer, [&] {
+      const auto s = clblast::Gemv<double>(clblast::Layout::kColMajor, clblast::Transpose::kNo, std::size_t(n), std::size_t(n),
+                                           1.0, o.a(), 0, std::size_t(n), o.xb(), 0, 1, 0.0, o.y(), 0, 1, &q, nullptr);
+      if (s != clblast::StatusCode::kSuccess)
+        throw std::runtime_error("CLBlast Gemv failed with status " + std::to_string(static_cast<int>(s)));
     });
   } catch (const std::exception& e) {
     state.SkipWithError(e.what());
@@ -232,7 +383,9 @@ void clblastGemm(benchmark::State& state, std::string tag, int n) {
 
 int main(int argc, char** argv) {
   std::vector<std::string> wantDevices;
-  std::vector<int> sizes{256, 512, 1024, 2048, 4096};
+  std::vector<int> sizes{8, 16, 32, 64, 66, 128, 132, 256, 512, 1024, 2048, 4096};
+  std::vector<int> gemvSizes{66};
+  std::vector<bool> modes{false, true};  // resident, transfer
   std::vector<GemmVariant> variants{GemmVariant::Naive, GemmVariant::Rowwise, GemmVariant::Tiled, GemmVariant::RegBlock};
   std::string tuningFile = TuningCache::defaultPath();
   bool clblast = true;
@@ -249,6 +402,15 @@ int main(int argc, char** argv) {
       } else if (const char* v = value("sizes")) {
         sizes.clear();
         for (const auto& s : split(v)) sizes.push_back(std::stoi(s));
+      } else if (const char* v = value("gemv-sizes")) {
+        gemvSizes.clear();
+        for (const auto& s : split(v)) gemvSizes.push_back(std::stoi(s));
+      } else if (const char* v = value("modes")) {
+        modes.clear();
+        for (const auto& s : split(v)) {
+          if (s != "resident" && s != "transfer") throw std::runtime_error("unknown mode '" + s + "' (resident, transfer)");
+          modes.push_back(s == "transfer");
+        }
       } else if (const char* v = value("variants")) {
         variants.clear();
         for (const auto& s : split(v)) variants.push_back(parseGemmVariant(s));
@@ -288,18 +450,38 @@ int main(int argc, char** argv) {
     std::cerr << "gemm_opencl: " << e.what() << "\n";
     return 1;
   }
+  // smaller sizes first within a backend, so that --max-seconds can predict the larger ones
+  std::sort(sizes.begin(), sizes.end());
+  auto mode = [](bool transfer) { return std::string(transfer ? "/transfer" : "/resident"); };
+  auto unit = [](int n) { return n >= 256 ? benchmark::kMillisecond : benchmark::kMicrosecond; };
   for (const auto& [tag, dev] : devices()) {
+    for (int n : gemvSizes)
+      for (bool t : modes) {
+        benchmark::RegisterBenchmark(("gemv/mbkin-" + tag + "/" + std::to_string(n) + mode(t)).c_str(), mbkinGemv, tag, n, t)
+            ->UseManualTime()
+            ->Unit(benchmark::kMicrosecond);
+#ifdef MBKIN_HAVE_CLBLAST
+        if (clblast)
+          benchmark::RegisterBenchmark(("gemv/clblast-" + tag + "/" + std::to_string(n) + mode(t)).c_str(), clblastGemv, tag,
+                                       n, t)
+              ->UseManualTime()
+              ->Unit(benchmark::kMicrosecond);
+#endif
+      }
     for (int n : sizes) {
       for (GemmVariant v : variants)
-        benchmark::RegisterBenchmark(("gemm/mbkin-" + tag + "/" + toString(v) + "/" + std::to_string(n)).c_str(), mbkinGemm,
-                                     tag, v, n)
-            ->UseManualTime()
-            ->Unit(benchmark::kMillisecond);
+        for (bool t : modes)
+          benchmark::RegisterBenchmark(("gemm/mbkin-" + tag + "/" + toString(v) + "/" + std::to_string(n) + mode(t)).c_str(),
+                                       mbkinGemm, tag, v, n, t)
+              ->UseManualTime()
+              ->Unit(unit(n));
 #ifdef MBKIN_HAVE_CLBLAST
       if (clblast)
-        benchmark::RegisterBenchmark(("gemm/clblast-" + tag + "/" + std::to_string(n)).c_str(), clblastGemm, tag, n)
-            ->UseManualTime()
-            ->Unit(benchmark::kMillisecond);
+        for (bool t : modes)
+          benchmark::RegisterBenchmark(("gemm/clblast-" + tag + "/" + std::to_string(n) + mode(t)).c_str(), clblastGemm, tag, n,
+                                       t)
+              ->UseManualTime()
+              ->Unit(unit(n));
 #endif
     }
   }
