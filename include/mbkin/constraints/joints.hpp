@@ -50,6 +50,8 @@ class Revolute : public ConstraintBase<Revolute<BI, BJ>, BI, BJ> {
                                         "dot-1 g_i.h_j"};
     return names[k];
   }
+  /// \brief The body-fixed data (s_i, s_j, h_j, f_i, g_i), for code generators (mbkin/opencl/batch.hpp emits OpenCL C from it).
+  auto geometry() const { return std::tie(si_, sj_, hj_, fi_, gi_); }
 
  private:
   Vec3 si_, sj_, hj_, fi_, gi_;
@@ -86,6 +88,8 @@ class Universal : public ConstraintBase<Universal<BI, BJ>, BI, BJ> {
     static const char* const names[] = {"spherical x", "spherical y", "spherical z", "dot-1 h_i.h_j"};
     return names[k];
   }
+  /// \brief The body-fixed data (s_i, s_j, h_i, h_j), for code generators (mbkin/opencl/batch.hpp emits OpenCL C from it).
+  auto geometry() const { return std::tie(si_, sj_, hi_, hj_); }
 
  private:
   Vec3 si_, sj_, hi_, hj_;
@@ -146,6 +150,8 @@ class Cylindrical : public ConstraintBase<Cylindrical<BI, BJ>, BI, BJ> {
   }
   /// \brief Names equation \p k of this joint.
   static const char* equationName(int k) { return detail::AxisLine::equationName(k); }
+  /// \brief The body-fixed data (s_i, s_j, h_j, f_i, g_i), for code generators (mbkin/opencl/batch.hpp emits OpenCL C from it).
+  auto geometry() const { return std::tie(line_.si, line_.sj, line_.hj, line_.fi, line_.gi); }
 
  private:
   detail::AxisLine line_;
@@ -188,6 +194,8 @@ class Translational : public ConstraintBase<Translational<BI, BJ>, BI, BJ> {
   }
   /// \brief Names equation \p k of this joint.
   static const char* equationName(int k) { return k < 4 ? detail::AxisLine::equationName(k) : "dot-1 g_i.r_j"; }
+  /// \brief The body-fixed data (s_i, s_j, h_j, f_i, g_i of the axis line; g_i, r_j of the rotation stop), for code generators (mbkin/opencl/batch.hpp emits OpenCL C from it).
+  auto geometry() const { return std::tie(line_.si, line_.sj, line_.hj, line_.fi, line_.gi, gi_, rj_); }
 
  private:
   detail::AxisLine line_;
@@ -232,6 +240,8 @@ class Fixed : public ConstraintBase<Fixed<BI, BJ>, BI, BJ> {
                                         "dot-1 u_i.v_j", "dot-1 v_i.w_j", "dot-1 w_i.u_j"};
     return names[k];
   }
+  /// \brief The body-fixed data (s_i, s_j, C_i, C_j), for code generators (mbkin/opencl/batch.hpp emits OpenCL C from it).
+  auto geometry() const { return std::tie(si_, sj_, Ci_, Cj_); }
 
  private:
   Vec3 si_, sj_;

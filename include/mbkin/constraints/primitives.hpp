@@ -38,6 +38,8 @@ class Dot1 : public ConstraintBase<Dot1<BI, BJ>, BI, BJ> {
   }
   /// \brief Names equation \p k of this constraint.
   static const char* equationName(int /*k*/) { return "dot-1 a_i.a_j"; }
+  /// \brief The body-fixed data (a_i, a_j), for code generators (mbkin/opencl/batch.hpp emits OpenCL C from it).
+  auto geometry() const { return std::tie(ai_, aj_); }
 
  private:
   Vec3 ai_, aj_;
@@ -65,6 +67,8 @@ class Dot2 : public ConstraintBase<Dot2<BI, BJ>, BI, BJ> {
   }
   /// \brief Names equation \p k of this constraint.
   static const char* equationName(int /*k*/) { return "dot-2 a_i.d_ij"; }
+  /// \brief The body-fixed data (a_i, s_i, s_j), for code generators (mbkin/opencl/batch.hpp emits OpenCL C from it).
+  auto geometry() const { return std::tie(ai_, si_, sj_); }
 
  private:
   Vec3 ai_, si_, sj_;
@@ -96,6 +100,8 @@ class Spherical : public ConstraintBase<Spherical<BI, BJ>, BI, BJ> {
     static const char* const names[] = {"spherical x", "spherical y", "spherical z"};
     return names[k];
   }
+  /// \brief The body-fixed data (s_i, s_j), for code generators (mbkin/opencl/batch.hpp emits OpenCL C from it).
+  auto geometry() const { return std::tie(si_, sj_); }
 
  private:
   Vec3 si_, sj_;
@@ -161,6 +167,8 @@ class Distance : public ConstraintBase<Distance<BI, BJ, F_>, BI, BJ> {
   TimeValue length(double t) const { return length_(t); }
   /// \brief Names equation \p k of this constraint.
   static const char* equationName(int /*k*/) { return "distance d.d - l^2"; }
+  /// \brief The body-fixed data (s_i, s_j), for code generators (mbkin/opencl/batch.hpp emits OpenCL C from it).
+  auto geometry() const { return std::tie(si_, sj_); }
 
   /// \brief Returns a copy that accepts only lengths in [\p lo, \p hi] (a cylinder's stroke).
   ///

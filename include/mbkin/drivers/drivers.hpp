@@ -77,6 +77,8 @@ class RotationDriver : public ConstraintBase<RotationDriver<BI, BJ, F_>, BI, BJ>
   TimeValue angle(double t) const { return theta_(t); }
   /// \brief Names equation \p k of this driver.
   static const char* equationName(int /*k*/) { return "rotation angle"; }
+  /// \brief The body-fixed data (f_i, g_i, f_j), for code generators (mbkin/opencl/batch.hpp emits OpenCL C from it).
+  auto geometry() const { return std::tie(fi_, gi_, fj_); }
 
  private:
   static Vec3 perpendicularChecked(const Vec3& h, const char* what) {

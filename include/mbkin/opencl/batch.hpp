@@ -1,0 +1,361 @@
+#pragma once
+/// \file
+/// \brief Batched kinematics on an OpenCL device: the whole Newton iteration, velocity and
+///        acceleration of each pose in one work-item, with only the driver values (and guesses) in
+///        and the poses out crossing the bus.
+///
+/// The kernel is generated for the system type (mbkin/opencl/batch_source.hpp) with the model's
+/// numbers as literals, and the sparse LU of \f$\Phi_q\f$ as straight-line code along a pivot
+/// sequence chosen once on the host at a nominal pose (mbkin/batch/elimination.hpp). It is built
+/// once per device and system through the Runtime's program cache.
+///
+/// The host keeps the last word on every pose the device cannot vouch for: a pose whose driver
+/// values cannot be evaluated (out of stroke, outside a spline, NaN), that does not converge, or
+/// whose fixed pivots grow too much is solved again on the host by KinematicSolver with the sparse
+/// policy, which pivots afresh and words its failure. So statuses and messages are the CPU's.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <chrono>
+#include <memory>
+#include <string>
+#include <thread>
+#include <type_traits>
+#include <vector>
+
+#include "../batch/batch_solver.hpp"
+#include "../batch/elimination.hpp"
+#include "../linalg/sparse_policy.hpp"
+#include "batch_source.hpp"
+#include "clhpp.hpp"
+#include "error.hpp"
+#include <mbkin/opencl/kernel_sources.hpp>  // generated from kernels/*.cl
+#include "runtime.hpp"
+
+namespace mbkin::opencl {
+
+/// \brief Where the time of the last device batch went, in seconds (wall clock, host side).
+struct BatchTiming {
+  double driverValues = 0.0;  ///< evaluating every pose's driver values on the host
+  double upload = 0.0;        ///< driver values and guesses to the device
+  double kernel = 0.0;        ///< the kernel, enqueue to finish
+  double download = 0.0;      ///< poses, statuses and residuals back
+  double host = 0.0;          ///< poses solved again on the host
+  Eigen::Index hostPoses = 0;  ///< how many poses the host solved again
+};
+
+namespace detail {
+
+template <class C>
+struct DriverTraits {
+  static constexpr bool kDistance = false, kRotation = false, kCoordinate = false;
+};
+template <class BI, class BJ, class F>
+struct DriverTraits<Distance<BI, BJ, F>> {
+  static constexpr bool kDistance = true, kRotation = false, kCoordinate = false;
+};
+template <class BI, class BJ, class F>
+struct DriverTraits<RotationDriver<BI, BJ, F>> {
+  static constexpr bool kDistance = false, kRotation = true, kCoordinate = false;
+};
+template <class B, class F>
+struct DriverTraits<CoordinateDriver<B, F>> {
+  static constexpr bool kDistance = false, kRotation = false, kCoordinate = true;
+};
+
+/// \brief The value, rate and second rate of driver \p c at \p t into \p out; false when the host
+///        solver would reject them (an exception, a length outside the stroke, a non-finite value).
+template <class C>
+bool driverValue(const C& c, double t, double* out) {
+  using T = DriverTraits<C>;
+  static_assert(T::kDistance || T::kRotation || T::kCoordinate,
+                "mbkin::opencl: this driver type has no OpenCL form (Distance, RotationDriver and "
+                "CoordinateDriver have)");
+  try {
+    TimeValue v;
+    if constexpr (T::kDistance) {
+      v = c.length(t);
+      const auto [lo, hi] = c.range();
+      if (!(v.f >= lo && v.f <= hi)) return false;
+    } else if constexpr (T::kRotation) {
+      v = c.angle(t);
+    } else {
+      // q_k - f(t) at a body whose coordinates are all zero: Phi = -f, nu = f', gamma = f''
+      ConstraintRows<1> rows;
+      c.evaluate(BodyState{}, BodyState{}, t, kEvalPhi | kEvalNu | kEvalGamma, rows);
+      v = TimeValue{-rows.phi[0], rows.nu[0], rows.gamma[0]};
+    }
+    out[0] = v.f;
+    out[1] = v.df;
+    out[2] = v.ddf;
+    return std::isfinite(v.f) && std::isfinite(v.df) && std::isfinite(v.ddf);
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+template <class Sys, std::size_t... Ks>
+bool driverValues(const Sys& sys, double t, double* out, std::index_sequence<Ks...>) {
+  bool ok = true;
+  int d = 0;
+  const auto one = [&](const auto& c) {
+    using C = std::decay_t<decltype(c)>;
+    if constexpr (C::kIsDriver) {
+      ok = driverValue(c, t, out + 3 * d) && ok;
+      ++d;
+    }
+  };
+  (one(sys.template constraint<Ks>()), ...);
+  return ok;
+}
+
+}  // namespace detail
+
+/// \brief Solves batches of independent poses of a System on an OpenCL device (see the file comment).
+///
+/// Same inputs and results as mbkin::BatchSolver (BatchInputs, BatchResult); BatchGuess::Chain is
+/// not available on the device (the poses are solved in parallel), every pose starts from its given
+/// guess. The Newton step is always the LU step.
+///
+/// \tparam Sys a System<...> of joints and drivers with OpenCL forms (all of mbkin's)
+template <class Sys>
+class DeviceBatchSolver {
+ public:
+  /// \brief Number of coordinates of a pose.
+  static constexpr int kSize = Sys::kCoordinates;
+  /// \brief Driver values per pose (value, rate and second rate of each driver equation).
+  static constexpr int kDriverValues = 3 * Sys::kDriverEquations;
+  /// \brief Work-items per work-group.
+  static constexpr int kLocalSize = 64;
+
+  /// \brief A device batch solver on the device of \p runtime.
+  DeviceBatchSolver(const Sys& system, std::shared_ptr<Runtime> runtime, BatchOptions options = {})
+      : sys_(system), rt_(std::move(runtime)), opt_(options), host_(system, hostOptions(options)) {
+    requirePrecision(rt_->info(), Precision::Double);
+  }
+  /// \brief A device batch solver on the device \p selector chooses (a GPU by default).
+  explicit DeviceBatchSolver(const Sys& system, const DeviceSelector& selector = DeviceSelector::gpu(),
+                             BatchOptions options = {})
+      : DeviceBatchSolver(system, Runtime::shared(selector), options) {}
+
+  /// \brief Fixes the elimination at the Jacobian of the pose solved from \p guess at time \p t
+  ///        (with the input slots \p inputs, if the drivers read any) and builds the kernel.
+  ///        solve() does this with its first pose when it has not been done.
+  /// \return false when that pose cannot be solved on the host (nothing is prepared then)
+  bool prepare(const Eigen::VectorXd& guess, double t = 0.0, const Eigen::VectorXd& inputs = Eigen::VectorXd()) {
+    KinematicSolver<Sys, SparseLUPolicy> solver(sys_, opt_.solver);
+    State s;
+    s.q = guess;
+    SolveReport rep;
+    if (inputs.size() > 0) {
+      const InputScope scope(inputs.data(), static_cast<int>(inputs.size()));
+      rep = solver.solve(s, t);
+    } else {
+      rep = solver.solve(s, t);
+    }
+    if (!rep) return false;
+    plan_ = analyseElimination(kSize, Sys::kJacobianEntries, solver.data().J, SparseLUPolicy::kPivotThreshold);
+    const char* common = kernels::find("batch_common");
+    const char* newton = kernels::find("batch_newton");
+    if (!common || !newton) throw Error(ErrorKind::Runtime, "kernels/batch_common.cl or batch_newton.cl is not embedded");
+    source_ = std::string(common) + "\n" + batchSystemSource(sys_, plan_, SparseLUPolicy::kGrowthLimit) + "\n" + newton;
+    kernel_ = rt_->kernel("mbkin_batch_solve", source_, "-cl-std=CL1.2");
+    prepared_ = true;
+    return true;
+  }
+
+  /// \brief Solves every pose of \p in.
+  BatchResult solve(const BatchInputs& in) {
+    BatchResult out;
+    solve(in, out);
+    return out;
+  }
+
+  /// \brief Solves every pose of \p in into \p out.
+  /// \throws mbkin::opencl::Error when the device fails (out of memory, a launch failure)
+  void solve(const BatchInputs& in, BatchResult& out) {
+    timing_ = BatchTiming{};
+    const std::string bad = mbkin::detail::checkBatchShape(in, kSize);
+    if (!bad.empty()) {
+      out.resize(kSize, 0);
+      out.error = "mbkin::opencl::DeviceBatchSolver: " + bad;
+      return;
+    }
+    const Eigen::Index N = in.size();
+    out.resize(kSize, N);
+    if (N == 0) return;
+    if (!prepared_) {
+      for (Eigen::Index k = 0; k < std::min<Eigen::Index>(N, 8) && !prepared_; ++k)
+        prepare(in.guesses.size() > 0 ? Eigen::VectorXd(in.guesses.col(k)) : in.guess,
+                in.times.size() > 0 ? in.times[k] : 0.0,
+                in.inputs.size() > 0 ? Eigen::VectorXd(in.inputs.col(k)) : Eigen::VectorXd());
+      if (!prepared_) {  // nothing to fix the elimination at: the host solves everything
+        std::vector<Eigen::Index> all(static_cast<std::size_t>(N));
+        for (Eigen::Index k = 0; k < N; ++k) all[static_cast<std::size_t>(k)] = k;
+        host_.solveSubset(in, all, out);
+        timing_.hostPoses = N;
+        return;
+      }
+    }
+    using Clock = std::chrono::steady_clock;
+    auto t0 = Clock::now();
+    const auto lap = [&t0](double& into) {
+      const auto t1 = Clock::now();
+      into = std::chrono::duration<double>(t1 - t0).count();
+      t0 = t1;
+    };
+    // driver values on the host (the time functions are C++): 3 numbers per driver equation
+    drv_.resize(static_cast<std::size_t>(N) * std::max(1, kDriverValues));
+    hostOnly_.assign(static_cast<std::size_t>(N), 0);
+    computeDriverValues(in, N);
+    for (Eigen::Index k = 0; k < N; ++k) out.times[k] = in.times.size() > 0 ? in.times[k] : 0.0;
+    lap(timing_.driverValues);
+
+    const bool perPose = in.guesses.size() > 0;
+    const std::size_t guessCount = perPose ? static_cast<std::size_t>(N) * kSize : static_cast<std::size_t>(kSize);
+    ensureBuffers(static_cast<std::size_t>(N), guessCount);
+    cl::CommandQueue& q = rt_->queue();
+    const std::size_t n = static_cast<std::size_t>(N);
+    check(q.enqueueWriteBuffer(bDrv_, CL_FALSE, 0, sizeof(double) * drv_.size(), drv_.data()), "driver values");
+    check(q.enqueueWriteBuffer(bGuess_, CL_FALSE, 0, sizeof(double) * guessCount,
+                               perPose ? in.guesses.data() : in.guess.data()),
+          "guesses");
+    rt_->finish();
+    lap(timing_.upload);
+
+    int a = 0;
+    cl_int e = kernel_.setArg(a++, static_cast<cl_int>(N));
+    const auto arg = [&](const auto& v) {
+      if (e == CL_SUCCESS) e = kernel_.setArg(a++, v);
+    };
+    arg(bDrv_);
+    arg(bGuess_);
+    arg(static_cast<cl_int>(perPose ? kSize : 0));
+    arg(opt_.solver.residualTolerance);
+    arg(opt_.solver.stepTolerance);
+    arg(static_cast<cl_int>(opt_.solver.maxIterations));
+    arg(kPivotRatioLimit);
+    arg(bQ_);
+    arg(bQd_);
+    arg(bQdd_);
+    arg(bStatus_);
+    arg(bIter_);
+    arg(bRes_);
+    check(e, "kernel arguments");
+    const std::size_t global = (n + kLocalSize - 1) / kLocalSize * kLocalSize;
+    e = q.enqueueNDRangeKernel(kernel_, cl::NullRange, cl::NDRange(global), cl::NDRange(kLocalSize));
+    if (e != CL_SUCCESS)
+      throw Error(ErrorKind::LaunchFailed, "cannot launch mbkin_batch_solve for " + std::to_string(n) + " poses", e);
+    rt_->finish();
+    lap(timing_.kernel);
+
+    status_.resize(n);
+    check(q.enqueueReadBuffer(bQ_, CL_FALSE, 0, sizeof(double) * n * kSize, out.q.data()), "positions");
+    check(q.enqueueReadBuffer(bQd_, CL_FALSE, 0, sizeof(double) * n * kSize, out.qd.data()), "velocities");
+    check(q.enqueueReadBuffer(bQdd_, CL_FALSE, 0, sizeof(double) * n * kSize, out.qdd.data()), "accelerations");
+    check(q.enqueueReadBuffer(bStatus_, CL_FALSE, 0, sizeof(cl_int) * n, status_.data()), "statuses");
+    static_assert(sizeof(cl_int) == sizeof(int), "mbkin::opencl: cl_int and int differ");
+    check(q.enqueueReadBuffer(bIter_, CL_FALSE, 0, sizeof(cl_int) * n, out.iterations.data()), "iterations");
+    check(q.enqueueReadBuffer(bRes_, CL_FALSE, 0, sizeof(double) * n, out.residual.data()), "residuals");
+    rt_->finish();
+    lap(timing_.download);
+
+    std::vector<Eigen::Index> again;
+    for (std::size_t k = 0; k < n; ++k)
+      if (status_[k] != 0 || hostOnly_[k]) again.push_back(static_cast<Eigen::Index>(k));
+    if (!again.empty()) host_.solveSubset(in, again, out);
+    timing_.hostPoses = static_cast<Eigen::Index>(again.size());
+    lap(timing_.host);
+  }
+
+  /// \brief The whole program text of the kernel (after prepare() or the first solve()).
+  const std::string& source() const { return source_; }
+  /// \brief The elimination the kernel replays.
+  const EliminationPlan& plan() const { return plan_; }
+  /// \brief Where the time of the last solve went.
+  const BatchTiming& timing() const { return timing_; }
+  /// \brief The device's runtime.
+  Runtime& runtime() { return *rt_; }
+  /// \brief Whether the kernel is built.
+  bool prepared() const { return prepared_; }
+
+ private:
+  // below this ratio of the smallest to the largest pivot, SparseLUPolicy asks Hager's estimate: the
+  // host decides such poses
+  static constexpr double kPivotRatioLimit = 1e-6;
+
+  static BatchOptions hostOptions(BatchOptions o) {
+    o.guess = BatchGuess::Given;
+    return o;
+  }
+
+  void check(cl_int e, const char* what) {
+    if (e != CL_SUCCESS)
+      throw Error(ErrorKind::Runtime, std::string("mbkin::opencl::DeviceBatchSolver: transfer of ") + what + " failed", e);
+  }
+
+  void computeDriverValues(const BatchInputs& in, Eigen::Index N) {
+    const auto range = [&](Eigen::Index b, Eigen::Index e) {
+      const int m = static_cast<int>(in.inputs.rows());
+      for (Eigen::Index k = b; k < e; ++k) {
+        const double t = in.times.size() > 0 ? in.times[k] : 0.0;
+        double* out = drv_.data() + static_cast<std::size_t>(k) * std::max(1, kDriverValues);
+        bool ok;
+        if (in.inputs.size() > 0) {
+          const InputScope scope(in.inputs.col(k).data(), m,
+                                 in.inputRates.size() > 0 ? in.inputRates.col(k).data() : nullptr,
+                                 in.inputAccelerations.size() > 0 ? in.inputAccelerations.col(k).data() : nullptr);
+          ok = detail::driverValues(sys_, t, out, std::make_index_sequence<Sys::kConstraintCount>{});
+        } else {
+          ok = detail::driverValues(sys_, t, out, std::make_index_sequence<Sys::kConstraintCount>{});
+        }
+        if (!ok) {
+          hostOnly_[static_cast<std::size_t>(k)] = 1;
+          for (int i = 0; i < kDriverValues; ++i) out[i] = 1.0;  // harmless values; the host solves this pose
+        }
+      }
+    };
+    const int threads = host_.threadsFor(N / 64);
+    if (threads <= 1) return range(0, N);
+    std::vector<std::thread> pool;
+    for (int w = 1; w < threads; ++w) pool.emplace_back(range, N * w / threads, N * (w + 1) / threads);
+    range(0, N / threads);
+    for (std::thread& t : pool) t.join();
+  }
+
+  void ensureBuffers(std::size_t n, std::size_t guessCount) {
+    if (n > capacity_) {
+      const std::size_t c = std::max(n, capacity_ + capacity_ / 2);
+      bDrv_ = rt_->allocate(sizeof(double) * c * std::max(1, kDriverValues), CL_MEM_READ_ONLY);
+      bQ_ = rt_->allocate(sizeof(double) * c * kSize, CL_MEM_WRITE_ONLY);
+      bQd_ = rt_->allocate(sizeof(double) * c * kSize, CL_MEM_WRITE_ONLY);
+      bQdd_ = rt_->allocate(sizeof(double) * c * kSize, CL_MEM_WRITE_ONLY);
+      bStatus_ = rt_->allocate(sizeof(cl_int) * c, CL_MEM_WRITE_ONLY);
+      bIter_ = rt_->allocate(sizeof(cl_int) * c, CL_MEM_WRITE_ONLY);
+      bRes_ = rt_->allocate(sizeof(double) * c, CL_MEM_WRITE_ONLY);
+      capacity_ = c;
+    }
+    if (guessCount > guessCapacity_) {
+      const std::size_t c = std::max(guessCount, guessCapacity_ + guessCapacity_ / 2);
+      bGuess_ = rt_->allocate(sizeof(double) * c, CL_MEM_READ_ONLY);
+      guessCapacity_ = c;
+    }
+  }
+
+  const Sys& sys_;
+  std::shared_ptr<Runtime> rt_;
+  BatchOptions opt_;
+  BatchSolver<Sys, SparseLUPolicy> host_;
+  EliminationPlan plan_;
+  std::string source_;
+  cl::Kernel kernel_;
+  bool prepared_ = false;
+  BatchTiming timing_;
+  std::vector<double> drv_;
+  std::vector<char> hostOnly_;
+  std::vector<cl_int> status_;
+  cl::Buffer bDrv_, bGuess_, bQ_, bQd_, bQdd_, bStatus_, bIter_, bRes_;
+  std::size_t capacity_ = 0, guessCapacity_ = 0;
+};
+
+}  // namespace mbkin::opencl

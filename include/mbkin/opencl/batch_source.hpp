@@ -1,0 +1,477 @@
+#pragma once
+/// \file
+/// \brief The system-specific OpenCL C of the batched kinematics kernel, generated from the
+///        compile-time system type: every constraint's \f$\Phi\f$, \f$\Phi_q\f$, \f$\nu\f$ and
+///        \f$\gamma\f$ as straight-line code with the model's numbers as literals, and a fixed sparse
+///        LU elimination (an EliminationPlan) as straight-line multiply-adds.
+///
+/// Each constraint type supplies its OpenCL C form through an overload of detail::emitConstraint
+/// written from Haug's primitives (spherical, dot-1, dot-2, distance; the rotation and coordinate
+/// drivers), the same row formulas as constraints/constraint_base.hpp. The generic kernel text is
+/// kernels/batch_common.cl and kernels/batch_newton.cl.
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "../batch/elimination.hpp"
+#include "../constraints/joints.hpp"
+#include "../drivers/drivers.hpp"
+#include "../system/system.hpp"
+
+namespace mbkin::opencl {
+
+namespace detail {
+
+/// \brief What the generated evaluation function computes.
+enum class EmitMode {
+  PhiJacobian,  ///< \f$\Phi\f$ into out[], \f$\Phi_q\f$ into the packed factor array v[]
+  Nu,           ///< \f$\nu\f$ into out[]
+  Gamma         ///< \f$\gamma\f$ into out[] (needs qd)
+};
+
+/// \brief A body-fixed vector seen globally in the generated code: a = A a', its rate, the
+///        velocity-quadratic part of its second derivative, and the Jacobian columns G_c x a.
+struct CLVector {
+  int body = -1;
+  std::string a, ad, b, j[3];
+};
+/// \brief A body-fixed point: s = A s', P = r + s, its velocity, the quadratic part of its
+///        acceleration, and the Jacobian columns G_c x s.
+struct CLPoint {
+  int body = -1;
+  std::string s, P, Pd, b, j[3];
+};
+
+/// \brief Writes the code of one evaluation function, constraint by constraint.
+class BatchEmitter {
+ public:
+  BatchEmitter(std::ostringstream& out, EmitMode mode, const EliminationPlan& plan)
+      : o_(out), mode_(mode), plan_(plan), written_(static_cast<std::size_t>(plan.values), 0) {}
+
+  /// \brief A double literal that OpenCL C reads as double.
+  static std::string lit(double x) {
+    if (!std::isfinite(x)) throw std::invalid_argument("mbkin::opencl: a non-finite model parameter cannot be emitted");
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.17g", x);
+    std::string s(buf);
+    if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+    return "(" + s + ")";
+  }
+  static std::string comp(int k) { return k == 0 ? ".x" : (k == 1 ? ".y" : ".z"); }
+
+  EmitMode mode() const { return mode_; }
+  std::ostringstream& out() { return o_; }
+
+  /// \brief A fresh temporary name.
+  std::string tmp() { return "t" + std::to_string(next_++); }
+  /// \brief Emits `const type name = expr;` and returns the name.
+  std::string let(const std::string& expr, const char* type = "double3") {
+    const std::string n = tmp();
+    o_ << "  const " << type << " " << n << " = " << expr << ";\n";
+    return n;
+  }
+
+  /// \brief The global form of the local vector \p v of body \p body (-1: ground, where A = I).
+  std::string rotated(int body, const Vec3& v) {
+    if (body < 0) return "(double3)(" + lit(v.x()) + ", " + lit(v.y()) + ", " + lit(v.z()) + ")";
+    std::string e;
+    for (int c = 0; c < 3; ++c) {
+      if (v[c] == 0.0) continue;
+      const std::string col = "A[" + std::to_string(3 * body + c) + "]";
+      std::string term = v[c] == 1.0 ? col : (v[c] == -1.0 ? "-" + col : lit(v[c]) + " * " + col);
+      e += e.empty() ? term : " + " + term;
+    }
+    return e.empty() ? "(double3)(0.0)" : e;
+  }
+
+  CLVector vector(int body, const Vec3& local) {
+    CLVector t;
+    t.body = body;
+    t.a = let(rotated(body, local));
+    if (body < 0) {
+      t.ad = t.b = "(double3)(0.0)";
+      return t;
+    }
+    const std::string B = std::to_string(body);
+    if (mode_ == EmitMode::PhiJacobian)
+      for (int c = 0; c < 3; ++c) t.j[c] = let("cross(G[" + std::to_string(3 * body + c) + "], " + t.a + ")");
+    if (mode_ == EmitMode::Gamma) {
+      t.ad = let("cross(w[" + B + "], " + t.a + ")");
+      t.b = let("cross(bias[" + B + "], " + t.a + ") + cross(w[" + B + "], " + t.ad + ")");
+    }
+    return t;
+  }
+
+  CLPoint point(int body, const Vec3& local) {
+    CLPoint t;
+    t.body = body;
+    t.s = let(rotated(body, local));
+    if (body < 0) {
+      t.P = t.s;
+      t.Pd = t.b = "(double3)(0.0)";
+      return t;
+    }
+    const std::string B = std::to_string(body);
+    t.P = let("r[" + B + "] + " + t.s);
+    if (mode_ == EmitMode::PhiJacobian)
+      for (int c = 0; c < 3; ++c) t.j[c] = let("cross(G[" + std::to_string(3 * body + c) + "], " + t.s + ")");
+    if (mode_ == EmitMode::Gamma) {
+      const std::string ws = let("cross(w[" + B + "], " + t.s + ")");
+      t.Pd = let("rd[" + B + "] + " + ws);
+      t.b = let("cross(bias[" + B + "], " + t.s + ") + cross(w[" + B + "], " + ws + ")");
+    }
+    return t;
+  }
+
+  /// \brief Writes out[row] = expr.
+  void row(int r, const std::string& expr) { o_ << "  out[" << r << "] = " << expr << ";\n"; }
+
+  /// \brief Writes the Jacobian entry (row, column \p c of body \p body) into its packed position.
+  void jac(int r, int body, int c, const std::string& expr) {
+    if (body < 0 || mode_ != EmitMode::PhiJacobian) return;
+    const int pos = plan_.ofEntry(r, 6 * body + c);
+    if (pos < 0)
+      throw std::logic_error("mbkin::opencl: the generated Jacobian entry (" + std::to_string(r) + ", " +
+                             std::to_string(6 * body + c) + ") is outside the system's pattern");
+    written_[static_cast<std::size_t>(pos)] = 1;
+    o_ << "  v[" << pos << "] = " << expr << ";\n";
+  }
+
+  /// \brief Zeroes every packed position that no constraint wrote (fill, and pattern entries that are
+  ///        structurally zero in this constraint type's formulas).
+  void zeroTheRest() {
+    if (mode_ != EmitMode::PhiJacobian) return;
+    for (int p = 0; p < plan_.values; ++p)
+      if (!written_[static_cast<std::size_t>(p)]) o_ << "  v[" << p << "] = 0.0;\n";
+  }
+
+  // ---- Haug's primitives (constraint_base.hpp: sphericalRows, dot1Row, dot2Row) ----
+
+  void spherical(int r0, const CLPoint& pi, const CLPoint& pj) {
+    if (mode_ == EmitMode::Nu) {
+      for (int k = 0; k < 3; ++k) row(r0 + k, "0.0");
+      return;
+    }
+    if (mode_ == EmitMode::Gamma) {
+      const std::string g = let(pi.b + " - " + pj.b);
+      for (int k = 0; k < 3; ++k) row(r0 + k, g + comp(k));
+      return;
+    }
+    const std::string d = let(pj.P + " - " + pi.P);
+    for (int k = 0; k < 3; ++k) {
+      row(r0 + k, d + comp(k));
+      jac(r0 + k, pi.body, k, "-1.0");
+      jac(r0 + k, pj.body, k, "1.0");
+      for (int c = 0; c < 3; ++c) {
+        jac(r0 + k, pi.body, 3 + c, "-" + pi.j[c] + comp(k));
+        jac(r0 + k, pj.body, 3 + c, pj.j[c] + comp(k));
+      }
+    }
+  }
+
+  void dot1(int r, const CLVector& ai, const CLVector& aj) {
+    if (mode_ == EmitMode::Nu) return row(r, "0.0");
+    if (mode_ == EmitMode::Gamma)
+      return row(r, dot1Gamma(ai, aj));
+    row(r, "dot(" + ai.a + ", " + aj.a + ")");
+    for (int c = 0; c < 3; ++c) {
+      jac(r, ai.body, 3 + c, "dot(" + aj.a + ", " + ai.j[c] + ")");
+      jac(r, aj.body, 3 + c, "dot(" + ai.a + ", " + aj.j[c] + ")");
+    }
+  }
+  static std::string dot1Gamma(const CLVector& ai, const CLVector& aj) {
+    return "-(dot(" + ai.b + ", " + aj.a + ") + 2.0 * dot(" + ai.ad + ", " + aj.ad + ") + dot(" + ai.a + ", " + aj.b +
+           "))";
+  }
+
+  void dot2(int r, const CLVector& ai, const CLPoint& pi, const CLPoint& pj) {
+    if (mode_ == EmitMode::Nu) return row(r, "0.0");
+    const std::string d = let(pj.P + " - " + pi.P);
+    if (mode_ == EmitMode::Gamma) {
+      const std::string dd = let(pj.Pd + " - " + pi.Pd);
+      return row(r, "-(dot(" + ai.b + ", " + d + ") + 2.0 * dot(" + ai.ad + ", " + dd + ") + dot(" + ai.a + ", " + pj.b +
+                        " - " + pi.b + "))");
+    }
+    row(r, "dot(" + ai.a + ", " + d + ")");
+    for (int k = 0; k < 3; ++k) {
+      jac(r, pi.body, k, "-" + ai.a + comp(k));
+      jac(r, pj.body, k, ai.a + comp(k));
+    }
+    for (int c = 0; c < 3; ++c) {
+      jac(r, pi.body, 3 + c, "dot(" + d + ", " + ai.j[c] + ") - dot(" + ai.a + ", " + pi.j[c] + ")");
+      jac(r, pj.body, 3 + c, "dot(" + ai.a + ", " + pj.j[c] + ")");
+    }
+  }
+
+  /// \brief Distance d.d - l^2 with l, l', l'' given as expressions.
+  void distance(int r, const CLPoint& pi, const CLPoint& pj, const std::string& f, const std::string& df,
+                const std::string& ddf) {
+    if (mode_ == EmitMode::Nu) return row(r, "2.0 * " + f + " * " + df);
+    const std::string d = let(pj.P + " - " + pi.P);
+    if (mode_ == EmitMode::Gamma) {
+      const std::string dd = let(pj.Pd + " - " + pi.Pd);
+      return row(r, "-2.0 * dot(" + dd + ", " + dd + ") - 2.0 * dot(" + d + ", " + pj.b + " - " + pi.b + ") + 2.0 * (" +
+                        df + " * " + df + " + " + f + " * " + ddf + ")");
+    }
+    row(r, "dot(" + d + ", " + d + ") - " + f + " * " + f);
+    for (int k = 0; k < 3; ++k) {
+      jac(r, pi.body, k, "-2.0 * " + d + comp(k));
+      jac(r, pj.body, k, "2.0 * " + d + comp(k));
+    }
+    for (int c = 0; c < 3; ++c) {
+      jac(r, pi.body, 3 + c, "-2.0 * dot(" + d + ", " + pi.j[c] + ")");
+      jac(r, pj.body, 3 + c, "2.0 * dot(" + d + ", " + pj.j[c] + ")");
+    }
+  }
+
+  /// \brief The rotation driver cos(theta) g_i.f_j - sin(theta) f_i.f_j (drivers.hpp).
+  void rotation(int r, const CLVector& f, const CLVector& g, const CLVector& fj, const std::string& th,
+                const std::string& thd, const std::string& thdd) {
+    const std::string c = let("cos(" + th + ")", "double"), s = let("sin(" + th + ")", "double");
+    const std::string D0 = let("dot(" + g.a + ", " + fj.a + ")", "double");
+    const std::string D1 = let("dot(" + f.a + ", " + fj.a + ")", "double");
+    const std::string cd = "(-" + s + " * " + thd + ")", sd = "(" + c + " * " + thd + ")";
+    if (mode_ == EmitMode::Nu) return row(r, "-(" + cd + " * " + D0 + " - " + sd + " * " + D1 + ")");
+    if (mode_ == EmitMode::Gamma) {
+      const std::string cdd = "(-" + c + " * " + thd + " * " + thd + " - " + s + " * " + thdd + ")";
+      const std::string sdd = "(-" + s + " * " + thd + " * " + thd + " + " + c + " * " + thdd + ")";
+      const std::string d0dot = "(dot(" + g.ad + ", " + fj.a + ") + dot(" + g.a + ", " + fj.ad + "))";
+      const std::string d1dot = "(dot(" + f.ad + ", " + fj.a + ") + dot(" + f.a + ", " + fj.ad + "))";
+      return row(r, c + " * " + dot1Gamma(g, fj) + " - " + s + " * " + dot1Gamma(f, fj) + " - 2.0 * " + cd + " * " +
+                        d0dot + " + 2.0 * " + sd + " * " + d1dot + " - " + cdd + " * " + D0 + " + " + sdd + " * " + D1);
+    }
+    row(r, c + " * " + D0 + " - " + s + " * " + D1);
+    for (int k = 0; k < 3; ++k) {
+      jac(r, f.body, 3 + k, c + " * dot(" + fj.a + ", " + g.j[k] + ") - " + s + " * dot(" + fj.a + ", " + f.j[k] + ")");
+      jac(r, fj.body, 3 + k, c + " * dot(" + g.a + ", " + fj.j[k] + ") - " + s + " * dot(" + f.a + ", " + fj.j[k] + ")");
+    }
+  }
+
+ private:
+  std::ostringstream& o_;
+  EmitMode mode_;
+  const EliminationPlan& plan_;
+  std::vector<char> written_;
+  int next_ = 0;
+};
+
+template <class B>
+constexpr int bodyIndex() {
+  return kIsGround<B> ? -1 : B::kId;
+}
+
+/// \brief Driver value expressions: slot d of the pose's driver values (f, f', f'').
+inline std::array<std::string, 3> driverSlot(int d) {
+  return {"drv[" + std::to_string(3 * d) + "]", "drv[" + std::to_string(3 * d + 1) + "]",
+          "drv[" + std::to_string(3 * d + 2) + "]"};
+}
+
+// ---- each constraint type's OpenCL C form, from the primitives ----
+
+template <class BI, class BJ>
+void emitConstraint(BatchEmitter& e, const Spherical<BI, BJ>& c, int r0, int) {
+  const auto [si, sj] = c.geometry();
+  e.spherical(r0, e.point(bodyIndex<BI>(), si), e.point(bodyIndex<BJ>(), sj));
+}
+template <class BI, class BJ>
+void emitConstraint(BatchEmitter& e, const Dot1<BI, BJ>& c, int r0, int) {
+  const auto [ai, aj] = c.geometry();
+  e.dot1(r0, e.vector(bodyIndex<BI>(), ai), e.vector(bodyIndex<BJ>(), aj));
+}
+template <class BI, class BJ>
+void emitConstraint(BatchEmitter& e, const Dot2<BI, BJ>& c, int r0, int) {
+  const auto [ai, si, sj] = c.geometry();
+  e.dot2(r0, e.vector(bodyIndex<BI>(), ai), e.point(bodyIndex<BI>(), si), e.point(bodyIndex<BJ>(), sj));
+}
+template <class BI, class BJ, class F>
+void emitConstraint(BatchEmitter& e, const Distance<BI, BJ, F>& c, int r0, int driver) {
+  const auto [si, sj] = c.geometry();
+  const CLPoint pi = e.point(bodyIndex<BI>(), si), pj = e.point(bodyIndex<BJ>(), sj);
+  if constexpr (Distance<BI, BJ, F>::kIsDriver) {
+    const auto l = driverSlot(driver);
+    e.distance(r0, pi, pj, l[0], l[1], l[2]);
+  } else {
+    e.distance(r0, pi, pj, BatchEmitter::lit(c.length(0.0).f), "0.0", "0.0");
+  }
+}
+template <class BI, class BJ>
+void emitConstraint(BatchEmitter& e, const Revolute<BI, BJ>& c, int r0, int) {
+  const auto [si, sj, hj, fi, gi] = c.geometry();
+  constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
+  e.spherical(r0, e.point(bi, si), e.point(bj, sj));
+  const CLVector h = e.vector(bj, hj);
+  e.dot1(r0 + 3, e.vector(bi, fi), h);
+  e.dot1(r0 + 4, e.vector(bi, gi), h);
+}
+template <class BI, class BJ>
+void emitConstraint(BatchEmitter& e, const Universal<BI, BJ>& c, int r0, int) {
+  const auto [si, sj, hi, hj] = c.geometry();
+  constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
+  e.spherical(r0, e.point(bi, si), e.point(bj, sj));
+  e.dot1(r0 + 3, e.vector(bi, hi), e.vector(bj, hj));
+}
+template <int bi, int bj>
+void emitAxisLine(BatchEmitter& e, int r0, const Vec3& si, const Vec3& sj, const Vec3& hj, const Vec3& fi,
+                  const Vec3& gi) {
+  const CLVector f = e.vector(bi, fi), g = e.vector(bi, gi), h = e.vector(bj, hj);
+  const CLPoint pi = e.point(bi, si), pj = e.point(bj, sj);
+  e.dot1(r0, f, h);
+  e.dot1(r0 + 1, g, h);
+  e.dot2(r0 + 2, f, pi, pj);
+  e.dot2(r0 + 3, g, pi, pj);
+}
+template <class BI, class BJ>
+void emitConstraint(BatchEmitter& e, const Cylindrical<BI, BJ>& c, int r0, int) {
+  const auto [si, sj, hj, fi, gi] = c.geometry();
+  emitAxisLine<bodyIndex<BI>(), bodyIndex<BJ>()>(e, r0, si, sj, hj, fi, gi);
+}
+template <class BI, class BJ>
+void emitConstraint(BatchEmitter& e, const Translational<BI, BJ>& c, int r0, int) {
+  const auto [si, sj, hj, fi, gi, gStop, rj] = c.geometry();
+  constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
+  emitAxisLine<bi, bj>(e, r0, si, sj, hj, fi, gi);
+  e.dot1(r0 + 4, e.vector(bi, gStop), e.vector(bj, rj));
+}
+template <class BI, class BJ>
+void emitConstraint(BatchEmitter& e, const Fixed<BI, BJ>& c, int r0, int) {
+  const auto [si, sj, Ci, Cj] = c.geometry();
+  constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
+  e.spherical(r0, e.point(bi, si), e.point(bj, sj));
+  for (int k = 0; k < 3; ++k) e.dot1(r0 + 3 + k, e.vector(bi, Ci.col(k)), e.vector(bj, Cj.col((k + 1) % 3)));
+}
+template <class BI, class BJ, class F>
+void emitConstraint(BatchEmitter& e, const RotationDriver<BI, BJ, F>& c, int r0, int driver) {
+  const auto [fi, gi, fj] = c.geometry();
+  constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
+  const CLVector f = e.vector(bi, fi), g = e.vector(bi, gi), fv = e.vector(bj, fj);
+  const auto th = driverSlot(driver);
+  e.rotation(r0, f, g, fv, th[0], th[1], th[2]);
+}
+template <class B, class F>
+void emitConstraint(BatchEmitter& e, const CoordinateDriver<B, F>& c, int r0, int driver) {
+  const auto v = driverSlot(driver);
+  const int k = c.coordinate(), col = 6 * B::kId + k;
+  switch (e.mode()) {
+    case EmitMode::PhiJacobian:
+      e.row(r0, "q[" + std::to_string(col) + "] - " + v[0]);
+      e.jac(r0, B::kId, k, "1.0");
+      break;
+    case EmitMode::Nu: e.row(r0, v[1]); break;
+    case EmitMode::Gamma: e.row(r0, v[2]); break;
+  }
+}
+
+/// \brief Emits the body states every evaluation starts from: A and G of each body (and its
+///        velocities for gamma) from q (and qd).
+template <class Sys, std::size_t... Ids>
+void emitBodies(std::ostringstream& o, EmitMode mode, std::index_sequence<Ids...>) {
+  constexpr int nb = Sys::kBodies;
+  o << "  double3 A[" << 3 * nb << "], G[" << 3 * nb << "], r[" << nb << "];\n";
+  if (mode == EmitMode::Gamma) o << "  double3 w[" << nb << "], bias[" << nb << "], rd[" << nb << "];\n";
+  const auto one = [&](int b, int I, int J, int K) {
+    o << "  mbkin_euler(" << I << ", " << J << ", " << K << ", q[" << 6 * b + 3 << "], q[" << 6 * b + 4 << "], q["
+      << 6 * b + 5 << "], A + " << 3 * b << ", G + " << 3 * b << ");\n";
+    o << "  r[" << b << "] = (double3)(q[" << 6 * b << "], q[" << 6 * b + 1 << "], q[" << 6 * b + 2 << "]);\n";
+    if (mode == EmitMode::Gamma) {
+      o << "  { const double3 pd = (double3)(qd[" << 6 * b + 3 << "], qd[" << 6 * b + 4 << "], qd[" << 6 * b + 5
+        << "]);\n    w[" << b << "] = G[" << 3 * b << "] * pd.x + G[" << 3 * b + 1 << "] * pd.y + G[" << 3 * b + 2
+        << "] * pd.z;\n    bias[" << b << "] = mbkin_rate_bias(G + " << 3 * b << ", pd);\n    rd[" << b
+        << "] = (double3)(qd[" << 6 * b << "], qd[" << 6 * b + 1 << "], qd[" << 6 * b + 2 << "]); }\n";
+    }
+  };
+  (one(static_cast<int>(Ids), Sys::template SequenceOf<static_cast<int>(Ids)>::kFirst,
+       Sys::template SequenceOf<static_cast<int>(Ids)>::kSecond,
+       Sys::template SequenceOf<static_cast<int>(Ids)>::kThird),
+   ...);
+}
+
+template <class Sys, std::size_t... Ks>
+void emitConstraints(const Sys& sys, BatchEmitter& e, std::index_sequence<Ks...>) {
+  int driver = 0;
+  const auto one = [&](const auto& c, int offset) {
+    using C = std::decay_t<decltype(c)>;
+    e.out() << "  // " << c.label() << "\n  {\n";
+    emitConstraint(e, c, offset, C::kIsDriver ? driver : -1);
+    e.out() << "  }\n";
+    if (C::kIsDriver) driver += C::kEquations;
+  };
+  (one(sys.template constraint<Ks>(), Sys::kRowOffsets[Ks]), ...);
+}
+
+template <class Sys>
+void emitEvaluation(const Sys& sys, const EliminationPlan& plan, EmitMode mode, std::ostringstream& o) {
+  switch (mode) {
+    case EmitMode::PhiJacobian:
+      o << "void mbkin_eval_pj(const double* q, const double* drv, double* out, double* v) {\n";
+      break;
+    case EmitMode::Nu: o << "void mbkin_eval_nu(const double* q, const double* drv, double* out) {\n"; break;
+    case EmitMode::Gamma:
+      o << "void mbkin_eval_gamma(const double* q, const double* qd, const double* drv, double* out) {\n";
+      break;
+  }
+  emitBodies<Sys>(o, mode, std::make_index_sequence<Sys::kBodies>{});
+  BatchEmitter e(o, mode, plan);
+  emitConstraints(sys, e, std::make_index_sequence<Sys::kConstraintCount>{});
+  e.zeroTheRest();
+  o << "}\n\n";
+}
+
+/// \brief The fixed elimination as straight-line code: mbkin_lu (returns 1 on a zero pivot or a
+///        multiplier above \p growthLimit), mbkin_lu_solve and mbkin_pivot_ratio.
+inline void emitElimination(const EliminationPlan& p, double growthLimit, std::ostringstream& o) {
+  o << "int mbkin_lu(double* v, double* invd) {\n  double growth = 0.0, inv, l;\n";
+  for (int k = 0; k < p.n; ++k) {
+    o << "  if (!(fabs(v[" << p.diag[k] << "]) > 0.0)) return 1;\n  inv = 1.0 / v[" << p.diag[k] << "];\n  invd[" << k
+      << "] = inv;\n";
+    for (int i : p.lower[k]) {
+      const int li = p.at(i, k);
+      o << "  l = v[" << li << "] * inv; v[" << li << "] = l; growth = fmax(growth, fabs(l));\n";
+      for (int j : p.upper[k]) o << "  v[" << p.at(i, j) << "] -= l * v[" << p.at(k, j) << "];\n";
+    }
+  }
+  o << "  return (growth <= " << BatchEmitter::lit(growthLimit) << ") ? 0 : 1;\n}\n\n";
+  o << "void mbkin_lu_solve(const double* v, const double* invd, const double* b, double* x) {\n  double y["
+    << p.n << "];\n";
+  for (int k = 0; k < p.n; ++k) o << "  y[" << k << "] = b[" << p.prow[k] << "];\n";
+  for (int k = 0; k < p.n; ++k)
+    for (int i : p.lower[k]) o << "  y[" << i << "] -= v[" << p.at(i, k) << "] * y[" << k << "];\n";
+  for (int k = p.n - 1; k >= 0; --k) {
+    o << "  y[" << k << "] = (y[" << k << "]";
+    for (int j : p.upper[k]) o << " - v[" << p.at(k, j) << "] * y[" << j << "]";
+    o << ") * invd[" << k << "];\n";
+  }
+  for (int k = 0; k < p.n; ++k) o << "  x[" << p.pcol[k] << "] = y[" << k << "];\n";
+  o << "}\n\n";
+  o << "double mbkin_pivot_ratio(const double* v) {\n  double lo = fabs(v[" << p.diag[0] << "]), hi = lo;\n";
+  for (int k = 1; k < p.n; ++k)
+    o << "  lo = fmin(lo, fabs(v[" << p.diag[k] << "])); hi = fmax(hi, fabs(v[" << p.diag[k] << "]));\n";
+  o << "  return hi > 0.0 ? lo / hi : 0.0;\n}\n\n";
+}
+
+}  // namespace detail
+
+/// \brief The generated, system-specific part of the batch kernel for \p sys with the elimination
+///        \p plan: the size macros, the three evaluation functions and the elimination.
+template <class Sys>
+std::string batchSystemSource(const Sys& sys, const EliminationPlan& plan, double growthLimit = 1e3) {
+  std::ostringstream o;
+  o << "// generated by mbkin/opencl/batch_source.hpp: " << Sys::kBodies << " bodies, " << Sys::kConstraintCount
+    << " constraints, " << Sys::kJacobianNonZeros << " Jacobian entries, " << plan.values << " LU entries, "
+    << plan.updates() << " multiply-adds a factorization\n";
+  o << "#define MBKIN_NQ " << Sys::kCoordinates << "\n#define MBKIN_NV " << plan.values << "\n#define MBKIN_ND "
+    << 3 * Sys::kDriverEquations << "\n\n";
+  detail::emitEvaluation(sys, plan, detail::EmitMode::PhiJacobian, o);
+  detail::emitEvaluation(sys, plan, detail::EmitMode::Nu, o);
+  detail::emitEvaluation(sys, plan, detail::EmitMode::Gamma, o);
+  detail::emitElimination(plan, growthLimit, o);
+  return o.str();
+}
+
+}  // namespace mbkin::opencl

@@ -1,0 +1,137 @@
+// The OpenCL batch path (mbkin/opencl/batch.hpp) on the CPU device (PoCL): the generated kernel's
+// poses against the CPU batch and the poses solved alone, to 1e-10 relative in q, qd and qdd; bad
+// poses answered by the host with the CPU's status and message; times through spline drivers; the
+// rotation driver (slider-crank); N = 0 and N = 1.
+#include "batch_support.hpp"
+
+#ifdef MBKIN_BATCH_HAVE_OPENCL
+
+#include <mbkin/opencl/batch.hpp>
+#include <mbkin/opencl/opencl.hpp>
+
+#include "../support/mechanisms.hpp"
+
+using namespace mbkin_batch_test;
+
+namespace {
+
+std::shared_ptr<mbkin::opencl::Runtime> cpuDevice() {
+  return mbkin::opencl::Runtime::shared(mbkin::opencl::DeviceSelector::cpu());
+}
+
+/// Device and CPU batches agree pose by pose: statuses, messages, and q, qd, qdd to \p tol relative.
+double worstDeviceVsCpu(const BatchResult& dev, const BatchResult& cpu) {
+  REQUIRE(dev.size() == cpu.size());
+  double worst = 0.0;
+  for (Eigen::Index k = 0; k < dev.size(); ++k) {
+    const std::size_t kk = static_cast<std::size_t>(k);
+    INFO("pose " << k << ": " << dev.messages[kk] << " / " << cpu.messages[kk]);
+    REQUIRE(dev.status[kk] == cpu.status[kk]);
+    CHECK(dev.messages[kk] == cpu.messages[kk]);
+    if (dev.status[kk] != Status::Success) continue;
+    worst = std::max({worst, relativeError(dev.q.col(k), cpu.q.col(k)), relativeError(dev.qd.col(k), cpu.qd.col(k)),
+                      relativeError(dev.qdd.col(k), cpu.qdd.col(k))});
+  }
+  return worst;
+}
+
+}  // namespace
+
+TEST_CASE("OpenCL batch (PoCL): the backhoe over input slots equals the CPU, pose by pose", "[batch][opencl]") {
+  const auto sys = makeInputBackhoe();
+  BatchInputs in = randomInputs(100, 21u, true);
+  in.inputs(0, 17) = 2.5;                                       // out of stroke: the host answers
+  in.inputs(1, 42) = std::numeric_limits<double>::quiet_NaN();  // NaN driver value
+  in.inputs(2, 77) = 1.03;                                      // below the linkage toggle: no assembly
+  in.guesses.col(77) = backhoe::initialGuess(in.inputs(0, 77), in.inputs(1, 77), 1.10);
+  opencl::DeviceBatchSolver<InputBackhoe> dev(sys, cpuDevice());
+  const BatchResult d = dev.solve(in);
+  const BatchResult c = BatchSolver<InputBackhoe>(sys).solve(in);
+  CHECK(d.failed() == 3);
+  CHECK(dev.timing().hostPoses >= 3);
+  CHECK(dev.timing().hostPoses < 10);  // the device solved the others itself
+  const double worst = worstDeviceVsCpu(d, c);
+  CHECK(worst < 1e-10);
+  CHECK(worstAgainstAlone<SparseLUPolicy>(sys, in, d) < 1e-10);
+  CHECK(dev.plan().values >= InputBackhoe::kJacobianNonZeros);
+  CHECK_THAT(dev.source(), Catch::Contains("kernel void mbkin_batch_solve"));
+  WARN("worst relative difference device vs CPU: " << worst << "; " << dev.timing().hostPoses
+                                                    << " poses solved again on the host");
+
+  // a second batch reuses the kernel; a common guess
+  BatchInputs common = randomInputs(50, 22u, false);
+  common.guess = backhoe::initialGuess(1.65, 1.75, 1.30);
+  const BatchResult d2 = dev.solve(common);
+  const BatchResult c2 = BatchSolver<InputBackhoe>(sys).solve(common);
+  CHECK(worstDeviceVsCpu(d2, c2) < 1e-10);
+}
+
+TEST_CASE("OpenCL batch (PoCL): the digging cycle over times, spline drivers evaluated on the host", "[batch][opencl]") {
+  const auto sys = backhoe::makeDiggingBackhoe();
+  const backhoe::DiggingCycle cycle = backhoe::diggingCycle();
+  const int N = 40;
+  BatchInputs in;
+  in.times.resize(N);
+  in.guesses.resize(backhoe::kCoordinates, N);
+  for (int k = 0; k < N; ++k) {
+    const double t = backhoe::kCycleDuration * k / (N - 1);
+    in.times[k] = t;
+    in.guesses.col(k) = backhoe::initialGuess(cycle.boom(t).f + 2e-3, cycle.arm(t).f - 2e-3, cycle.bucket(t).f + 1e-3);
+  }
+  in.times[N - 1] = 12.0;  // outside the splines' knots: the host answers
+  opencl::DeviceBatchSolver<backhoe::DiggingBackhoe> dev(sys, cpuDevice());
+  const BatchResult d = dev.solve(in);
+  const BatchResult c = BatchSolver<backhoe::DiggingBackhoe>(sys).solve(in);
+  CHECK(d.failed() == 1);
+  CHECK(d.status[N - 1] == Status::InvalidInput);
+  CHECK(worstDeviceVsCpu(d, c) < 1e-10);
+  CHECK(worstAgainstAlone<EigenPolicy>(sys, in, d) < 1e-10);
+}
+
+TEST_CASE("OpenCL batch (PoCL): the slider-crank's rotation driver, N = 0 and N = 1", "[batch][opencl]") {
+  const mbkin_test::SliderCrankGeometry g{0.05, 0.2, 0.01};
+  const auto sys = mbkin_test::makeSliderCrank(g, linear(0.3, 2.0));
+  using Sys = std::decay_t<decltype(sys)>;
+  const int N = 32;
+  BatchInputs in;
+  in.times.resize(N);
+  for (int k = 0; k < N; ++k) in.times[k] = 0.1 * k;  // crank angles 0.3 .. 6.5 rad
+  // a common rough guess would find other branches far from it: chain the CPU to get per-pose guesses
+  Eigen::VectorXd guess = Eigen::VectorXd::Zero(18);
+  setCoordinates(mbkin_test::slider_crank::crank, guess, {0, 0, 0}, {0, 0, 0.3});
+  setCoordinates(mbkin_test::slider_crank::rod, guess, {0.048, 0.015, 0}, {0, 0, -0.3});
+  setCoordinates(mbkin_test::slider_crank::slider, guess, {0.24, -0.01, 0}, {0, 0, 0});
+  BatchInputs chained = in;
+  chained.guess = guess;
+  BatchOptions opt;
+  opt.guess = BatchGuess::Chain;
+  opt.threads = 1;
+  const BatchResult cpuChain = BatchSolver<Sys>(sys, opt).solve(chained);
+  REQUIRE(cpuChain.succeeded() == N);
+  in.guesses = cpuChain.q;
+  in.guesses.array() += 1e-3;
+  opencl::DeviceBatchSolver<Sys> dev(sys, cpuDevice());
+  const BatchResult d = dev.solve(in);
+  const BatchResult c = BatchSolver<Sys>(sys).solve(in);
+  CHECK(d.succeeded() == N);
+  CHECK(dev.timing().hostPoses == 0);
+  CHECK(worstDeviceVsCpu(d, c) < 1e-10);
+
+  BatchInputs none;
+  none.times.resize(0);
+  CHECK(dev.solve(none).size() == 0);
+  BatchInputs one;
+  one.times = Eigen::VectorXd::Constant(1, 0.5);
+  one.guess = in.guesses.col(2);
+  const BatchResult d1 = dev.solve(one);
+  REQUIRE(d1.size() == 1);
+  CHECK(worstDeviceVsCpu(d1, BatchSolver<Sys>(sys).solve(one)) < 1e-10);
+}
+
+#else
+
+TEST_CASE("OpenCL batch: not built (mbkin::opencl is off)", "[batch][opencl]") {
+  WARN("mbkin::opencl is off: the OpenCL batch path is not tested in this build");
+}
+
+#endif
