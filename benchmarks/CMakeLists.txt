@@ -69,3 +69,15 @@ if(benchmark_FOUND)
   target_link_libraries(backhoe_step PRIVATE mbkin::mbkin benchmark::benchmark)
   target_include_directories(backhoe_step PRIVATE "${PROJECT_SOURCE_DIR}/examples/backhoe")
 endif()
+
+# Batched kinematics of the backhoe (issue #8): poses per second against N on every CPU core and,
+# when mbkin::opencl exists, on an OpenCL device (a GPU; MBKIN_BATCH_DEVICE=cpu for PoCL).
+if(benchmark_FOUND)
+  add_executable(batch_kinematics batch_kinematics.cpp)
+  target_link_libraries(batch_kinematics PRIVATE mbkin::mbkin benchmark::benchmark)
+  target_include_directories(batch_kinematics PRIVATE "${PROJECT_SOURCE_DIR}/examples/backhoe")
+  if(TARGET mbkin::opencl)
+    target_link_libraries(batch_kinematics PRIVATE mbkin::opencl)
+    target_compile_definitions(batch_kinematics PRIVATE MBKIN_BENCH_OPENCL=1)
+  endif()
+endif()

@@ -86,4 +86,21 @@ double worstAgainstAlone(const Sys& sys, const BatchInputs& in, const BatchResul
   return worst;
 }
 
+/// \brief Two batches of the same inputs agree pose by pose in status and message; returns the largest
+///        relative difference of q, qd and qdd over the solved poses.
+inline double worstDeviceVsCpu(const BatchResult& dev, const BatchResult& cpu) {
+  REQUIRE(dev.size() == cpu.size());
+  double worst = 0.0;
+  for (Eigen::Index k = 0; k < dev.size(); ++k) {
+    const std::size_t kk = static_cast<std::size_t>(k);
+    INFO("pose " << k << ": " << dev.messages[kk] << " / " << cpu.messages[kk]);
+    REQUIRE(dev.status[kk] == cpu.status[kk]);
+    CHECK(dev.messages[kk] == cpu.messages[kk]);
+    if (dev.status[kk] != Status::Success) continue;
+    worst = std::max({worst, relativeError(dev.q.col(k), cpu.q.col(k)), relativeError(dev.qd.col(k), cpu.qd.col(k)),
+                      relativeError(dev.qdd.col(k), cpu.qdd.col(k))});
+  }
+  return worst;
+}
+
 }  // namespace mbkin_batch_test

@@ -19,22 +19,6 @@ std::shared_ptr<mbkin::opencl::Runtime> cpuDevice() {
   return mbkin::opencl::Runtime::shared(mbkin::opencl::DeviceSelector::cpu());
 }
 
-/// Device and CPU batches agree pose by pose: statuses, messages, and q, qd, qdd to \p tol relative.
-double worstDeviceVsCpu(const BatchResult& dev, const BatchResult& cpu) {
-  REQUIRE(dev.size() == cpu.size());
-  double worst = 0.0;
-  for (Eigen::Index k = 0; k < dev.size(); ++k) {
-    const std::size_t kk = static_cast<std::size_t>(k);
-    INFO("pose " << k << ": " << dev.messages[kk] << " / " << cpu.messages[kk]);
-    REQUIRE(dev.status[kk] == cpu.status[kk]);
-    CHECK(dev.messages[kk] == cpu.messages[kk]);
-    if (dev.status[kk] != Status::Success) continue;
-    worst = std::max({worst, relativeError(dev.q.col(k), cpu.q.col(k)), relativeError(dev.qd.col(k), cpu.qd.col(k)),
-                      relativeError(dev.qdd.col(k), cpu.qdd.col(k))});
-  }
-  return worst;
-}
-
 }  // namespace
 
 TEST_CASE("OpenCL batch (PoCL): the backhoe over input slots equals the CPU, pose by pose", "[batch][opencl]") {

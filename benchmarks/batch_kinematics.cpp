@@ -1,0 +1,188 @@
+// Batched kinematics of the backhoe (issue #8): full poses (position, velocity, acceleration) per
+// second against the batch size N, on every CPU core (BatchSolver, one KinematicSolver with the
+// sparse LU per thread) and on an OpenCL device (DeviceBatchSolver, transfers included).
+//
+//   batch_kinematics --benchmark_out=batch.json --benchmark_out_format=json
+//   MBKIN_BATCH_DEVICE=cpu batch_kinematics ...   # the OpenCL path on a CPU device (PoCL)
+//
+// Names: batch/<cpu|device>/<guess>/N. Every pose is a random set of cylinder lengths inside the
+// strokes, with random rates and second rates. Guesses:
+//   exact    per-pose guesses on the solution (the planar assembly): the predictor's best case
+//   near     per-pose guesses 3 mm and 3 mrad off in every coordinate: a typical predictor
+//   chain    (CPU) a serpentine grid in 1 cm steps, each pose from its neighbour's solution
+//   nominal  one common guess at mid-stroke for every pose: a poor guess, many iterations
+// Counters: poses_per_s (the figure), newton_per_pose, host_poses (device poses the host redid).
+#include <benchmark/benchmark.h>
+
+#include <mbkin/batch/batch_solver.hpp>
+
+#include <cstdlib>
+#include <map>
+#include <memory>
+#include <random>
+#include <string>
+
+#include "backhoe_model.hpp"
+
+#ifdef MBKIN_BENCH_OPENCL
+#include <mbkin/opencl/batch.hpp>
+#endif
+
+namespace {
+
+using namespace mbkin;
+using Sys = backhoe::BackhoeSystem<Input, Input, Input>;
+
+const Sys& model() {
+  static const Sys sys = backhoe::makeBackhoe(input(0), input(1), input(2));
+  return sys;
+}
+
+enum class Guess { Exact, Near, Chain, Nominal };
+
+BatchInputs makeInputs(long N, Guess g) {
+  using namespace backhoe::geometry;
+  std::mt19937 rng(12345u);
+  std::uniform_real_distribution<double> u(0.0, 1.0), r(-0.2, 0.2), e(-3e-3, 3e-3);
+  const double lo[3] = {kBoomStroke.min + 0.02, kArmStroke.min + 0.02, kBucketWorkingMin + 0.02};
+  const double hi[3] = {kBoomStroke.max - 0.02, kArmStroke.max - 0.02, kBucketStroke.max - 0.02};
+  BatchInputs in;
+  in.inputs.resize(3, N);
+  in.inputRates.resize(3, N);
+  in.inputAccelerations.resize(3, N);
+  if (g == Guess::Chain) {
+    // serpentine over a grid of 1 cm steps: n1 x n2 x n3 >= N
+    const int n3 = 35, n2 = 60;
+    for (long k = 0; k < N; ++k) {
+      const long i = k / (n2 * n3), rest = k % (n2 * n3), jj = rest / n3, kk = rest % n3;
+      const long j = (i % 2 == 0) ? jj : n2 - 1 - jj;
+      const long m = ((i * n2 + jj) % 2 == 0) ? kk : n3 - 1 - kk;
+      in.inputs(0, k) = lo[0] + 0.01 * static_cast<double>(i % 45);
+      in.inputs(1, k) = lo[1] + 0.01 * static_cast<double>(j);
+      in.inputs(2, k) = lo[2] + 0.01 * static_cast<double>(m);
+    }
+  } else {
+    for (long k = 0; k < N; ++k)
+      for (int c = 0; c < 3; ++c) in.inputs(c, k) = lo[c] + (hi[c] - lo[c]) * u(rng);
+  }
+  for (long k = 0; k < N; ++k)
+    for (int c = 0; c < 3; ++c) {
+      in.inputRates(c, k) = r(rng);
+      in.inputAccelerations(c, k) = r(rng);
+    }
+  if (g == Guess::Exact || g == Guess::Near) {
+    in.guesses.resize(backhoe::kCoordinates, N);
+    for (long k = 0; k < N; ++k) {
+      in.guesses.col(k) = backhoe::initialGuess(in.inputs(0, k), in.inputs(1, k), in.inputs(2, k));
+      if (g == Guess::Near)
+        for (int i = 0; i < backhoe::kCoordinates; ++i) in.guesses(i, k) += e(rng);
+    }
+  } else if (g == Guess::Chain) {
+    in.guess = backhoe::initialGuess(in.inputs(0, 0), in.inputs(1, 0), in.inputs(2, 0));
+  } else {
+    in.guess = backhoe::initialGuess(0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2]));
+  }
+  return in;
+}
+
+const BatchInputs& inputs(long N, Guess g) {
+  static std::map<std::pair<long, int>, std::unique_ptr<BatchInputs>> cache;
+  auto& slot = cache[{N, static_cast<int>(g)}];
+  if (!slot) slot = std::make_unique<BatchInputs>(makeInputs(N, g));
+  return *slot;
+}
+
+void report(benchmark::State& st, const BatchResult& res, long N) {
+  long it = 0;
+  for (int v : res.iterations) it += v;
+  st.counters["poses_per_s"] = benchmark::Counter(static_cast<double>(N), benchmark::Counter::kIsIterationInvariantRate);
+  st.counters["newton_per_pose"] = static_cast<double>(it) / static_cast<double>(std::max(1L, N));
+  st.counters["failed"] = static_cast<double>(res.failed());
+}
+
+void cpuBatch(benchmark::State& st, Guess g) {
+  const long N = st.range(0);
+  const BatchInputs& in = inputs(N, g);
+  BatchOptions opt;
+  if (g == Guess::Chain) opt.guess = BatchGuess::Chain;
+  BatchSolver<Sys> solver(model(), opt);
+  st.counters["threads"] = solver.threadsFor(N);
+  BatchResult res;
+  solver.solve(in, res);  // warm-up: the solvers and their sparse analyses
+  for (auto _ : st) {
+    solver.solve(in, res);
+    benchmark::DoNotOptimize(res.qdd.data());
+  }
+  report(st, res, N);
+}
+
+#ifdef MBKIN_BENCH_OPENCL
+opencl::DeviceSelector deviceSelector() {
+  const char* d = std::getenv("MBKIN_BATCH_DEVICE");
+  return d && std::string(d) == "cpu" ? opencl::DeviceSelector::cpu() : opencl::DeviceSelector::gpu();
+}
+
+void deviceBatch(benchmark::State& st, Guess g) {
+  const long N = st.range(0);
+  const BatchInputs& in = inputs(N, g);
+  static std::unique_ptr<opencl::DeviceBatchSolver<Sys>> solver;
+  try {
+    if (!solver) solver = std::make_unique<opencl::DeviceBatchSolver<Sys>>(model(), deviceSelector());
+  } catch (const opencl::Error& e) {
+    st.SkipWithError(e.what());
+    return;
+  }
+  BatchResult res;
+  solver->solve(in, res);  // warm-up: the kernel build, the buffers
+  double drv = 0, up = 0, kern = 0, down = 0, host = 0;
+  for (auto _ : st) {
+    solver->solve(in, res);
+    const opencl::BatchTiming& t = solver->timing();
+    drv += t.driverValues;
+    up += t.upload;
+    kern += t.kernel;
+    down += t.download;
+    host += t.host;
+    benchmark::DoNotOptimize(res.qdd.data());
+  }
+  report(st, res, N);
+  const double n = static_cast<double>(st.iterations());
+  st.counters["host_poses"] = static_cast<double>(solver->timing().hostPoses);
+  st.counters["us_driver_values"] = 1e6 * drv / n;
+  st.counters["us_upload"] = 1e6 * up / n;
+  st.counters["us_kernel"] = 1e6 * kern / n;
+  st.counters["us_download"] = 1e6 * down / n;
+  st.counters["us_host"] = 1e6 * host / n;
+  st.SetLabel(solver->runtime().info().name + " / " + solver->runtime().info().driverVersion);
+}
+#endif
+
+void registerAll() {
+  const std::pair<const char*, Guess> guesses[] = {
+      {"exact", Guess::Exact}, {"near", Guess::Near}, {"chain", Guess::Chain}, {"nominal", Guess::Nominal}};
+  for (const auto& [name, g] : guesses) {
+    const Guess gg = g;
+    auto* b = benchmark::RegisterBenchmark((std::string("batch/cpu/") + name).c_str(),
+                                           [gg](benchmark::State& st) { cpuBatch(st, gg); });
+    b->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
+    for (long N : {1L, 10L, 100L, 1000L, 10000L, 100000L}) b->Arg(N);
+#ifdef MBKIN_BENCH_OPENCL
+    if (gg == Guess::Chain) continue;
+    auto* d = benchmark::RegisterBenchmark((std::string("batch/device/") + name).c_str(),
+                                           [gg](benchmark::State& st) { deviceBatch(st, gg); });
+    d->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
+    for (long N : {1L, 10L, 100L, 1000L, 10000L, 100000L, 1000000L}) d->Arg(N);
+#endif
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  registerAll();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
