@@ -311,43 +311,52 @@ struct Envelope {
   std::string firstFailure;
 };
 
+// The sweep is one batch (mbkin/batch/batch_solver.hpp): the drivers read each grid point's three
+// cylinder lengths from the input slots 0, 1, 2, and the poses are solved on every core. The grid is
+// walked in serpentine order, so that each point differs from the one before in one stroke by one
+// grid step, and solved with BatchGuess::Chain: each pose starts from its neighbour's solution. The
+// planar assembly of its lengths seeds only the first pose of each thread's share (and a pose whose
+// lengths admit no assembly keeps the lowest corner's).
 template <class Policy>
 Envelope sweepEnvelope(const Options& opt) {
   constexpr int n1 = 12, n2 = 12, n3 = 6;
   const Stroke s1 = geometry::kBoomStroke, s2 = geometry::kArmStroke;
   const Stroke s3{geometry::kBucketWorkingMin, geometry::kBucketStroke.max};
-  // The drivers read the lengths of the current grid point (time plays no part).
-  std::array<double, 3> target{};
-  const std::array<double, 3>* p = &target;
-  auto sys = makeBackhoe(timeFunction([p](double) { return TimeValue{(*p)[0], 0.0, 0.0}; }),
-                         timeFunction([p](double) { return TimeValue{(*p)[1], 0.0, 0.0}; }),
-                         timeFunction([p](double) { return TimeValue{(*p)[2], 0.0, 0.0}; }));
-  SolverOptions so;
-  so.step = opt.step;
-  KinematicSolver<decltype(sys), Policy> solver(sys, so);
+  const auto sys = makeBackhoe(input(0), input(1), input(2));
   auto lin = [](const Stroke& s, int k, int n) { return s.min + (s.max - s.min) * k / (n - 1); };
 
-  Envelope env;
-  Eigen::VectorXd good = initialGuess(s1.min, s2.min, s3.min);
-  // Serpentine order: each grid point differs from the one before in one stroke by one grid step,
-  // so the previous solution is a good Newton guess.
+  BatchInputs in;
+  in.inputs.resize(3, n1 * n2 * n3);
+  in.guesses.resize(kCoordinates, n1 * n2 * n3);
+  const Eigen::VectorXd corner = initialGuess(s1.min, s2.min, s3.min);
+  int p = 0;
   for (int i = 0; i < n1; ++i)
     for (int jj = 0; jj < n2; ++jj)
-      for (int kk = 0; kk < n3; ++kk) {
+      for (int kk = 0; kk < n3; ++kk, ++p) {
         const int j = (i % 2 == 0) ? jj : n2 - 1 - jj;
         const int k = ((i * n2 + jj) % 2 == 0) ? kk : n3 - 1 - kk;
-        target = {lin(s1, i, n1), lin(s2, j, n2), lin(s3, k, n3)};
-        Eigen::VectorXd q = good;
-        ++env.tried;
-        const SolveReport rep = solver.solvePosition(q, 0.0);
-        if (!rep) {
-          ++env.failed;
-          if (env.firstFailure.empty()) env.firstFailure = rep.message;
-          continue;  // keep the last good solution as the next guess
+        in.inputs.col(p) = Eigen::Vector3d(lin(s1, i, n1), lin(s2, j, n2), lin(s3, k, n3));
+        try {
+          in.guesses.col(p) = initialGuess(in.inputs(0, p), in.inputs(1, p), in.inputs(2, p));
+        } catch (const UnreachableError&) {
+          in.guesses.col(p) = corner;
         }
-        good = q;
-        env.points.push_back({target[0], target[1], target[2], tipPosition(q)});
       }
+  BatchOptions bo;
+  bo.solver.step = opt.step;
+  bo.guess = BatchGuess::Chain;
+  const BatchResult res = BatchSolver<std::decay_t<decltype(sys)>, Policy>(sys, bo).solve(in);
+
+  Envelope env;
+  env.tried = static_cast<int>(res.size());
+  for (Eigen::Index k = 0; k < res.size(); ++k) {
+    if (res.status[static_cast<std::size_t>(k)] != Status::Success) {
+      ++env.failed;
+      if (env.firstFailure.empty()) env.firstFailure = res.messages[static_cast<std::size_t>(k)];
+      continue;
+    }
+    env.points.push_back({in.inputs(0, k), in.inputs(1, k), in.inputs(2, k), tipPosition(res.q.col(k))});
+  }
   return env;
 }
 

@@ -276,6 +276,9 @@ class DeviceBatchSolver {
   const BatchTiming& timing() const { return timing_; }
   /// \brief The device's runtime.
   Runtime& runtime() { return *rt_; }
+  /// \brief What the device said of each pose of the last solve: 0 solved, 1 no convergence, 3 non-finite
+  ///        values, 4 the fixed pivots not trustworthy there (every pose but 0 was solved again on the host).
+  const std::vector<cl_int>& deviceStatus() const { return status_; }
   /// \brief Whether the kernel is built.
   bool prepared() const { return prepared_; }
 
