@@ -11,11 +11,14 @@
 //   near     per-pose guesses 3 mm and 3 mrad off in every coordinate: a typical predictor
 //   chain    (CPU) a serpentine grid in 1 cm steps, each pose from its neighbour's solution
 //   nominal  one common guess at mid-stroke for every pose: a poor guess, many iterations
+//   schedule (CPU) the digging cycle (spline drivers) at the times k ms, chained: each pose from the
+//            one before by q + h qd + h^2/2 qdd, as a simulation does
 // Counters: poses_per_s (the figure), newton_per_pose, host_poses (device poses the host redid).
 #include <benchmark/benchmark.h>
 
 #include <mbkin/batch/batch_solver.hpp>
 
+#include <cmath>
 #include <cstdlib>
 #include <map>
 #include <memory>
@@ -100,6 +103,28 @@ void report(benchmark::State& st, const BatchResult& res, long N) {
   st.counters["failed"] = static_cast<double>(res.failed());
 }
 
+using Digging = backhoe::DiggingBackhoe;
+
+void cpuSchedule(benchmark::State& st) {
+  const long N = st.range(0);
+  static const Digging sys = backhoe::makeDiggingBackhoe();
+  BatchInputs in;
+  in.times.resize(N);
+  for (long k = 0; k < N; ++k) in.times[k] = std::fmod(1e-3 * static_cast<double>(k), backhoe::kCycleDuration);
+  in.guess = backhoe::initialGuess(1.676, 1.581, 1.459);
+  BatchOptions opt;
+  opt.guess = BatchGuess::Chain;
+  BatchSolver<Digging> solver(sys, opt);
+  st.counters["threads"] = solver.threadsFor(N);
+  BatchResult res;
+  solver.solve(in, res);
+  for (auto _ : st) {
+    solver.solve(in, res);
+    benchmark::DoNotOptimize(res.qdd.data());
+  }
+  report(st, res, N);
+}
+
 void cpuBatch(benchmark::State& st, Guess g) {
   const long N = st.range(0);
   const BatchInputs& in = inputs(N, g);
@@ -158,6 +183,9 @@ void deviceBatch(benchmark::State& st, Guess g) {
 #endif
 
 void registerAll() {
+  auto* sched = benchmark::RegisterBenchmark("batch/cpu/schedule", cpuSchedule);
+  sched->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
+  for (long N : {1L, 10L, 100L, 1000L, 10000L, 100000L}) sched->Arg(N);
   const std::pair<const char*, Guess> guesses[] = {
       {"exact", Guess::Exact}, {"near", Guess::Near}, {"chain", Guess::Chain}, {"nominal", Guess::Nominal}};
   for (const auto& [name, g] : guesses) {

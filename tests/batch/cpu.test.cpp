@@ -184,3 +184,32 @@ TEST_CASE("input(k): the fallback outside a batch, and a missing slot named", "[
   }
   CHECK(in(0.0).f == 1.5);
 }
+
+TEST_CASE("batch: a chained schedule of times is a simulation, carried forward by q + h qd + h^2/2 qdd", "[batch]") {
+  const auto sys = backhoe::makeDiggingBackhoe();
+  const TimeGrid grid{0.0, 0.4, 2e-3};
+  const int N = grid.size();
+  KinematicSolver<backhoe::DiggingBackhoe, SparseLUPolicy> single(sys);
+  const Eigen::VectorXd start = backhoe::initialGuess(1.676, 1.581, 1.459);
+  const SimulationResult run = single.simulate(start, grid);
+  REQUIRE(run);
+  BatchInputs in;
+  in.times.resize(N);
+  for (int k = 0; k < N; ++k) in.times[k] = grid.time(k);
+  in.guess = start;
+  BatchOptions opt;
+  opt.guess = BatchGuess::Chain;
+  opt.threads = 2;
+  opt.minPosesPerThread = 1;
+  const BatchResult res = BatchSolver<backhoe::DiggingBackhoe>(sys, opt).solve(in);
+  REQUIRE(res.succeeded() == N);
+  long iterations = 0;
+  for (int k = 0; k < N; ++k) {
+    const State& s = run.steps[static_cast<std::size_t>(k)];
+    CHECK(relativeError(res.q.col(k), s.q) < 1e-10);
+    CHECK(relativeError(res.qd.col(k), s.qd) < 1e-10);
+    CHECK(relativeError(res.qdd.col(k), s.qdd) < 1e-10);
+    if (k > 0 && k != N / 2) iterations += res.iterations[static_cast<std::size_t>(k)];  // N/2 starts share 2
+  }
+  CHECK(iterations <= N);  // one Newton correction a step, as the simulation needs
+}

@@ -29,7 +29,9 @@ enum class BatchGuess {
   Given,
   /// From the solution of the pose before it (the last one solved successfully), the first pose of each
   /// thread's share from its given guess: for sweeps ordered so that neighbours are close (a serpentine
-  /// grid, a fine schedule of times), where it saves most Newton iterations.
+  /// grid, a fine schedule of times), where it saves most Newton iterations. When the poses are given
+  /// by times alone (no input slots), the solution is carried forward as a simulation does,
+  /// \f$q + h\dot q + \tfrac{h^2}{2}\ddot q\f$ with h the time from that pose.
   Chain
 };
 
@@ -219,14 +221,20 @@ class BatchSolver {
     s.q.resize(kSize);
     s.qd.setZero(kSize);
     s.qdd.setZero(kSize);
-    Eigen::VectorXd last;  // the last solution of this share, for BatchGuess::Chain
+    Eigen::VectorXd last, lastQd, lastQdd;  // the last solution of this share, for BatchGuess::Chain
+    double lastT = 0.0;
     const bool chain = allowChain && opt_.guess == BatchGuess::Chain;
+    const bool predict = chain && in.times.size() > 0 && in.inputs.size() == 0;  // a schedule of times
     const int m = static_cast<int>(in.inputs.rows());
     for (Eigen::Index k = b; k < e; ++k) {
       const double t = in.times.size() > 0 ? in.times[k] : 0.0;
-      if (chain && last.size() == kSize)
+      if (chain && last.size() == kSize) {
         s.q = last;
-      else if (in.guesses.size() > 0)
+        if (predict) {
+          const double h = t - lastT;
+          s.q += h * lastQd + (0.5 * h * h) * lastQdd;
+        }
+      } else if (in.guesses.size() > 0)
         s.q = in.guesses.col(k);
       else
         s.q = in.guess;
@@ -249,7 +257,12 @@ class BatchSolver {
         out.qd.col(k) = s.qd;
         out.qdd.col(k) = s.qdd;
         out.messages[kk].clear();
-        if (chain) last = s.q;
+        if (chain) {
+          last = s.q;
+          lastQd = s.qd;
+          lastQdd = s.qdd;
+          lastT = t;
+        }
       } else {
         out.qd.col(k).setZero();
         out.qdd.col(k).setZero();
