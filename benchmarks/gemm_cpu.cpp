@@ -19,8 +19,8 @@
 //
 // --max-seconds: a product predicted (n^3 scaling from the same backend at the largest smaller n
 // measured) to take longer than S is not run; the benchmark is reported as skipped, with the
-// prediction. --big-n: from this n on, a benchmark runs exactly one iteration (classical at
-// n = 4096 takes minutes), so its figure is a single measurement.
+// prediction. --big-n (default 2048): from this n on, the classical and threads benchmarks run exactly
+// one iteration (classical at n = 4096 takes minutes), so their figure is a single measurement.
 #include <mbkin/linalg/classical_policy.hpp>
 
 #include <Eigen/Core>
@@ -389,7 +389,7 @@ int main(int argc, char** argv) {
       auto* bm = benchmark::RegisterBenchmark(("gemm/" + b + "/" + std::to_string(n)).c_str(), benchGemm, b, n)
                      ->UseRealTime()
                      ->Unit(n >= 256 ? benchmark::kMillisecond : benchmark::kMicrosecond);
-      if (n >= bigN) bm->Iterations(1);
+      if (n >= bigN && (b == "classical" || b == "threads")) bm->Iterations(1);
     }
   int argc2 = static_cast<int>(rest.size());
   benchmark::Initialize(&argc2, rest.data());

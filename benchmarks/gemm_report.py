@@ -41,7 +41,8 @@ def load(path):
     for b in data.get("benchmarks", []):
         if b.get("run_type") == "aggregate" and b.get("aggregate_name") != "median":
             continue
-        parts = [p for p in b["name"].split("/") if p not in ("real_time", "manual_time")]
+        # Google Benchmark appends real_time, manual_time, iterations:1 and the like
+        parts = [p for p in b["name"].split("/") if p not in ("real_time", "manual_time") and ":" not in p]
         if b.get("run_type") == "aggregate":
             parts = [p for p in parts if not p.endswith("_median")]
         rec = {"name": "/".join(parts)}
