@@ -4,6 +4,7 @@
 //
 //   batch_kinematics --benchmark_out=batch.json --benchmark_out_format=json
 //   MBKIN_BATCH_DEVICE=cpu batch_kinematics ...   # the OpenCL path on a CPU device (PoCL)
+//   MBKIN_BATCH_LOCAL=128 batch_kinematics ...     # work-items per work-group (64 by default)
 //
 // Names: batch/<cpu|device>/<guess>/N. Every pose is a random set of cylinder lengths inside the
 // strokes, with random rates and second rates. Guesses:
@@ -152,7 +153,10 @@ void deviceBatch(benchmark::State& st, Guess g) {
   const BatchInputs& in = inputs(N, g);
   static std::unique_ptr<opencl::DeviceBatchSolver<Sys>> solver;
   try {
-    if (!solver) solver = std::make_unique<opencl::DeviceBatchSolver<Sys>>(model(), deviceSelector());
+    if (!solver) {
+      solver = std::make_unique<opencl::DeviceBatchSolver<Sys>>(model(), deviceSelector());
+      if (const char* l = std::getenv("MBKIN_BATCH_LOCAL")) solver->setLocalSize(std::atoi(l));
+    }
   } catch (const opencl::Error& e) {
     st.SkipWithError(e.what());
     return;

@@ -125,7 +125,7 @@ class DeviceBatchSolver {
   static constexpr int kSize = Sys::kCoordinates;
   /// \brief Driver values per pose (value, rate and second rate of each driver equation).
   static constexpr int kDriverValues = 3 * Sys::kDriverEquations;
-  /// \brief Work-items per work-group.
+  /// \brief Work-items per work-group, unless setLocalSize() chose another.
   static constexpr int kLocalSize = 64;
 
   /// \brief A device batch solver on the device of \p runtime.
@@ -242,8 +242,9 @@ class DeviceBatchSolver {
     arg(bIter_);
     arg(bRes_);
     check(e, "kernel arguments");
-    const std::size_t global = (n + kLocalSize - 1) / kLocalSize * kLocalSize;
-    e = q.enqueueNDRangeKernel(kernel_, cl::NullRange, cl::NDRange(global), cl::NDRange(kLocalSize));
+    const std::size_t local = static_cast<std::size_t>(local_);
+    const std::size_t global = (n + local - 1) / local * local;
+    e = q.enqueueNDRangeKernel(kernel_, cl::NullRange, cl::NDRange(global), cl::NDRange(local));
     if (e != CL_SUCCESS)
       throw Error(ErrorKind::LaunchFailed, "cannot launch mbkin_batch_solve for " + std::to_string(n) + " poses", e);
     rt_->finish();
@@ -279,6 +280,11 @@ class DeviceBatchSolver {
   /// \brief What the device said of each pose of the last solve: 0 solved, 1 no convergence, 3 non-finite
   ///        values, 4 the fixed pivots not trustworthy there (every pose but 0 was solved again on the host).
   const std::vector<cl_int>& deviceStatus() const { return status_; }
+  /// \brief Sets the work-items per work-group (a tuning parameter; 64 by default).
+  void setLocalSize(int n) {
+    if (n < 1) throw Error(ErrorKind::InvalidArgument, "mbkin::opencl::DeviceBatchSolver: the local size must be positive");
+    local_ = n;
+  }
   /// \brief Whether the kernel is built.
   bool prepared() const { return prepared_; }
 
@@ -353,6 +359,7 @@ class DeviceBatchSolver {
   std::string source_;
   cl::Kernel kernel_;
   bool prepared_ = false;
+  int local_ = kLocalSize;
   BatchTiming timing_;
   std::vector<double> drv_;
   std::vector<char> hostOnly_;
