@@ -6,6 +6,12 @@
 //
 // Names: step/<policy>/<lu|inverse>. Each benchmark iteration advances the digging cycle by 1 ms from
 // the last solved state (wrapping round at the end of the cycle), exactly as a simulation does.
+// step/sparse-structural/lu is the sparse policy held to the compile-time pattern (useNumericZeros
+// off): what a model without numeric zeros (a truly spatial one) would get.
+//
+// iteration/<policy>/<lu|inverse>: one Newton iteration in context, at the predicted pose of a step
+// in the reach-out phase: evaluate Phi and Phi_q, factorize, solve (lu), or evaluate Phi and apply
+// the kept inverse (inverse, the paper's product).
 #include <benchmark/benchmark.h>
 
 #include <mbkin/mbkin.hpp>
@@ -17,11 +23,11 @@ namespace {
 using namespace mbkin;
 
 template <class Policy>
-void fullStep(benchmark::State& st, NewtonStep stepKind) {
+void fullStep(benchmark::State& st, NewtonStep stepKind, Policy policy = Policy()) {
   const auto sys = backhoe::makeDiggingBackhoe();
   SolverOptions opt;
   opt.step = stepKind;
-  KinematicSolver<backhoe::DiggingBackhoe, Policy> solver(sys, opt);
+  KinematicSolver<backhoe::DiggingBackhoe, Policy> solver(sys, std::move(policy), opt);
   constexpr double h = 1e-3;
   const int steps = static_cast<int>(backhoe::kCycleDuration / h);
   State start;
@@ -51,6 +57,47 @@ void fullStep(benchmark::State& st, NewtonStep stepKind) {
   st.counters["newton_iterations_per_step"] = static_cast<double>(iterations) / static_cast<double>(st.iterations());
 }
 
+// One Newton iteration at the predicted pose of the step to t = 1.001 s (reach-out phase).
+template <class Policy>
+void newtonIteration(benchmark::State& st, NewtonStep stepKind) {
+  using Sys = backhoe::DiggingBackhoe;
+  const auto sys = backhoe::makeDiggingBackhoe();
+  KinematicSolver<Sys, Policy> solver(sys);
+  constexpr double h = 1e-3, t0 = 1.0;
+  const SimulationResult run = solver.simulate(backhoe::initialGuess(1.676, 1.581, 1.459), TimeGrid{0.0, t0, h});
+  if (!run) {
+    st.SkipWithError(run.error().c_str());
+    return;
+  }
+  const State& s = run.steps.back();
+  const Eigen::VectorXd predicted = s.q + h * s.qd + (0.5 * h * h) * s.qdd;
+  Policy policy;
+  if constexpr (detail::TakesPattern<Policy, Sys>::value)
+    policy.setPattern(Sys::kCoordinates, Sys::kJacobianEntries);
+  else
+    policy.resize(Sys::kCoordinates);
+  Sys::Data data;
+  sys.evaluate(predicted, t0 + h, kEvalPhi | kEvalJacobian, data);
+  if (stepKind == NewtonStep::InverseJacobian ? !(policy.invert(data.J) > 0.0) : !(policy.factorize(data.J) > 0.0)) {
+    st.SkipWithError("singular Jacobian at the predicted pose");
+    return;
+  }
+  Eigen::VectorXd q = predicted, dq(Sys::kCoordinates);
+  for (auto _ : st) {
+    q = predicted;
+    if (stepKind == NewtonStep::LUSolve) {
+      sys.evaluate(q, t0 + h, kEvalPhi | kEvalJacobian, data);
+      policy.factorize(data.J);
+      policy.solve(data.phi, dq);
+    } else {
+      sys.evaluate(q, t0 + h, kEvalPhi, data);
+      policy.applyInverse(data.phi, dq);
+    }
+    q -= dq;
+    benchmark::DoNotOptimize(q.data());
+  }
+}
+
 void registerAll() {
   const std::pair<const char*, NewtonStep> kinds[] = {{"lu", NewtonStep::LUSolve}, {"inverse", NewtonStep::InverseJacobian}};
   for (const auto& [name, kind] : kinds) {
@@ -63,6 +110,23 @@ void registerAll() {
         ->Unit(benchmark::kMicrosecond);
     benchmark::RegisterBenchmark((std::string("step/sparse/") + name).c_str(),
                                  [k](benchmark::State& st) { fullStep<SparseLUPolicy>(st, k); })
+        ->Unit(benchmark::kMicrosecond);
+  }
+  benchmark::RegisterBenchmark("step/sparse-structural/lu", [](benchmark::State& st) {
+    SparseLUPolicy structural;
+    structural.useNumericZeros(false);
+    fullStep<SparseLUPolicy>(st, NewtonStep::LUSolve, structural);
+  })->Unit(benchmark::kMicrosecond);
+  for (const auto& [name, kind] : kinds) {
+    const NewtonStep k = kind;
+    benchmark::RegisterBenchmark((std::string("iteration/eigen/") + name).c_str(),
+                                 [k](benchmark::State& st) { newtonIteration<EigenPolicy>(st, k); })
+        ->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark((std::string("iteration/classical/") + name).c_str(),
+                                 [k](benchmark::State& st) { newtonIteration<ClassicalPolicy>(st, k); })
+        ->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark((std::string("iteration/sparse/") + name).c_str(),
+                                 [k](benchmark::State& st) { newtonIteration<SparseLUPolicy>(st, k); })
         ->Unit(benchmark::kMicrosecond);
   }
 }

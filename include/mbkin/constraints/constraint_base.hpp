@@ -27,13 +27,31 @@ enum EvalFlags : unsigned {
 ///
 /// Columns of Ji and Jj are ordered [x, y, z, phi1, phi2, phi3] of that body. The system scatters
 /// them into the global \f$\Phi_q\f$; blocks of Ground are dropped.
+///
+/// The rows start uninitialised; the system clears the quantities an evaluation asks for (clear())
+/// and nothing else: clearing all five cost a third of an evaluation of \f$\Phi\f$ alone.
 template <int M_>
 struct ConstraintRows {
-  Eigen::Matrix<double, M_, 1> phi = Eigen::Matrix<double, M_, 1>::Zero();    ///< \f$\Phi\f$
-  Eigen::Matrix<double, M_, 6> Ji = Eigen::Matrix<double, M_, 6>::Zero();     ///< \f$\Phi_{q_i}\f$
-  Eigen::Matrix<double, M_, 6> Jj = Eigen::Matrix<double, M_, 6>::Zero();     ///< \f$\Phi_{q_j}\f$
-  Eigen::Matrix<double, M_, 1> nu = Eigen::Matrix<double, M_, 1>::Zero();     ///< \f$\nu = -\Phi_t\f$
-  Eigen::Matrix<double, M_, 1> gamma = Eigen::Matrix<double, M_, 1>::Zero();  ///< \f$\gamma\f$
+  Eigen::Matrix<double, M_, 1> phi;    ///< \f$\Phi\f$
+  Eigen::Matrix<double, M_, 6> Ji;     ///< \f$\Phi_{q_i}\f$
+  Eigen::Matrix<double, M_, 6> Jj;     ///< \f$\Phi_{q_j}\f$
+  Eigen::Matrix<double, M_, 1> nu;     ///< \f$\nu = -\Phi_t\f$
+  Eigen::Matrix<double, M_, 1> gamma;  ///< \f$\gamma\f$
+
+  /// \brief Zero rows, everything cleared.
+  ConstraintRows() { clear(kEvalAll); }
+  /// \brief Rows whose quantities named in \p flags are zero and the others not initialised.
+  explicit ConstraintRows(unsigned flags) { clear(flags); }
+  /// \brief Sets the quantities named in \p flags to zero.
+  void clear(unsigned flags) {
+    if (flags & kEvalPhi) phi.setZero();
+    if (flags & kEvalJacobian) {
+      Ji.setZero();
+      Jj.setZero();
+    }
+    if (flags & kEvalNu) nu.setZero();
+    if (flags & kEvalGamma) gamma.setZero();
+  }
 };
 
 /// \brief Column masks of the entry-level Jacobian pattern (bit c: column c of a body's six).
@@ -58,16 +76,23 @@ inline void jacobianOf(const Vec3& a, const Mat3& G, Mat3& out) {
   out.col(2) = G.col(2).cross(a);
 }
 
-/// \brief A body-fixed vector a' seen globally: \f$a = A a'\f$, its rate, the velocity-quadratic part
-///        of its second derivative, and \f$\partial a/\partial\phi = -\tilde a G\f$.
+/// \brief The angle part of a scalar condition's Jacobian row, \f$(G^T c)^T\f$.
 ///
-/// Only what \p flags needs is computed: the Jacobian part for kEvalJacobian, the velocity parts
-/// for kEvalGamma (the others stay uninitialised and must not be read).
+/// A body-fixed vector a turns with the angles as \f$\partial a/\partial\phi_k = g_k \times a\f$, so
+/// the derivative of a scalar \f$b^T a\f$ is \f$b^T(g_k \times a) = g_k^T(a \times b)\f$: the row is
+/// \f$G^T(a \times b)\f$, one cross product and one 3x3 product instead of the matrix
+/// \f$-\tilde a G\f$ and a vector-matrix product (Haug 1989, eqs. 9.4.2-9.4.6 rearranged).
+inline Eigen::Matrix<double, 1, 3> angleRow(const Mat3& G, const Vec3& c) { return (G.transpose() * c).transpose(); }
+
+/// \brief A body-fixed vector a' seen globally: \f$a = A a'\f$, its rate, the velocity-quadratic part
+///        of its second derivative, and the body's G (the angle derivatives are \f$g_k \times a\f$).
+///
+/// Only what \p flags needs is computed: the velocity parts for kEvalGamma (the others stay
+/// uninitialised and must not be read).
 struct VectorTerms {
   Vec3 a, ad, b;
-  Mat3 Jphi;
-  VectorTerms(const BodyState& s, const Vec3& local, unsigned flags = kEvalAll) : a(s.A * local) {
-    if (flags & kEvalJacobian) jacobianOf(a, s.G, Jphi);
+  const Mat3& G;
+  VectorTerms(const BodyState& s, const Vec3& local, unsigned flags = kEvalAll) : a(s.A * local), G(s.G) {
     if (flags & kEvalGamma) {
       ad = s.omega.cross(a);
       b = s.bias.cross(a) + s.omega.cross(ad);
@@ -76,14 +101,13 @@ struct VectorTerms {
 };
 
 /// \brief A body-fixed point P = r + A s': the global offset s, the point, its velocity, the
-///        velocity-quadratic part of its acceleration, and \f$\partial P/\partial\phi = -\tilde s G\f$.
+///        velocity-quadratic part of its acceleration, and the body's G.
 ///
 /// Only what \p flags needs is computed, as for VectorTerms.
 struct PointTerms {
   Vec3 s, P, Pd, b;
-  Mat3 Jphi;
-  PointTerms(const BodyState& st, const Vec3& local, unsigned flags = kEvalAll) : s(st.A * local), P(st.r + s) {
-    if (flags & kEvalJacobian) jacobianOf(s, st.G, Jphi);
+  const Mat3& G;
+  PointTerms(const BodyState& st, const Vec3& local, unsigned flags = kEvalAll) : s(st.A * local), P(st.r + s), G(st.G) {
     if (flags & kEvalGamma) {
       const Vec3 ws = st.omega.cross(s);
       Pd = st.rd + ws;
@@ -94,21 +118,26 @@ struct PointTerms {
 
 /// \brief Writes row \p k of a dot-1 condition \f$a_i^T a_j = 0\f$ (Haug 1989, Sect. 9.4, eqs. 9.4.2-3).
 ///
+/// \f$\partial/\partial\phi_i = (G_i^T(a_i \times a_j))^T\f$, \f$\partial/\partial\phi_j = -(G_j^T(a_i \times a_j))^T\f$,
 /// \f$\gamma = -(b_i^T a_j + 2\dot a_i^T \dot a_j + a_i^T b_j)\f$.
 template <int M>
 void dot1Row(ConstraintRows<M>& out, int k, const VectorTerms& ai, const VectorTerms& aj, unsigned flags) {
   if (flags & kEvalPhi) out.phi[k] = ai.a.dot(aj.a);
   if (flags & kEvalJacobian) {
+    const Vec3 c = ai.a.cross(aj.a);
     out.Ji.row(k).template head<3>().setZero();
-    out.Ji.row(k).template tail<3>() = aj.a.transpose() * ai.Jphi;
+    out.Ji.row(k).template tail<3>() = angleRow(ai.G, c);
     out.Jj.row(k).template head<3>().setZero();
-    out.Jj.row(k).template tail<3>() = ai.a.transpose() * aj.Jphi;
+    out.Jj.row(k).template tail<3>() = -angleRow(aj.G, c);
   }
   if (flags & kEvalNu) out.nu[k] = 0.0;
   if (flags & kEvalGamma) out.gamma[k] = -(ai.b.dot(aj.a) + 2.0 * ai.ad.dot(aj.ad) + ai.a.dot(aj.b));
 }
 
 /// \brief Writes row \p k of a dot-2 condition \f$a_i^T d_{ij} = 0\f$, \f$d_{ij} = P_j - P_i\f$ (Haug 1989, eqs. 9.4.4-6).
+///
+/// With \f$d = r_j + s_j - r_i - s_i\f$: \f$\partial/\partial\phi_i = (G_i^T(a_i \times (d + s_i)))^T\f$ and
+/// \f$\partial/\partial\phi_j = (G_j^T(s_j \times a_i))^T\f$.
 template <int M>
 void dot2Row(ConstraintRows<M>& out, int k, const VectorTerms& ai, const PointTerms& pi, const PointTerms& pj,
              unsigned flags) {
@@ -116,9 +145,9 @@ void dot2Row(ConstraintRows<M>& out, int k, const VectorTerms& ai, const PointTe
   if (flags & kEvalPhi) out.phi[k] = ai.a.dot(d);
   if (flags & kEvalJacobian) {
     out.Ji.row(k).template head<3>() = -ai.a.transpose();
-    out.Ji.row(k).template tail<3>() = d.transpose() * ai.Jphi - ai.a.transpose() * pi.Jphi;
+    out.Ji.row(k).template tail<3>() = angleRow(ai.G, ai.a.cross(d + pi.s));
     out.Jj.row(k).template head<3>() = ai.a.transpose();
-    out.Jj.row(k).template tail<3>() = ai.a.transpose() * pj.Jphi;
+    out.Jj.row(k).template tail<3>() = angleRow(pj.G, pj.s.cross(ai.a));
   }
   if (flags & kEvalNu) out.nu[k] = 0.0;
   if (flags & kEvalGamma) {
@@ -132,10 +161,13 @@ template <int M>
 void sphericalRows(ConstraintRows<M>& out, int k, const PointTerms& pi, const PointTerms& pj, unsigned flags) {
   if (flags & kEvalPhi) out.phi.template segment<3>(k) = pj.P - pi.P;
   if (flags & kEvalJacobian) {
+    Mat3 ji, jj;
+    jacobianOf(pi.s, pi.G, ji);
+    jacobianOf(pj.s, pj.G, jj);
     out.Ji.template block<3, 3>(k, 0) = -Mat3::Identity();
-    out.Ji.template block<3, 3>(k, 3) = -pi.Jphi;
+    out.Ji.template block<3, 3>(k, 3) = -ji;
     out.Jj.template block<3, 3>(k, 0) = Mat3::Identity();
-    out.Jj.template block<3, 3>(k, 3) = pj.Jphi;
+    out.Jj.template block<3, 3>(k, 3) = jj;
   }
   if (flags & kEvalNu) out.nu.template segment<3>(k).setZero();
   if (flags & kEvalGamma) out.gamma.template segment<3>(k) = pi.b - pj.b;
@@ -172,6 +204,8 @@ class ConstraintBase {
   using BodyI = BodyI_;  ///< the first coupled body
   using BodyJ = BodyJ_;  ///< the second coupled body
   /// \brief False for joints, true for driving constraints (which depend on time); drivers shadow it.
+  ///        A constraint with kIsDriver = false must not depend on t: the system takes its
+  ///        \f$\nu = -\Phi_t\f$ as zero without evaluating it.
   static constexpr bool kIsDriver = false;
 
   /// \brief Which of the six columns [x y z phi1 phi2 phi3] of body i can be non-zero in row \p k

@@ -153,9 +153,9 @@ class Distance : public ConstraintBase<Distance<BI, BJ, F_>, BI, BJ> {
     if (flags & kEvalPhi) out.phi[0] = d.dot(d) - l.f * l.f;
     if (flags & kEvalJacobian) {
       out.Ji.template head<3>() = -2.0 * d.transpose();
-      out.Ji.template tail<3>() = -2.0 * d.transpose() * pi.Jphi;
+      out.Ji.template tail<3>() = -2.0 * detail::angleRow(pi.G, pi.s.cross(d));
       out.Jj.template head<3>() = 2.0 * d.transpose();
-      out.Jj.template tail<3>() = 2.0 * d.transpose() * pj.Jphi;
+      out.Jj.template tail<3>() = 2.0 * detail::angleRow(pj.G, pj.s.cross(d));
     }
     if (flags & kEvalNu) out.nu[0] = 2.0 * l.f * l.df;
     if (flags & kEvalGamma) {

@@ -24,6 +24,17 @@ namespace mbkin {
 /// When a refactorization shows element growth (a multiplier above kGrowthLimit) or a zero pivot,
 /// the analysis is redone at the current values: stability is checked, not assumed.
 ///
+/// Entries of the compile-time pattern that are zero when the analysis runs (a planar mechanism
+/// modelled in 3D has many: every out-of-plane term, which round-off keeps at 1e-26 or so rather
+/// than exactly 0) get a second, sparser plan that leaves them out. "Zero" means at most
+/// kNegligible times the largest entry of the analysed Jacobian at the analysis; later, the sum of
+/// their magnitudes must stay below kNegligibleDrift times that entry (the margin keeps an entry
+/// that hovers near the first bound from flipping plans): leaving them out perturbs Phi_q a hundred
+/// times less than the factorization's own round-off (about 1e-16 relative) does. Each
+/// refactorization first checks that those entries are still that small; if so it runs the sparser
+/// plan (the backhoe: 115 multiply-adds instead of 817), otherwise the structural plan, which is
+/// valid for every value. Neither case allocates. useNumericZeros(false) keeps to the structural plan.
+///
 /// Products with \f$\Phi_q\f$ (the residual of iterative refinement) run over the pattern too.
 /// Same members as EigenPolicy, plus setPattern(); dense policies simply lack it.
 class SparseLUPolicy {
@@ -34,6 +45,10 @@ class SparseLUPolicy {
   static constexpr double kPivotThreshold = 0.1;
   /// \brief A refactorization whose largest multiplier exceeds this triggers a new analysis.
   static constexpr double kGrowthLimit = 1e3;
+  /// \brief Entries at most this times the largest entry of the analysed Jacobian count as zero.
+  static constexpr double kNegligible = 1e-20;
+  /// \brief ... and keep counting as zero while the sum of their magnitudes stays below this times that entry.
+  static constexpr double kNegligibleDrift = 1e-18;
   /// \brief A refactorization costs about what a solve does: the solver refactorizes at the converged
   ///        position instead of refining the velocity and acceleration solves against older factors.
   static constexpr bool kCheapFactorization = true;
@@ -57,18 +72,33 @@ class SparseLUPolicy {
   /// \brief LU-factorizes \p J (only its pattern entries are read).
   /// \return an estimate of the reciprocal condition number of \p J (0 when singular)
   double factorize(const Eigen::MatrixXd& J) {
-    if (!analysed_ || !refactor(J)) {
+    factored_ = false;
+    if (!analysed_ || !refactorWithBestPlan(J)) {
       if (!analyse(J)) return 0.0;
     }
+    factored_ = true;
     return conditionEstimate(J);
   }
 
+  /// \brief Whether entries that are exactly zero at the analysis may be left out (default true);
+  ///        takes effect at the next analysis.
+  void useNumericZeros(bool on) {
+    numericZeros_ = on;
+    analysed_ = false;
+  }
+
   /// \brief x = J^{-1} b with the factors of the last factorize().
+  /// After a factorization that failed (returned 0), x is all NaN: there are no factors to use.
   void solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const {
-    for (int k = 0; k < n_; ++k) y_[k] = b[prow_[k]];
-    lowerUpper(y_);
+    if (!factored_) {
+      x.setConstant(n_, std::numeric_limits<double>::quiet_NaN());
+      return;
+    }
+    const Plan& p = *active_;
+    for (int k = 0; k < n_; ++k) y_[k] = b[p.prow[k]];
+    p.lowerUpper(y_);
     x.resize(n_);
-    for (int k = 0; k < n_; ++k) x[pcol_[k]] = y_[k];
+    for (int k = 0; k < n_; ++k) x[p.pcol[k]] = y_[k];
   }
 
   /// \brief Computes and keeps the dense J^{-1} (n sparse solves), for applyInverse().
@@ -107,16 +137,148 @@ class SparseLUPolicy {
   /// \brief C = A B (dense; the sparse policy has no business with general products).
   void multiply(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, Eigen::MatrixXd& C) const { C.noalias() = A * B; }
 
-  /// \brief Non-zeros of L + U (fill and the diagonal included, the unit diagonal of L not).
-  int factorNonZeros() const { return static_cast<int>(values_.size()); }
+  /// \brief Non-zeros of L + U of the plan the last factorization used (fill and the diagonal
+  ///        included, the unit diagonal of L not).
+  int factorNonZeros() const { return static_cast<int>(active_->values.size()); }
   /// \brief Structural non-zeros of the pattern of \f$\Phi_q\f$.
   int patternNonZeros() const { return static_cast<int>(rowEntry_.size()); }
+  /// \brief Pattern entries that were exactly zero at the analysis (left out by the sparser plan).
+  int numericZeros() const { return static_cast<int>(dropped_.size()); }
+  /// \brief True when the last factorization ran the sparser plan (the numeric zeros held).
+  bool numericPlanActive() const { return analysed_ && active_ == &numeric_ && !dropped_.empty(); }
   /// \brief How many times the analysis (ordering and pivoting) ran.
   int analyses() const { return analyses_; }
-  /// \brief Multiply-adds of one numeric refactorization.
-  long refactorOperations() const { return static_cast<long>(updTarget_.size()); }
+  /// \brief Multiply-adds of one numeric refactorization with the plan the last factorization used.
+  long refactorOperations() const { return static_cast<long>(active_->updTarget.size()); }
+  /// \brief Multiply-adds of one refactorization with the structural plan.
+  long structuralRefactorOperations() const { return static_cast<long>(structural_.updTarget.size()); }
+
+  SparseLUPolicy() = default;
+  /// \brief Copies keep their own plan pointer.
+  SparseLUPolicy(const SparseLUPolicy& o) { *this = o; }
+  /// \brief Copy assignment (the active plan is the copy's own).
+  SparseLUPolicy& operator=(const SparseLUPolicy& o) {
+    if (this == &o) return *this;
+    n_ = o.n_;
+    analysed_ = o.analysed_;
+    factored_ = o.factored_;
+    analyses_ = o.analyses_;
+    numericZeros_ = o.numericZeros_;
+    structure_ = o.structure_;
+    rowStart_ = o.rowStart_;
+    rowEntry_ = o.rowEntry_;
+    rowCol_ = o.rowCol_;
+    dropped_ = o.dropped_;
+    negligible_ = o.negligible_;
+    structural_ = o.structural_;
+    numeric_ = o.numeric_;
+    active_ = o.active_ == &o.numeric_ ? &numeric_ : &structural_;
+    y_ = o.y_;
+    hx_ = o.hx_;
+    hy_ = o.hy_;
+    hz_ = o.hz_;
+    hw_ = o.hw_;
+    inverse_ = o.inverse_;
+    return *this;
+  }
+  /// \brief Moves are copies (the work vectors are small).
+  SparseLUPolicy(SparseLUPolicy&& o) : SparseLUPolicy(static_cast<const SparseLUPolicy&>(o)) {}
+  /// \brief Move assignment (a copy).
+  SparseLUPolicy& operator=(SparseLUPolicy&& o) { return *this = static_cast<const SparseLUPolicy&>(o); }
 
  private:
+  // One elimination plan: a pivot sequence, the layout of the packed factors, and the position lists
+  // that the refactorization and the solves replay.
+  struct Plan {
+    int n = 0;
+    std::vector<int> prow, pcol;                        // pivot k is J(prow[k], pcol[k])
+    std::vector<int> diag, lStart, lRow, uStart, uCol;  // the packed factors' layout
+    std::vector<int> fill, scatterFrom, scatterTo, updTarget;
+    std::vector<int> active;     // pivots whose L column has entries, in order
+    std::vector<double> values;  // L, then U, then the diagonal
+    std::vector<double> invDiag;
+
+    // Numeric LU along the fixed pivot sequence; false when it shows growth or a zero pivot.
+    // Only pivots whose L column is not empty do any elimination (the list `active`); the reciprocal
+    // pivots that the solves need are formed in one pass at the end. Loop bounds and bases live in
+    // locals so that the compiler keeps them in registers; the U row of the pivot is read through a
+    // restrict pointer, since no update of step k writes into it.
+    bool refactor(const double* a) {
+      double* v = values.data();
+      const int* fl = fill.data();
+      for (std::size_t e = 0, m = fill.size(); e < m; ++e) v[fl[e]] = 0.0;
+      const int* from = scatterFrom.data();
+      const int* to = scatterTo.data();
+      for (std::size_t e = 0, m = scatterFrom.size(); e < m; ++e) v[to[e]] = a[from[e]];
+      double growth = 0.0;
+      const int* target = updTarget.data();
+      const int* ls = lStart.data();
+      const int* us = uStart.data();
+      const int* dg = diag.data();
+      for (const int k : active) {
+        const double piv = v[dg[k]];
+        if (!(std::abs(piv) > 0.0)) return false;
+        const double inv = 1.0 / piv;
+        const double* __restrict__ urow = v + us[k];
+        const int width = us[k + 1] - us[k];
+        const int e1 = ls[k + 1];
+        for (int e = ls[k]; e < e1; ++e) {
+          const double l = v[e] * inv;
+          v[e] = l;
+          growth = std::max(growth, std::abs(l));
+          for (int u = 0; u < width; ++u) v[target[u]] -= l * urow[u];
+          target += width;
+        }
+      }
+      // the diagonal is stored last and contiguously: its reciprocals in one vectorisable pass
+      const double* d = v + dg[0];
+      double* idg = invDiag.data();
+      double smallest = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < n; ++k) {
+        smallest = std::min(smallest, std::abs(d[k]));
+        idg[k] = 1.0 / d[k];
+      }
+      return smallest > 0.0 && growth <= kGrowthLimit && std::isfinite(growth);
+    }
+
+    // In place: y <- U^{-1} L^{-1} y in pivot positions (L only over the pivots that have entries).
+    void lowerUpper(Eigen::VectorXd& y) const {
+      const double* v = values.data();
+      double* yy = y.data();
+      const int* lrow = lRow.data();
+      const int* ucol = uCol.data();
+      const int* ls = lStart.data();
+      const int* us = uStart.data();
+      const double* idg = invDiag.data();
+      for (const int k : active) {
+        const double yk = yy[k];
+        const int e1 = ls[k + 1];
+        for (int e = ls[k]; e < e1; ++e) yy[lrow[e]] -= v[e] * yk;
+      }
+      const int u00 = us[0];
+      for (int k = n - 1; k >= 0; --k) {
+        double sum = yy[k];
+        const int u1 = us[k + 1];
+        for (int u = us[k]; u < u1; ++u) sum -= v[u] * yy[ucol[u - u00]];
+        yy[k] = sum * idg[k];
+      }
+    }
+
+    // z = J^{-T} b: with J = P^T L U Q^T, J^T = Q U^T L^T P.
+    void solveTransposed(const Eigen::VectorXd& b, Eigen::VectorXd& w, Eigen::VectorXd& z) const {
+      const double* v = values.data();
+      for (int k = 0; k < n; ++k) w[k] = b[pcol[k]];
+      for (int k = 0; k < n; ++k) {  // U^T: forward, row k of U scatters into later entries
+        w[k] *= invDiag[k];
+        for (int u = uStart[k]; u < uStart[k + 1]; ++u) w[uCol[static_cast<std::size_t>(u - uStart[0])]] -= v[u] * w[k];
+      }
+      for (int k = n - 1; k >= 0; --k)  // L^T: backward
+        for (int e = lStart[k]; e < lStart[k + 1]; ++e) w[k] -= v[e] * w[lRow[static_cast<std::size_t>(e)]];
+      z.resize(n);
+      for (int k = 0; k < n; ++k) z[prow[k]] = w[k];
+    }
+  };
+
   std::size_t dense(int r, int c) const { return static_cast<std::size_t>(c) * n_ + static_cast<std::size_t>(r); }
 
   void setStructure(int n, const std::vector<std::pair<int, int>>& rc) {
@@ -139,25 +301,78 @@ class SparseLUPolicy {
     hy_.resize(n);
     hz_.resize(n);
     hw_.resize(n);
-    invDiag_.resize(n);
     analysed_ = false;
+    factored_ = false;
+    active_ = &structural_;
   }
 
-  // Markowitz pivoting with a threshold on the values of J; records the pivot sequence and fill, and
-  // compiles the elimination into position lists over the packed factors.
+  // The sparser plan when the numeric zeros of the analysis still hold, else the structural one.
+  bool refactorWithBestPlan(const Eigen::MatrixXd& J) {
+    const double* a = J.data();
+    if (!dropped_.empty()) {
+      // The sum of the dropped entries' magnitudes (a bound on the perturbation the sparser plan
+      // makes), in four independent chains: one chain is latency-bound. NaN and inf make it fail.
+      const int* dr = dropped_.data();
+      const std::size_t m = dropped_.size();
+      double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+      std::size_t e = 0;
+      for (; e + 4 <= m; e += 4) {
+        s0 += std::abs(a[dr[e]]);
+        s1 += std::abs(a[dr[e + 1]]);
+        s2 += std::abs(a[dr[e + 2]]);
+        s3 += std::abs(a[dr[e + 3]]);
+      }
+      for (; e < m; ++e) s0 += std::abs(a[dr[e]]);
+      const bool zeros = (s0 + s1) + (s2 + s3) <= negligible_;
+      if (zeros && numeric_.refactor(a)) {
+        active_ = &numeric_;
+        return true;
+      }
+    }
+    active_ = &structural_;
+    return structural_.refactor(a);
+  }
+
+  // Builds the structural plan and, when pattern entries of J are exactly zero, the sparser one.
   bool analyse(const Eigen::MatrixXd& J) {
     ++analyses_;
     analysed_ = false;
+    active_ = &structural_;
+    dropped_.clear();
+    if (!plan(J, structure_, structural_)) return false;
+    if (numericZeros_) {
+      std::vector<char> s = structure_;
+      std::vector<int> zeros;
+      double largest = 0.0;
+      for (std::size_t e = 0; e < s.size(); ++e)
+        if (s[e]) largest = std::max(largest, std::abs(J.data()[e]));
+      negligible_ = kNegligibleDrift * largest;
+      for (std::size_t e = 0; e < s.size(); ++e)
+        if (s[e] && std::abs(J.data()[e]) <= kNegligible * largest) {
+          s[e] = 0;
+          zeros.push_back(static_cast<int>(e));
+        }
+      if (!zeros.empty() && plan(J, s, numeric_)) dropped_ = std::move(zeros);
+    }
+    analysed_ = true;
+    if (refactorWithBestPlan(J)) return true;
+    analysed_ = false;
+    return false;
+  }
+
+  // Markowitz pivoting with a threshold on the values of J over the pattern s; records the pivot
+  // sequence and fill, and compiles the elimination into position lists over the packed factors.
+  bool plan(const Eigen::MatrixXd& J, std::vector<char> s, Plan& p) const {
     const int n = n_;
     Eigen::MatrixXd w = Eigen::MatrixXd::Zero(n, n);
-    std::vector<char> s = structure_;
+    const std::vector<char> pattern = s;
     for (int c = 0; c < n; ++c)
       for (int r = 0; r < n; ++r)
         if (s[dense(r, c)]) w(r, c) = J(r, c);
     std::vector<char> rowDone(n, 0), colDone(n, 0);
     std::vector<int> rowCount(n), colCount(n);
-    prow_.assign(n, -1);
-    pcol_.assign(n, -1);
+    p.prow.assign(n, -1);
+    p.pcol.assign(n, -1);
     for (int k = 0; k < n; ++k) {
       std::fill(rowCount.begin(), rowCount.end(), 0);
       std::fill(colCount.begin(), colCount.end(), 0);
@@ -192,8 +407,8 @@ class SparseLUPolicy {
         }
       }
       if (br < 0) return false;  // no non-zero candidate left: singular
-      prow_[k] = br;
-      pcol_[k] = bc;
+      p.prow[k] = br;
+      p.pcol[k] = bc;
       rowDone[br] = 1;
       colDone[bc] = 1;
       const double piv = w(br, bc);
@@ -207,145 +422,90 @@ class SparseLUPolicy {
         }
       }
     }
-    compile(s);
-    analysed_ = true;
-    return refactor(J);
+    compile(s, pattern, p);
+    return true;
   }
 
   // Lays out the factors in pivot positions (L column by column, U row by row, diagonal apart) and
-  // records every position the refactorization and the solves touch.
-  void compile(const std::vector<char>& s) {
+  // records every position the refactorization and the solves touch. s: the pattern with fill;
+  // pattern: the entries read from J.
+  void compile(const std::vector<char>& s, const std::vector<char>& pattern, Plan& p) const {
     const int n = n_;
+    p.n = n;
     std::vector<int> pos(static_cast<std::size_t>(n) * static_cast<std::size_t>(n), -1);  // pivot (i, j) -> packed
     auto at = [&](int i, int j) -> int& { return pos[static_cast<std::size_t>(j) * n + static_cast<std::size_t>(i)]; };
-    auto filled = [&](int i, int j) { return s[dense(prow_[i], pcol_[j])] != 0; };
+    auto filled = [&](int i, int j) { return s[dense(p.prow[i], p.pcol[j])] != 0; };
     int next = 0;
-    diag_.assign(n, 0);
-    lStart_.assign(n + 1, 0);
-    uStart_.assign(n + 1, 0);
-    lRow_.clear();
-    uCol_.clear();
+    p.diag.assign(n, 0);
+    p.lStart.assign(n + 1, 0);
+    p.uStart.assign(n + 1, 0);
+    p.lRow.clear();
+    p.uCol.clear();
     for (int k = 0; k < n; ++k) {  // L, column k below the diagonal
-      lStart_[k] = next;
+      p.lStart[k] = next;
       for (int i = k + 1; i < n; ++i)
         if (filled(i, k)) {
           at(i, k) = next++;
-          lRow_.push_back(i);
+          p.lRow.push_back(i);
         }
     }
-    lStart_[n] = next;
+    p.lStart[n] = next;
+    p.active.clear();
+    for (int k = 0; k < n; ++k)
+      if (p.lStart[k + 1] > p.lStart[k]) p.active.push_back(k);
     for (int k = 0; k < n; ++k) {  // U, row k right of the diagonal
-      uStart_[k] = next;
+      p.uStart[k] = next;
       for (int j = k + 1; j < n; ++j)
         if (filled(k, j)) {
           at(k, j) = next++;
-          uCol_.push_back(j);
+          p.uCol.push_back(j);
         }
     }
-    uStart_[n] = next;
-    for (int k = 0; k < n; ++k) at(k, k) = diag_[k] = next++;
-    values_.assign(static_cast<std::size_t>(next), 0.0);
+    p.uStart[n] = next;
+    for (int k = 0; k < n; ++k) at(k, k) = p.diag[k] = next++;
+    p.values.assign(static_cast<std::size_t>(next), 0.0);
+    p.invDiag.assign(static_cast<std::size_t>(n), 0.0);
     // where each entry of J goes, and which positions are fill (zeroed before the scatter)
     std::vector<int> rpos(n), cpos(n);
     for (int k = 0; k < n; ++k) {
-      rpos[prow_[k]] = k;
-      cpos[pcol_[k]] = k;
+      rpos[p.prow[k]] = k;
+      cpos[p.pcol[k]] = k;
     }
-    scatterFrom_.clear();
-    scatterTo_.clear();
-    fill_.clear();
+    p.scatterFrom.clear();
+    p.scatterTo.clear();
+    p.fill.clear();
     for (int c = 0; c < n; ++c)
       for (int r = 0; r < n; ++r) {
         if (!s[dense(r, c)]) continue;
         const int to = at(rpos[r], cpos[c]);
-        if (structure_[dense(r, c)]) {
-          scatterFrom_.push_back(static_cast<int>(dense(r, c)));
-          scatterTo_.push_back(to);
+        if (pattern[dense(r, c)]) {
+          p.scatterFrom.push_back(static_cast<int>(dense(r, c)));
+          p.scatterTo.push_back(to);
         } else {
-          fill_.push_back(to);
+          p.fill.push_back(to);
         }
       }
     // the elimination: for pivot k, each L entry (i, k) updates row i at the columns of U row k
-    updTarget_.clear();
+    p.updTarget.clear();
     for (int k = 0; k < n; ++k)
-      for (int e = lStart_[k]; e < lStart_[k + 1]; ++e) {
-        const int i = lRow_[static_cast<std::size_t>(e - lStart_[0])];
-        for (int u = uStart_[k]; u < uStart_[k + 1]; ++u) {
-          const int j = uCol_[static_cast<std::size_t>(u - uStart_[0])];
-          updTarget_.push_back(at(i, j));
+      for (int e = p.lStart[k]; e < p.lStart[k + 1]; ++e) {
+        const int i = p.lRow[static_cast<std::size_t>(e - p.lStart[0])];
+        for (int u = p.uStart[k]; u < p.uStart[k + 1]; ++u) {
+          const int j = p.uCol[static_cast<std::size_t>(u - p.uStart[0])];
+          p.updTarget.push_back(at(i, j));
         }
       }
-  }
-
-  // Numeric LU along the fixed pivot sequence; false when it shows growth or a zero pivot.
-  // Loop bounds and bases live in locals so that the compiler keeps them in registers; the U row of
-  // the pivot is read through a restrict pointer, since no update of step k writes into it.
-  bool refactor(const Eigen::MatrixXd& J) {
-    double* v = values_.data();
-    const double* a = J.data();
-    const int* fill = fill_.data();
-    for (std::size_t e = 0, m = fill_.size(); e < m; ++e) v[fill[e]] = 0.0;
-    const int* from = scatterFrom_.data();
-    const int* to = scatterTo_.data();
-    for (std::size_t e = 0, m = scatterFrom_.size(); e < m; ++e) v[to[e]] = a[from[e]];
-    double growth = 0.0;
-    const int* target = updTarget_.data();
-    const int* ls = lStart_.data();
-    const int* us = uStart_.data();
-    const int* dg = diag_.data();
-    double* idg = invDiag_.data();
-    const int n = n_;
-    for (int k = 0; k < n; ++k) {
-      const double piv = v[dg[k]];
-      if (!(std::abs(piv) > 0.0)) return false;
-      const double inv = 1.0 / piv;
-      idg[k] = inv;
-      const double* __restrict__ urow = v + us[k];
-      const int width = us[k + 1] - us[k];
-      const int e1 = ls[k + 1];
-      for (int e = ls[k]; e < e1; ++e) {
-        const double l = v[e] * inv;
-        v[e] = l;
-        growth = std::max(growth, std::abs(l));
-        for (int u = 0; u < width; ++u) v[target[u]] -= l * urow[u];
-        target += width;
-      }
-    }
-    return growth <= kGrowthLimit && std::isfinite(growth);
-  }
-
-  // In place: y <- U^{-1} L^{-1} y in pivot positions.
-  void lowerUpper(Eigen::VectorXd& y) const {
-    const double* v = values_.data();
-    double* yy = y.data();
-    const int* lrow = lRow_.data();
-    const int* ucol = uCol_.data();
-    const int* ls = lStart_.data();
-    const int* us = uStart_.data();
-    const double* idg = invDiag_.data();
-    const int n = n_;
-    for (int k = 0; k < n; ++k) {
-      const double yk = yy[k];
-      const int e1 = ls[k + 1];
-      for (int e = ls[k]; e < e1; ++e) yy[lrow[e]] -= v[e] * yk;
-    }
-    const int u00 = us[0];
-    for (int k = n - 1; k >= 0; --k) {
-      double sum = yy[k];
-      const int u1 = us[k + 1];
-      for (int u = us[k]; u < u1; ++u) sum -= v[u] * yy[ucol[u - u00]];
-      yy[k] = sum * idg[k];
-    }
   }
 
   // Pivot ratio min|u_kk| / max|u_kk| as a cheap indicator; when it is small, Hager's 1-norm
   // estimate decides, so that a merely badly scaled matrix is not called singular.
   double conditionEstimate(const Eigen::MatrixXd& J) const {
+    const Plan& p = *active_;
     double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
     for (int k = 0; k < n_; ++k) {
-      const double p = std::abs(values_[diag_[k]]);
-      lo = std::min(lo, p);
-      hi = std::max(hi, p);
+      const double d = std::abs(p.values[p.diag[k]]);
+      lo = std::min(lo, d);
+      hi = std::max(hi, d);
     }
     if (!(hi > 0.0) || !std::isfinite(lo)) return 0.0;
     const double ratio = lo / hi;
@@ -358,37 +518,25 @@ class SparseLUPolicy {
       normJ = std::max(normJ, sum);
     }
     const double inv = detail::inverseNorm1([&](const Eigen::VectorXd& b, Eigen::VectorXd& x) { solve(b, x); },
-                                            [&](const Eigen::VectorXd& b, Eigen::VectorXd& x) { solveTransposed(b, x); },
+                                            [&](const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+                                              p.solveTransposed(b, hw_, x);
+                                            },
                                             hx_, hy_, hz_);
     return detail::reciprocal(normJ, inv);
   }
 
-  // z = J^{-T} b: with J = P^T L U Q^T, J^T = Q U^T L^T P.
-  void solveTransposed(const Eigen::VectorXd& b, Eigen::VectorXd& z) const {
-    const double* v = values_.data();
-    Eigen::VectorXd& w = hw_;
-    for (int k = 0; k < n_; ++k) w[k] = b[pcol_[k]];
-    for (int k = 0; k < n_; ++k) {  // U^T: forward, row k of U scatters into later entries
-      w[k] *= invDiag_[k];
-      for (int u = uStart_[k]; u < uStart_[k + 1]; ++u) w[uCol_[static_cast<std::size_t>(u - uStart_[0])]] -= v[u] * w[k];
-    }
-    for (int k = n_ - 1; k >= 0; --k)  // L^T: backward
-      for (int e = lStart_[k]; e < lStart_[k + 1]; ++e) w[k] -= v[e] * w[lRow_[static_cast<std::size_t>(e)]];
-    z.resize(n_);
-    for (int k = 0; k < n_; ++k) z[prow_[k]] = w[k];
-  }
-
   int n_ = 0;
   bool analysed_ = false;
+  bool factored_ = false;  // the last factorize() succeeded: the factors may be used
   int analyses_ = 0;
-  std::vector<char> structure_;                       // pattern of J, dense flags
-  std::vector<int> rowStart_, rowEntry_, rowCol_;     // pattern of J row by row, for products
-  std::vector<int> prow_, pcol_;                      // pivot k is J(prow_[k], pcol_[k])
-  std::vector<int> diag_, lStart_, lRow_, uStart_, uCol_;  // the packed factors' layout
-  std::vector<int> fill_, scatterFrom_, scatterTo_, updTarget_;
-  std::vector<double> values_;                        // L, then U, then the diagonal
-  mutable Eigen::VectorXd y_, hx_, hy_, hz_, hw_;     // work vectors: no allocation after setPattern
-  Eigen::VectorXd invDiag_;
+  bool numericZeros_ = true;
+  std::vector<char> structure_;                    // pattern of J, dense flags
+  std::vector<int> rowStart_, rowEntry_, rowCol_;  // pattern of J row by row, for products
+  std::vector<int> dropped_;                       // dense positions of the numeric zeros
+  double negligible_ = 0.0;                        // what still counts as zero: kNegligibleDrift max|J|
+  Plan structural_, numeric_;
+  const Plan* active_ = &structural_;              // the plan of the kept factors
+  mutable Eigen::VectorXd y_, hx_, hy_, hz_, hw_;  // work vectors: no allocation after setPattern
   Eigen::MatrixXd inverse_;
 };
 

@@ -471,6 +471,12 @@ class KinematicSolver {
         fresh = true;
       }
       applyKept(b, x);
+      // Fresh LU factors of this very Phi_q (threshold pivoting, growth checked) give a backward-stable
+      // solution: refinement would only redo the same arithmetic. Only a non-finite result is caught.
+      if (fresh && opt_.step == NewtonStep::LUSolve) {
+        if (x.allFinite()) return rep;
+        break;
+      }
       double last = std::numeric_limits<double>::infinity();
       for (int m = 0; m <= kMaxRefinements; ++m) {
         policy_.multiply(data_.J, x, tmp_);

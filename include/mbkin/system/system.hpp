@@ -362,7 +362,14 @@ class System {
     using BJ = typename C::BodyJ;
     constexpr int M = C::kEquations;
     constexpr int off = kRowOffsets[K];
-    ConstraintRows<M> rows;
+    // A joint does not depend on time (Haug's Phi^K(q)): its nu = -Phi_t is zero, known without
+    // evaluating it. Only drivers are visited for nu alone.
+    if constexpr (!C::kIsDriver) {
+      if (flags & kEvalNu) data.nu.template segment<M>(off).setZero();
+      flags &= ~unsigned(kEvalNu);
+      if (flags == 0u) return;
+    }
+    ConstraintRows<M> rows(flags);  // only what this evaluation asks for is cleared
     try {
       std::get<K>(constraints_).evaluate(stateOf<BI>(data), stateOf<BJ>(data), t, flags, rows);
     } catch (const std::exception& e) {
