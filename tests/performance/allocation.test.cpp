@@ -127,3 +127,42 @@ TEMPLATE_TEST_CASE("no heap allocation in a kinematic step after warm-up", "[all
   CAPTURE(TestType::kName, static_cast<int>(step));
   CHECK(allocationsAfterWarmup<TestType>(step, 10, 400) == 0);
 }
+
+TEST_CASE("SparseLUPolicy switches between its plans without allocating", "[allocation]") {
+  // a 4 x 4 pattern with two entries that are zero at the analysis
+  struct Entry {
+    int row, col;
+  };
+  const std::vector<Entry> pattern = {{0, 0}, {1, 1}, {2, 2}, {3, 3}, {0, 2}, {2, 1}, {3, 0}, {1, 3}};
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(4, 4);
+  J(0, 0) = 4.0;
+  J(1, 1) = 3.0;
+  J(2, 2) = 5.0;
+  J(3, 3) = 2.0;
+  J(0, 2) = 1.0;
+  J(2, 1) = -1.0;  // (3, 0) and (1, 3) stay zero: left out of the sparser plan
+  SparseLUPolicy p;
+  p.setPattern(4, pattern);
+  REQUIRE(p.factorize(J) > 0.0);
+  REQUIRE(p.numericPlanActive());
+  Eigen::VectorXd b = Eigen::VectorXd::Ones(4), x(4);
+  p.solve(b, x);
+  gAllocations = 0;
+  gCounting = true;
+  J(3, 0) = 0.5;  // the structural plan
+  const double rc1 = p.factorize(J);
+  const bool structural = !p.numericPlanActive();
+  p.solve(b, x);
+  J(3, 0) = 0.0;  // back to the sparser plan
+  const double rc2 = p.factorize(J);
+  const bool numeric = p.numericPlanActive();
+  p.solve(b, x);
+  gCounting = false;
+  CHECK(rc1 > 0.0);
+  CHECK(rc2 > 0.0);
+  CHECK(structural);
+  CHECK(numeric);
+  CHECK(p.analyses() == 1);
+  CHECK(gAllocations.load() == 0);
+  CHECK((J * x - b).lpNorm<Eigen::Infinity>() <= 1e-14);
+}
