@@ -55,13 +55,14 @@ BatchInputs makeInputs(long N, Guess g) {
   in.inputRates.resize(3, N);
   in.inputAccelerations.resize(3, N);
   if (g == Guess::Chain) {
-    // serpentine over a grid of 1 cm steps: n1 x n2 x n3 >= N
+    // serpentine over a grid of 1 cm steps (45 x 60 x 35), the boom walked back and forth beyond that
     const int n3 = 35, n2 = 60;
     for (long k = 0; k < N; ++k) {
       const long i = k / (n2 * n3), rest = k % (n2 * n3), jj = rest / n3, kk = rest % n3;
       const long j = (i % 2 == 0) ? jj : n2 - 1 - jj;
       const long m = ((i * n2 + jj) % 2 == 0) ? kk : n3 - 1 - kk;
-      in.inputs(0, k) = lo[0] + 0.01 * static_cast<double>(i % 45);
+      const long b = i % 90 < 45 ? i % 90 : 89 - i % 90;
+      in.inputs(0, k) = lo[0] + 0.01 * static_cast<double>(b);
       in.inputs(1, k) = lo[1] + 0.01 * static_cast<double>(j);
       in.inputs(2, k) = lo[2] + 0.01 * static_cast<double>(m);
     }

@@ -1,12 +1,16 @@
 // The batched kinematics kernel (mbkin/opencl/batch.hpp): one work-item solves one pose, the whole
 // Newton iteration, then the velocity and acceleration equations, in private memory. It needs the
-// generated part: MBKIN_NQ (coordinates), MBKIN_NV (packed LU entries), MBKIN_ND (driver values per
-// pose, 3 per driver: f, f', f''), mbkin_eval_pj, mbkin_eval_nu, mbkin_eval_gamma, mbkin_lu,
-// mbkin_lu_solve and mbkin_pivot_ratio.
+// generated part: MBKIN_NQ (coordinates), MBKIN_NV (packed LU entries), MBKIN_NJ (Jacobian pattern
+// entries), MBKIN_ND (driver values per pose, 3 per driver: f, f', f''), mbkin_eval_pj, mbkin_eval_nu,
+// mbkin_eval_gamma, mbkin_lu, mbkin_lu_solve, mbkin_pivot_ratio, mbkin_save_pattern and
+// mbkin_residual_ok.
 //
-// Status codes: 0 solved; 1 no convergence; 3 non-finite values; 4 the fixed pivot sequence is not
-// trustworthy at this pose (growth, a zero pivot, a small pivot ratio). The host solves every pose
-// whose status is not 0 again with KinematicSolver, which pivots afresh and words the failure.
+// The position is checked by its own residual (Phi at the converged q), whatever the quality of the
+// fixed pivots; the velocity and acceleration by the residual of their linear equations against the
+// Jacobian's own entries. Status codes: 0 solved; 1 no convergence; 3 non-finite values; 4 the fixed
+// pivot sequence is not trustworthy at this pose (large growth, a zero pivot, a tiny pivot ratio, or
+// a velocity or acceleration residual above its bound). The host solves every pose whose status is
+// not 0 again with KinematicSolver, which pivots afresh and words the failure.
 
 inline double mbkin_max_abs(const double* x, int n) {
   double m = 0.0;
@@ -19,12 +23,13 @@ inline double mbkin_max_abs(const double* x, int n) {
 
 kernel void mbkin_batch_solve(const int count, global const double* drvIn, global const double* guess,
                               const int guessStride, const double residualTolerance, const double stepTolerance,
-                              const int maxIterations, const double pivotRatioLimit, global double* qOut,
+                              const int maxIterations, const double pivotRatioLimit,
+                              const double solveTolerance, global double* qOut,
                               global double* qdOut, global double* qddOut, global int* statusOut,
                               global int* iterationsOut, global double* residualOut) {
   const int p = get_global_id(0);
   if (p >= count) return;
-  double q[MBKIN_NQ], phi[MBKIN_NQ], dq[MBKIN_NQ], qdd[MBKIN_NQ], invd[MBKIN_NQ], v[MBKIN_NV];
+  double q[MBKIN_NQ], phi[MBKIN_NQ], dq[MBKIN_NQ], qdd[MBKIN_NQ], invd[MBKIN_NQ], v[MBKIN_NV], jv[MBKIN_NJ];
   double drv[MBKIN_ND + 1];
   for (int i = 0; i < MBKIN_ND; ++i) drv[i] = drvIn[(size_t)p * MBKIN_ND + i];
   global const double* g = guess + (size_t)p * (size_t)guessStride;
@@ -49,14 +54,17 @@ kernel void mbkin_batch_solve(const int count, global const double* drvIn, globa
   global double* qddo = qddOut + (size_t)p * MBKIN_NQ;
   for (int i = 0; i < MBKIN_NQ; ++i) qo[i] = q[i];
   if (status == 0) {
-    // the Jacobian of the converged q is in v: factorize it afresh for both linear solves
+    // the Jacobian of the converged q is in v: keep its entries, factorize it afresh for both solves
+    mbkin_save_pattern(v, jv);
     if (mbkin_lu(v, invd) || !(mbkin_pivot_ratio(v) >= pivotRatioLimit)) status = 4;
   }
   if (status == 0) {
     mbkin_eval_nu(q, drv, phi);
     mbkin_lu_solve(v, invd, phi, dq);  // dq holds qd
+    if (!mbkin_residual_ok(jv, dq, phi, solveTolerance)) status = 4;
     mbkin_eval_gamma(q, dq, drv, phi);
     mbkin_lu_solve(v, invd, phi, qdd);
+    if (!mbkin_residual_ok(jv, qdd, phi, solveTolerance)) status = 4;
     if (!isfinite(mbkin_max_abs(dq, MBKIN_NQ)) || !isfinite(mbkin_max_abs(qdd, MBKIN_NQ))) status = 3;
   }
   for (int i = 0; i < MBKIN_NQ; ++i) {

@@ -189,10 +189,23 @@ class BatchSolver {
   }
 
   /// \brief Solves the poses listed in \p which (indices into \p in) into the same columns of \p out,
-  ///        which must already have the batch's size: for re-solving a subset, one thread.
+  ///        which must already have the batch's size: for re-solving a subset (each from its given guess).
   void solveSubset(const BatchInputs& in, const std::vector<Eigen::Index>& which, BatchResult& out) {
-    if (solvers_.empty()) solvers_.push_back(std::make_unique<KinematicSolver<Sys, Policy>>(sys_, opt_.solver));
-    for (Eigen::Index k : which) solveRange(*solvers_[0], in, out, k, k + 1, false);
+    const Eigen::Index M = static_cast<Eigen::Index>(which.size());
+    if (M == 0) return;
+    const int threads = threadsFor(M);
+    while (static_cast<int>(solvers_.size()) < threads)
+      solvers_.push_back(std::make_unique<KinematicSolver<Sys, Policy>>(sys_, opt_.solver));
+    const auto part = [&](int w) {
+      for (Eigen::Index i = begin(w, threads, M); i < begin(w + 1, threads, M); ++i) {
+        const Eigen::Index k = which[static_cast<std::size_t>(i)];
+        solveRange(*solvers_[static_cast<std::size_t>(w)], in, out, k, k + 1, false);
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int w = 1; w < threads; ++w) pool.emplace_back(part, w);
+    part(0);
+    for (std::thread& t : pool) t.join();
   }
 
   /// \brief The number of threads a batch of \p N poses uses.

@@ -158,7 +158,7 @@ class DeviceBatchSolver {
     const char* common = kernels::find("batch_common");
     const char* newton = kernels::find("batch_newton");
     if (!common || !newton) throw Error(ErrorKind::Runtime, "kernels/batch_common.cl or batch_newton.cl is not embedded");
-    source_ = std::string(common) + "\n" + batchSystemSource(sys_, plan_, SparseLUPolicy::kGrowthLimit) + "\n" + newton;
+    source_ = std::string(common) + "\n" + batchSystemSource(sys_, plan_, kGrowthLimit) + "\n" + newton;
     kernel_ = rt_->kernel("mbkin_batch_solve", source_, "-cl-std=CL1.2");
     prepared_ = true;
     return true;
@@ -235,6 +235,7 @@ class DeviceBatchSolver {
     arg(opt_.solver.stepTolerance);
     arg(static_cast<cl_int>(opt_.solver.maxIterations));
     arg(kPivotRatioLimit);
+    arg(kSolveTolerance);
     arg(bQ_);
     arg(bQd_);
     arg(bQdd_);
@@ -289,9 +290,13 @@ class DeviceBatchSolver {
   bool prepared() const { return prepared_; }
 
  private:
-  // below this ratio of the smallest to the largest pivot, SparseLUPolicy asks Hager's estimate: the
-  // host decides such poses
-  static constexpr double kPivotRatioLimit = 1e-6;
+  // The fixed pivots are trusted further than SparseLUPolicy trusts its own (it re-analyses above a
+  // growth of 1e3): the device checks the position by Phi itself and the velocity and acceleration by
+  // the residuals of their equations, so growth only has to be bounded, not small. Below the pivot
+  // ratio limit, or when a residual exceeds kSolveTolerance times its scale, the host decides.
+  static constexpr double kGrowthLimit = 1e6;
+  static constexpr double kPivotRatioLimit = 1e-10;
+  static constexpr double kSolveTolerance = 1e-13;
 
   static BatchOptions hostOptions(BatchOptions o) {
     o.guess = BatchGuess::Given;
