@@ -12,8 +12,8 @@
 //   near     per-pose guesses 3 mm and 3 mrad off in every coordinate: a typical predictor
 //   chain    (CPU) a serpentine grid in 1 cm steps, each pose from its neighbour's solution
 //   nominal  one common guess at mid-stroke for every pose: a poor guess, many iterations
-//   schedule (CPU) the digging cycle (spline drivers) at the times k ms, chained: each pose from the
-//            one before by q + h qd + h^2/2 qdd, as a simulation does
+//   schedule (CPU) the digging cycle (spline drivers) in 1 ms steps (back and forth), chained: each
+//            pose from the one before by q + h qd + h^2/2 qdd, as a simulation does
 // Counters: poses_per_s (the figure), newton_per_pose, host_poses (device poses the host redid).
 #include <benchmark/benchmark.h>
 
@@ -112,7 +112,10 @@ void cpuSchedule(benchmark::State& st) {
   static const Digging sys = backhoe::makeDiggingBackhoe();
   BatchInputs in;
   in.times.resize(N);
-  for (long k = 0; k < N; ++k) in.times[k] = std::fmod(1e-3 * static_cast<double>(k), backhoe::kCycleDuration);
+  for (long k = 0; k < N; ++k) {  // 1 ms steps through the cycle, back and forth
+    const long p = k % 20000;
+    in.times[k] = 1e-3 * static_cast<double>(p <= 10000 ? p : 20000 - p);
+  }
   in.guess = backhoe::initialGuess(1.676, 1.581, 1.459);
   BatchOptions opt;
   opt.guess = BatchGuess::Chain;

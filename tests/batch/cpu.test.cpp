@@ -157,6 +157,13 @@ TEST_CASE("batch: a chained sweep from one guess gives the same poses in fewer i
     ib += b.iterations[static_cast<std::size_t>(k)];
   }
   CHECK(ia < ib);
+
+  // a failing pose breaks the chain: the next one starts from its given guess, not from a failed iterate
+  in.inputs(1, 10) = std::numeric_limits<double>::quiet_NaN();
+  const BatchResult c = BatchSolver<InputBackhoe>(sys, chained).solve(in);
+  CHECK(c.failed() == 1);
+  CHECK(c.status[10] == Status::InvalidInput);
+  for (int k = 11; k < N; ++k) CHECK(relativeError(c.q.col(k), b.q.col(k)) < 1e-10);
 }
 
 TEST_CASE("batch: a malformed batch says what is wrong and solves nothing", "[batch]") {

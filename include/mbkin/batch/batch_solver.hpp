@@ -27,8 +27,8 @@ namespace mbkin {
 enum class BatchGuess {
   /// From the pose's own column of BatchInputs::guesses, or else from BatchInputs::guess.
   Given,
-  /// From the solution of the pose before it (the last one solved successfully), the first pose of each
-  /// thread's share from its given guess: for sweeps ordered so that neighbours are close (a serpentine
+  /// From the solution of the pose before it; the first pose of each thread's share, and a pose after
+  /// one that failed, from its given guess: for sweeps ordered so that neighbours are close (a serpentine
   /// grid, a fine schedule of times), where it saves most Newton iterations. When the poses are given
   /// by times alone (no input slots), the solution is carried forward as a simulation does,
   /// \f$q + h\dot q + \tfrac{h^2}{2}\ddot q\f$ with h the time from that pose.
@@ -234,7 +234,7 @@ class BatchSolver {
     s.q.resize(kSize);
     s.qd.setZero(kSize);
     s.qdd.setZero(kSize);
-    Eigen::VectorXd last, lastQd, lastQdd;  // the last solution of this share, for BatchGuess::Chain
+    Eigen::VectorXd last, lastQd, lastQdd;  // the solution of the pose before, for BatchGuess::Chain
     double lastT = 0.0;
     const bool chain = allowChain && opt_.guess == BatchGuess::Chain;
     const bool predict = chain && in.times.size() > 0 && in.inputs.size() == 0;  // a schedule of times
@@ -281,6 +281,7 @@ class BatchSolver {
         out.qdd.col(k).setZero();
         out.messages[kk] = rep.message;
         solver.reset();  // a failed pose leaves no factors behind for the next one
+        last.resize(0);  // and breaks the chain: the next pose starts from its given guess
       }
     }
   }
