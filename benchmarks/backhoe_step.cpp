@@ -1,8 +1,8 @@
 // One full kinematic step of the backhoe (predictor, position Newton to 1e-12, velocity and
 // acceleration) per linear-algebra policy and Newton step; the dense Eigen LU path is the baseline.
 //
-//   backhoe_step --benchmark_repetitions=5 --benchmark_report_aggregates_only=true \
-//                --benchmark_out=step.json --benchmark_out_format=json
+//   backhoe_step --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+//                --benchmark_out=step.json --benchmark_out_format=json   (one command line)
 //
 // Names: step/<policy>/<lu|inverse>. Each benchmark iteration advances the digging cycle by 1 ms from
 // the last solved state (wrapping round at the end of the cycle), exactly as a simulation does.

@@ -187,7 +187,7 @@ class Distance : public ConstraintBase<Distance<BI, BJ, F_>, BI, BJ> {
   std::pair<double, double> range() const { return {min_, max_}; }
 
  private:
-  std::string rangeMessage(double l) const {
+  MBKIN_NOINLINE std::string rangeMessage(double l) const {
     std::ostringstream s;
     s.precision(10);
     s << "length " << l << " m is outside the admissible range [" << min_ << ", " << max_ << "] m";

@@ -6,6 +6,8 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
+#include "config.hpp"
+
 namespace mbkin {
 
 /// \brief A 3-vector in double precision (global or body-fixed, as the name says).

@@ -24,6 +24,8 @@
 #include <utility>
 #include <vector>
 
+#include "../core/config.hpp"
+
 namespace mbkin {
 
 /// \brief Value of a time function together with its exact time derivatives.
@@ -52,7 +54,7 @@ namespace detail {
 /// hide the difference between two nearly equal knots.
 /// \param x Number to format.
 /// \return The formatted number; "nan", "inf" or "-inf" for non-finite input.
-inline std::string formatNumber(double x) {
+MBKIN_NOINLINE inline std::string formatNumber(double x) {
   if (std::isnan(x)) {
     return "nan";
   }
@@ -94,11 +96,11 @@ inline void requireFiniteParameter(const char* where, const char* name, double v
 /// \param where Name of the time-function type, e.g. "mbkin::Harmonic".
 /// \param t Time to check.
 /// \throws TimeRangeError if t is NaN or infinite.
+[[noreturn]] MBKIN_NOINLINE inline void throwNonFiniteTime(const char* where, double t) {
+  throw TimeRangeError(std::string(where) + ": time t must be finite, but is " + formatNumber(t));
+}
 inline void requireFiniteTime(const char* where, double t) {
-  if (!std::isfinite(t)) {
-    throw TimeRangeError(std::string(where) + ": time t must be finite, but is " +
-                         formatNumber(t));
-  }
+  if (!std::isfinite(t)) throwNonFiniteTime(where, t);
 }
 
 /// \brief Primary template of the time-function detector: not a time function.

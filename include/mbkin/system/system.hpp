@@ -320,7 +320,7 @@ class System {
   }
 
   template <std::size_t... Ids>
-  static void setBodies(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>* qd,
+  MBKIN_FLATTEN static void setBodies(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>* qd,
                         Data& data, std::index_sequence<Ids...>) {
     (setBody<static_cast<int>(Ids)>(q, qd, data), ...);
   }
@@ -334,15 +334,28 @@ class System {
   }
 
   template <std::size_t... Ids>
-  static void setBodyVelocities(const Eigen::Ref<const Eigen::VectorXd>& qd, Data& data, std::index_sequence<Ids...>) {
+  MBKIN_FLATTEN static void setBodyVelocities(const Eigen::Ref<const Eigen::VectorXd>& qd, Data& data, std::index_sequence<Ids...>) {
     (data.bodies[Ids].template setVelocity<SequenceOf<static_cast<int>(Ids)>>(qd.template segment<3>(6 * Ids),
                                                                              qd.template segment<3>(6 * Ids + 3)),
      ...);
   }
 
+  // The flag sets the solvers use get their own instantiation, flattened: every constraint's
+  // evaluation is inlined with the flags a constant, and their branches fold away (Phi and Phi_q
+  // together take about a third fewer instructions, Phi alone half; docs/design.md). Any other set
+  // takes the general path.
   template <std::size_t... Ks>
-  void evaluateAll(double t, unsigned flags, Data& data, std::index_sequence<Ks...>) const {
-    (evaluateOne<Ks>(t, flags, data), ...);
+  void evaluateAll(double t, unsigned flags, Data& data, std::index_sequence<Ks...> seq) const {
+    switch (flags) {
+      case kEvalPhi: return evaluateFixed<kEvalPhi>(t, data, seq);
+      case kEvalPhi | kEvalJacobian: return evaluateFixed<kEvalPhi | kEvalJacobian>(t, data, seq);
+      case kEvalGamma: return evaluateFixed<kEvalGamma>(t, data, seq);
+      default: (evaluateOne<Ks>(t, flags, data), ...);
+    }
+  }
+  template <unsigned F, std::size_t... Ks>
+  MBKIN_FLATTEN void evaluateFixed(double t, Data& data, std::index_sequence<Ks...>) const {
+    (evaluateOne<Ks>(t, F, data), ...);
   }
 
   template <class B>
@@ -353,6 +366,14 @@ class System {
     } else {
       return data.bodies[B::kId];
     }
+  }
+
+  // The cold path of evaluateOne, kept out of the flattened evaluations.
+  template <std::size_t K>
+  [[noreturn]] MBKIN_NOINLINE void rethrowWithLabel(const std::exception& e, double t) const {
+    std::ostringstream msg;
+    msg << std::get<K>(constraints_).label() << " at t = " << t << " s: " << e.what();
+    throw EvaluationError(static_cast<int>(K), msg.str());
   }
 
   template <std::size_t K>
@@ -373,9 +394,7 @@ class System {
     try {
       std::get<K>(constraints_).evaluate(stateOf<BI>(data), stateOf<BJ>(data), t, flags, rows);
     } catch (const std::exception& e) {
-      std::ostringstream msg;
-      msg << std::get<K>(constraints_).label() << " at t = " << t << " s: " << e.what();
-      throw EvaluationError(static_cast<int>(K), msg.str());
+      rethrowWithLabel<K>(e, t);
     }
     if (flags & kEvalPhi) data.phi.template segment<M>(off) = rows.phi;
     if (flags & kEvalNu) data.nu.template segment<M>(off) = rows.nu;
