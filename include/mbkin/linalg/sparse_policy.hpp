@@ -195,14 +195,18 @@ class SparseLUPolicy {
     std::vector<int> diag, lStart, lRow, uStart, uCol;  // the packed factors' layout
     std::vector<int> fill, scatterFrom, scatterTo, updTarget;
     std::vector<int> active;     // pivots whose L column has entries, in order
+    std::vector<int> updating;   // ... and whose U row has entries too: they update later rows
+    std::vector<int> deferredPos, deferredPivot;  // L entries of the other active pivots, and their pivot
     std::vector<double> values;  // L, then U, then the diagonal
     std::vector<double> invDiag;
 
     // Numeric LU along the fixed pivot sequence; false when it shows growth or a zero pivot.
-    // Only pivots whose L column is not empty do any elimination (the list `active`); the reciprocal
-    // pivots that the solves need are formed in one pass at the end. Loop bounds and bases live in
-    // locals so that the compiler keeps them in registers; the U row of the pivot is read through a
-    // restrict pointer, since no update of step k writes into it.
+    // Only pivots whose L column and U row are both non-empty update anything (the list
+    // `updating`); the L columns of pivots with an empty U row are final once the elimination is
+    // done and are scaled afterwards in one flat pass (`deferred`), with the reciprocal pivots that
+    // the solves need. Loop bounds and bases live in locals so that the compiler keeps them in
+    // registers; the U row of the pivot is read through a restrict pointer, since no update of
+    // step k writes into it.
     bool refactor(const double* a) {
       double* v = values.data();
       const int* fl = fill.data();
@@ -215,7 +219,7 @@ class SparseLUPolicy {
       const int* ls = lStart.data();
       const int* us = uStart.data();
       const int* dg = diag.data();
-      for (const int k : active) {
+      for (const int k : updating) {
         const double piv = v[dg[k]];
         if (!(std::abs(piv) > 0.0)) return false;
         const double inv = 1.0 / piv;
@@ -238,7 +242,15 @@ class SparseLUPolicy {
         smallest = std::min(smallest, std::abs(d[k]));
         idg[k] = 1.0 / d[k];
       }
-      return smallest > 0.0 && growth <= kGrowthLimit && std::isfinite(growth);
+      if (!(smallest > 0.0)) return false;
+      const int* dpos = deferredPos.data();
+      const int* dpiv = deferredPivot.data();
+      for (std::size_t e = 0, m = deferredPos.size(); e < m; ++e) {
+        const double l = v[dpos[e]] * idg[dpiv[e]];
+        v[dpos[e]] = l;
+        growth = std::max(growth, std::abs(l));
+      }
+      return growth <= kGrowthLimit && std::isfinite(growth);
     }
 
     // In place: y <- U^{-1} L^{-1} y in pivot positions (L only over the pivots that have entries).
@@ -462,6 +474,19 @@ class SparseLUPolicy {
         }
     }
     p.uStart[n] = next;
+    p.updating.clear();
+    p.deferredPos.clear();
+    p.deferredPivot.clear();
+    for (const int k : p.active) {
+      if (p.uStart[k + 1] > p.uStart[k]) {
+        p.updating.push_back(k);
+      } else {
+        for (int e = p.lStart[k]; e < p.lStart[k + 1]; ++e) {
+          p.deferredPos.push_back(e);
+          p.deferredPivot.push_back(k);
+        }
+      }
+    }
     for (int k = 0; k < n; ++k) at(k, k) = p.diag[k] = next++;
     p.values.assign(static_cast<std::size_t>(next), 0.0);
     p.invDiag.assign(static_cast<std::size_t>(n), 0.0);
