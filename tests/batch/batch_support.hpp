@@ -55,6 +55,21 @@ inline BatchInputs randomInputs(int N, unsigned seed, bool perPoseGuesses) {
   return in;
 }
 
+/// \brief \p N times spread over the digging cycle (first and last included), each with a guess a few
+///        millimetres off the planar assembly of the cycle's lengths at that time.
+inline BatchInputs diggingCycleInputs(int N) {
+  const backhoe::DiggingCycle cycle = backhoe::diggingCycle();
+  BatchInputs in;
+  in.times.resize(N);
+  in.guesses.resize(backhoe::kCoordinates, N);
+  for (int k = 0; k < N; ++k) {
+    const double t = backhoe::kCycleDuration * k / (N - 1);
+    in.times[k] = t;
+    in.guesses.col(k) = backhoe::initialGuess(cycle.boom(t).f + 2e-3, cycle.arm(t).f - 2e-3, cycle.bucket(t).f + 1e-3);
+  }
+  return in;
+}
+
 /// \brief Pose \p k solved alone by a fresh KinematicSolver<Sys, Policy> from the same guess.
 template <class Policy, class Sys>
 SolveReport solveAlone(const Sys& sys, const BatchInputs& in, Eigen::Index k, State& s,

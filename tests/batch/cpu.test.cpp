@@ -36,16 +36,8 @@ TEST_CASE("batch over input slots: every pose equals the pose solved alone, and 
 
 TEST_CASE("batch over times: the digging cycle, every pose equals the pose solved alone", "[batch]") {
   const auto sys = backhoe::makeDiggingBackhoe();
-  const backhoe::DiggingCycle cycle = backhoe::diggingCycle();
-  BatchInputs in;
   const int N = 30;
-  in.times.resize(N);
-  in.guesses.resize(backhoe::kCoordinates, N);
-  for (int k = 0; k < N; ++k) {
-    const double t = backhoe::kCycleDuration * k / (N - 1);
-    in.times[k] = t;
-    in.guesses.col(k) = backhoe::initialGuess(cycle.boom(t).f + 2e-3, cycle.arm(t).f - 2e-3, cycle.bucket(t).f + 1e-3);
-  }
+  BatchInputs in = diggingCycleInputs(N);
   const BatchResult res = solveBatch(sys, in);
   REQUIRE(res.succeeded() == N);
   CHECK(worstAgainstAlone<SparseLUPolicy>(sys, in, res) < 1e-10);

@@ -52,16 +52,8 @@ TEST_CASE("OpenCL batch (PoCL): the backhoe over input slots equals the CPU, pos
 
 TEST_CASE("OpenCL batch (PoCL): the digging cycle over times, spline drivers evaluated on the host", "[batch][opencl]") {
   const auto sys = backhoe::makeDiggingBackhoe();
-  const backhoe::DiggingCycle cycle = backhoe::diggingCycle();
   const int N = 40;
-  BatchInputs in;
-  in.times.resize(N);
-  in.guesses.resize(backhoe::kCoordinates, N);
-  for (int k = 0; k < N; ++k) {
-    const double t = backhoe::kCycleDuration * k / (N - 1);
-    in.times[k] = t;
-    in.guesses.col(k) = backhoe::initialGuess(cycle.boom(t).f + 2e-3, cycle.arm(t).f - 2e-3, cycle.bucket(t).f + 1e-3);
-  }
+  BatchInputs in = diggingCycleInputs(N);
   in.times[N - 1] = 12.0;  // outside the splines' knots: the host answers
   opencl::DeviceBatchSolver<backhoe::DiggingBackhoe> dev(sys, cpuDevice());
   const BatchResult d = dev.solve(in);

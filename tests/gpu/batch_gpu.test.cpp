@@ -55,16 +55,8 @@ TEST_CASE("GPU batch: 100,000 backhoe poses over input slots equal the CPU's", "
 TEST_CASE("GPU batch: the digging cycle over 10,000 times equals the CPU's", "[gpu][batch]") {
   const auto rt = gpuOrSkip();
   const auto sys = backhoe::makeDiggingBackhoe();
-  const backhoe::DiggingCycle cycle = backhoe::diggingCycle();
   const int N = 10000;
-  BatchInputs in;
-  in.times.resize(N);
-  in.guesses.resize(backhoe::kCoordinates, N);
-  for (int k = 0; k < N; ++k) {
-    const double t = backhoe::kCycleDuration * k / (N - 1);
-    in.times[k] = t;
-    in.guesses.col(k) = backhoe::initialGuess(cycle.boom(t).f + 2e-3, cycle.arm(t).f - 2e-3, cycle.bucket(t).f + 1e-3);
-  }
+  BatchInputs in = diggingCycleInputs(N);
   opencl::DeviceBatchSolver<backhoe::DiggingBackhoe> dev(sys, rt);
   const BatchResult d = dev.solve(in);
   const BatchResult c = BatchSolver<backhoe::DiggingBackhoe>(sys).solve(in);
