@@ -21,9 +21,9 @@ namespace {
 using namespace mbkin;
 
 /// Reads the input as a stream of numbers; an exhausted input reads zeros.
-class Input {
+class FuzzInput {
  public:
-  Input(const std::uint8_t* data, std::size_t size) : p_(data), n_(size) {}
+  FuzzInput(const std::uint8_t* data, std::size_t size) : p_(data), n_(size) {}
   std::uint8_t byte() { return k_ < n_ ? p_[k_++] : 0; }
   /// A number of the kind a model has, now and then a hostile one: mostly byte / 64 - 2 (so -2 .. 2),
   /// sometimes a raw 8-byte double (NaN, infinities, denormals, huge values), sometimes zero.
@@ -86,7 +86,7 @@ void checkSuccess(const Sys& sys, const SolveReport& rep, const Eigen::VectorXd&
 }
 
 template <class Sys>
-void drive(const Sys& sys, Input& in) {
+void drive(const Sys& sys, FuzzInput& in) {
   constexpr int n = Sys::kCoordinates;
   const Eigen::VectorXd guess = in.coordinates(n);
   const double t = in.number();
@@ -153,14 +153,14 @@ void drive(const Sys& sys, Input& in) {
 constexpr Ground ground;
 
 template <class F>
-void fuzzBoom(Input& in, F length) {
+void fuzzBoom(FuzzInput& in, F length) {
   constexpr Body<0, Cardan123> arm;
   const auto sys = makeSystem(Revolute(ground, arm, in.vector(), in.vector(), in.vector(), in.vector()).named("pin"),
                               DistanceDriver(ground, arm, in.vector(), in.vector(), std::move(length)).named("cylinder"));
   drive(sys, in);
 }
 
-void fuzzSliderCrank(Input& in) {
+void fuzzSliderCrank(FuzzInput& in) {
   constexpr Body<0, Cardan123> crank;
   constexpr Body<1, Cardan123> rod;
   constexpr Body<2, Cardan123> slider;
@@ -174,7 +174,7 @@ void fuzzSliderCrank(Input& in) {
   drive(sys, in);
 }
 
-void fuzzFourBar(Input& in, bool redundant) {
+void fuzzFourBar(FuzzInput& in, bool redundant) {
   constexpr Body<0, Cardan123> crank;
   constexpr Body<1, Cardan123> coupler;
   constexpr Body<2, Euler313> rocker;
@@ -197,7 +197,7 @@ void fuzzFourBar(Input& in, bool redundant) {
   }
 }
 
-void fuzzSpline(Input& in) {
+void fuzzSpline(FuzzInput& in) {
   const int k = 2 + in.byte() % 5;
   std::vector<double> times, values;
   for (int i = 0; i < k; ++i) {
@@ -210,7 +210,7 @@ void fuzzSpline(Input& in) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  Input in(data, size);
+  FuzzInput in(data, size);
   try {
     switch (in.byte() % 6) {
       case 0: fuzzBoom(in, linear(in.number(), in.number())); break;

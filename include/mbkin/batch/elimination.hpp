@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "../linalg/markowitz.hpp"
+
 namespace mbkin {
 
 /// \brief The elimination plan of an n x n sparse matrix with a fixed pattern.
@@ -62,58 +64,10 @@ EliminationPlan analyseElimination(int n, const Entries& entries, const Eigen::M
   }
   EliminationPlan p;
   p.n = n;
-  p.prow.assign(n, -1);
-  p.pcol.assign(n, -1);
-  std::vector<char> rowDone(n, 0), colDone(n, 0);
-  std::vector<int> rowCount(n), colCount(n);
-  for (int k = 0; k < n; ++k) {
-    std::fill(rowCount.begin(), rowCount.end(), 0);
-    std::fill(colCount.begin(), colCount.end(), 0);
-    for (int c = 0; c < n; ++c)
-      for (int r = 0; r < n; ++r)
-        if (!colDone[c] && !rowDone[r] && s[idx(r, c)]) {
-          ++rowCount[r];
-          ++colCount[c];
-        }
-    int br = -1, bc = -1;
-    long best = std::numeric_limits<long>::max();
-    double bestMag = 0.0;
-    for (int c = 0; c < n; ++c) {
-      if (colDone[c]) continue;
-      double colMax = 0.0;
-      for (int r = 0; r < n; ++r)
-        if (!rowDone[r] && s[idx(r, c)]) colMax = std::max(colMax, std::abs(w(r, c)));
-      if (!(colMax > 0.0)) continue;
-      for (int r = 0; r < n; ++r) {
-        if (rowDone[r] || !s[idx(r, c)]) continue;
-        const double mag = std::abs(w(r, c));
-        if (mag < threshold * colMax) continue;
-        const long cost = static_cast<long>(rowCount[r] - 1) * static_cast<long>(colCount[c] - 1);
-        if (cost < best || (cost == best && mag > bestMag)) {
-          best = cost;
-          bestMag = mag;
-          br = r;
-          bc = c;
-        }
-      }
-    }
-    if (br < 0)
-      throw std::invalid_argument("mbkin::analyseElimination: the matrix is singular at the nominal pose (pivot " +
-                                  std::to_string(k) + " of " + std::to_string(n) + " has no candidate)");
-    p.prow[k] = br;
-    p.pcol[k] = bc;
-    rowDone[br] = colDone[bc] = 1;
-    const double piv = w(br, bc);
-    for (int r = 0; r < n; ++r) {
-      if (rowDone[r] || !s[idx(r, bc)]) continue;
-      const double l = (w(r, bc) /= piv);
-      for (int c = 0; c < n; ++c) {
-        if (colDone[c] || !s[idx(br, c)]) continue;
-        s[idx(r, c)] = 1;  // fill
-        w(r, c) -= l * w(br, c);
-      }
-    }
-  }
+  const int k = detail::markowitzPivots(n, s, w, threshold, p.prow, p.pcol);
+  if (k < n)
+    throw std::invalid_argument("mbkin::analyseElimination: the matrix is singular at the nominal pose (pivot " +
+                                std::to_string(k) + " of " + std::to_string(n) + " has no candidate)");
   p.rowPivot.assign(n, 0);
   p.colPivot.assign(n, 0);
   for (int k = 0; k < n; ++k) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "condition.hpp"
+#include "markowitz.hpp"
 
 namespace mbkin {
 
@@ -381,59 +382,7 @@ class SparseLUPolicy {
     for (int c = 0; c < n; ++c)
       for (int r = 0; r < n; ++r)
         if (s[dense(r, c)]) w(r, c) = J(r, c);
-    std::vector<char> rowDone(n, 0), colDone(n, 0);
-    std::vector<int> rowCount(n), colCount(n);
-    p.prow.assign(n, -1);
-    p.pcol.assign(n, -1);
-    for (int k = 0; k < n; ++k) {
-      std::fill(rowCount.begin(), rowCount.end(), 0);
-      std::fill(colCount.begin(), colCount.end(), 0);
-      for (int c = 0; c < n; ++c) {
-        if (colDone[c]) continue;
-        for (int r = 0; r < n; ++r)
-          if (!rowDone[r] && s[dense(r, c)]) {
-            ++rowCount[r];
-            ++colCount[c];
-          }
-      }
-      int br = -1, bc = -1;
-      long best = std::numeric_limits<long>::max();
-      double bestMag = 0.0;
-      for (int c = 0; c < n; ++c) {
-        if (colDone[c]) continue;
-        double colMax = 0.0;
-        for (int r = 0; r < n; ++r)
-          if (!rowDone[r] && s[dense(r, c)]) colMax = std::max(colMax, std::abs(w(r, c)));
-        if (!(colMax > 0.0)) continue;
-        for (int r = 0; r < n; ++r) {
-          if (rowDone[r] || !s[dense(r, c)]) continue;
-          const double mag = std::abs(w(r, c));
-          if (mag < kPivotThreshold * colMax) continue;
-          const long cost = static_cast<long>(rowCount[r] - 1) * static_cast<long>(colCount[c] - 1);
-          if (cost < best || (cost == best && mag > bestMag)) {
-            best = cost;
-            bestMag = mag;
-            br = r;
-            bc = c;
-          }
-        }
-      }
-      if (br < 0) return false;  // no non-zero candidate left: singular
-      p.prow[k] = br;
-      p.pcol[k] = bc;
-      rowDone[br] = 1;
-      colDone[bc] = 1;
-      const double piv = w(br, bc);
-      for (int r = 0; r < n; ++r) {
-        if (rowDone[r] || !s[dense(r, bc)]) continue;
-        const double l = (w(r, bc) /= piv);
-        for (int c = 0; c < n; ++c) {
-          if (colDone[c] || !s[dense(br, c)]) continue;
-          s[dense(r, c)] = 1;  // fill
-          w(r, c) -= l * w(br, c);
-        }
-      }
-    }
+    if (detail::markowitzPivots(n, s, w, kPivotThreshold, p.prow, p.pcol) < n) return false;
     compile(s, pattern, p);
     return true;
   }
