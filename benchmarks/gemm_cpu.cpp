@@ -27,6 +27,8 @@
 #include <Eigen/LU>
 #include <benchmark/benchmark.h>
 
+#include "cli.hpp"
+
 #ifdef MBKIN_HAVE_OPENBLAS
 #include <cblas.h>
 #endif
@@ -54,14 +56,8 @@ namespace {
 using Mat = Eigen::MatrixXd;
 using Vec = Eigen::VectorXd;
 
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream in(s);
-  std::string item;
-  while (std::getline(in, item, ','))
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
+using mbkin_bench::ints;
+using mbkin_bench::split;
 
 // A fixed set of workers, created once, that run job(worker, workers) together; the calling thread
 // is worker 0, so a product costs one wake-up of workers - 1 threads and one join.
@@ -330,15 +326,7 @@ int main(int argc, char** argv) {
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
-      auto value = [&](const char* name) -> const char* {
-        const std::string k = std::string("--") + name + "=";
-        return a.rfind(k, 0) == 0 ? argv[i] + k.size() : nullptr;
-      };
-      auto ints = [](const char* v) {
-        std::vector<int> out;
-        for (const auto& s : split(v)) out.push_back(std::stoi(s));
-        return out;
-      };
+      auto value = [&](const char* key) { return mbkin_bench::optionValue(argv[i], key); };
       if (const char* v = value("sizes")) {
         sizes = ints(v);
       } else if (const char* v = value("gemv-sizes")) {

@@ -30,6 +30,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include "cli.hpp"
+
 #ifdef MBKIN_HAVE_CLBLAST
 #include <clblast.h>
 #endif
@@ -51,14 +53,7 @@ namespace {
 using namespace mbkin::opencl;
 using Mat = Eigen::MatrixXd;
 
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream in(s);
-  std::string item;
-  while (std::getline(in, item, ','))
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
+using mbkin_bench::split;
 
 struct Device {
   std::string tag;  // "cpu" or "gpu"
@@ -393,10 +388,7 @@ int main(int argc, char** argv) {
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
-      auto value = [&](const char* key) -> const char* {
-        const std::string k = std::string("--") + key + "=";
-        return a.rfind(k, 0) == 0 ? argv[i] + k.size() : nullptr;
-      };
+      auto value = [&](const char* key) { return mbkin_bench::optionValue(argv[i], key); };
       if (const char* v = value("devices")) {
         wantDevices = split(v);
       } else if (const char* v = value("sizes")) {

@@ -7,6 +7,8 @@
 //                     [--file=PATH] [--no-save] [--list-devices] [--candidates-for=cpu|gpu]
 #include <mbkin/opencl/opencl.hpp>
 
+#include "cli.hpp"
+
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -17,20 +19,9 @@
 
 namespace {
 
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream in(s);
-  std::string item;
-  while (std::getline(in, item, ','))
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
+using mbkin_bench::split;
 
-std::vector<int> ints(const std::string& s) {
-  std::vector<int> out;
-  for (const auto& x : split(s)) out.push_back(std::stoi(x));
-  return out;
-}
+using mbkin_bench::ints;
 
 }  // namespace
 
@@ -45,10 +36,7 @@ int main(int argc, char** argv) {
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
-      auto value = [&](const char* key) -> const char* {
-        const std::string k = std::string("--") + key + "=";
-        return a.rfind(k, 0) == 0 ? argv[i] + k.size() : nullptr;
-      };
+      auto value = [&](const char* key) { return mbkin_bench::optionValue(argv[i], key); };
       if (const char* v = value("device")) {
         const std::string t = v;
         sel.type = t == "cpu" ? DeviceType::Cpu : t == "gpu" ? DeviceType::Gpu : t == "any" ? DeviceType::Any
