@@ -95,7 +95,7 @@ class SparseLUPolicy {
       x.setConstant(n_, std::numeric_limits<double>::quiet_NaN());
       return;
     }
-    const Plan& p = *active_;
+    const Plan& p = active();
     for (int k = 0; k < n_; ++k) y_[k] = b[p.prow[k]];
     p.lowerUpper(y_);
     x.resize(n_);
@@ -140,52 +140,20 @@ class SparseLUPolicy {
 
   /// \brief Non-zeros of L + U of the plan the last factorization used (fill and the diagonal
   ///        included, the unit diagonal of L not).
-  int factorNonZeros() const { return static_cast<int>(active_->values.size()); }
+  int factorNonZeros() const { return static_cast<int>(active().values.size()); }
   /// \brief Structural non-zeros of the pattern of \f$\Phi_q\f$.
   int patternNonZeros() const { return static_cast<int>(rowEntry_.size()); }
   /// \brief Pattern entries that were exactly zero at the analysis (left out by the sparser plan).
   int numericZeros() const { return static_cast<int>(dropped_.size()); }
   /// \brief True when the last factorization ran the sparser plan (the numeric zeros held).
-  bool numericPlanActive() const { return analysed_ && active_ == &numeric_ && !dropped_.empty(); }
+  bool numericPlanActive() const { return analysed_ && numericActive_ && !dropped_.empty(); }
   /// \brief How many times the analysis (ordering and pivoting) ran.
   int analyses() const { return analyses_; }
   /// \brief Multiply-adds of one numeric refactorization with the plan the last factorization used.
-  long refactorOperations() const { return static_cast<long>(active_->updTarget.size()); }
+  long refactorOperations() const { return static_cast<long>(active().updTarget.size()); }
   /// \brief Multiply-adds of one refactorization with the structural plan.
   long structuralRefactorOperations() const { return static_cast<long>(structural_.updTarget.size()); }
 
-  SparseLUPolicy() = default;
-  /// \brief Copies keep their own plan pointer.
-  SparseLUPolicy(const SparseLUPolicy& o) { *this = o; }
-  /// \brief Copy assignment (the active plan is the copy's own).
-  SparseLUPolicy& operator=(const SparseLUPolicy& o) {
-    if (this == &o) return *this;
-    n_ = o.n_;
-    analysed_ = o.analysed_;
-    factored_ = o.factored_;
-    analyses_ = o.analyses_;
-    numericZeros_ = o.numericZeros_;
-    structure_ = o.structure_;
-    rowStart_ = o.rowStart_;
-    rowEntry_ = o.rowEntry_;
-    rowCol_ = o.rowCol_;
-    dropped_ = o.dropped_;
-    negligible_ = o.negligible_;
-    structural_ = o.structural_;
-    numeric_ = o.numeric_;
-    active_ = o.active_ == &o.numeric_ ? &numeric_ : &structural_;
-    y_ = o.y_;
-    hx_ = o.hx_;
-    hy_ = o.hy_;
-    hz_ = o.hz_;
-    hw_ = o.hw_;
-    inverse_ = o.inverse_;
-    return *this;
-  }
-  /// \brief Moves are copies (the work vectors are small).
-  SparseLUPolicy(SparseLUPolicy&& o) : SparseLUPolicy(static_cast<const SparseLUPolicy&>(o)) {}
-  /// \brief Move assignment (a copy).
-  SparseLUPolicy& operator=(SparseLUPolicy&& o) { return *this = static_cast<const SparseLUPolicy&>(o); }
 
  private:
   // One elimination plan: a pivot sequence, the layout of the packed factors, and the position lists
@@ -292,6 +260,9 @@ class SparseLUPolicy {
     }
   };
 
+  // the plan of the kept factors
+  const Plan& active() const { return numericActive_ ? numeric_ : structural_; }
+
   std::size_t dense(int r, int c) const { return static_cast<std::size_t>(c) * n_ + static_cast<std::size_t>(r); }
 
   void setStructure(int n, const std::vector<std::pair<int, int>>& rc) {
@@ -316,7 +287,7 @@ class SparseLUPolicy {
     hw_.resize(n);
     analysed_ = false;
     factored_ = false;
-    active_ = &structural_;
+    numericActive_ = false;
   }
 
   // The sparser plan when the numeric zeros of the analysis still hold, else the structural one.
@@ -338,11 +309,11 @@ class SparseLUPolicy {
       for (; e < m; ++e) s0 += std::abs(a[dr[e]]);
       const bool zeros = (s0 + s1) + (s2 + s3) <= negligible_;
       if (zeros && numeric_.refactor(a)) {
-        active_ = &numeric_;
+        numericActive_ = true;
         return true;
       }
     }
-    active_ = &structural_;
+    numericActive_ = false;
     return structural_.refactor(a);
   }
 
@@ -350,7 +321,7 @@ class SparseLUPolicy {
   bool analyse(const Eigen::MatrixXd& J) {
     ++analyses_;
     analysed_ = false;
-    active_ = &structural_;
+    numericActive_ = false;
     dropped_.clear();
     if (!plan(J, structure_, structural_)) return false;
     if (numericZeros_) {
@@ -474,7 +445,7 @@ class SparseLUPolicy {
   // Pivot ratio min|u_kk| / max|u_kk| as a cheap indicator; when it is small, Hager's 1-norm
   // estimate decides, so that a merely badly scaled matrix is not called singular.
   double conditionEstimate(const Eigen::MatrixXd& J) const {
-    const Plan& p = *active_;
+    const Plan& p = active();
     double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
     for (int k = 0; k < n_; ++k) {
       const double d = std::abs(p.values[p.diag[k]]);
@@ -509,7 +480,7 @@ class SparseLUPolicy {
   std::vector<int> dropped_;                       // dense positions of the numeric zeros
   double negligible_ = 0.0;                        // what still counts as zero: kNegligibleDrift max|J|
   Plan structural_, numeric_;
-  const Plan* active_ = &structural_;              // the plan of the kept factors
+  bool numericActive_ = false;                     // the kept factors are the sparser plan's
   mutable Eigen::VectorXd y_, hx_, hy_, hz_, hw_;  // work vectors: no allocation after setPattern
   Eigen::MatrixXd inverse_;
 };
