@@ -1,7 +1,8 @@
 // The batched kinematics kernel (mbkin/opencl/batch.hpp): one work-item solves one pose, the whole
 // Newton iteration, then the velocity and acceleration equations, in private memory. It needs the
 // generated part: MBKIN_NQ (coordinates), MBKIN_NV (packed LU entries), MBKIN_NJ (Jacobian pattern
-// entries), MBKIN_ND (driver values per pose, 3 per driver: f, f', f''), mbkin_eval_pj, mbkin_eval_nu,
+// entries), MBKIN_ND (driver values per pose, 3 per driver: f, f', f''), MBKIN_NG (model numbers
+// read per pose from geoIn, for geometry variants; 0 when every number is a literal), mbkin_eval_pj, mbkin_eval_nu,
 // mbkin_eval_gamma, mbkin_lu, mbkin_lu_solve, mbkin_pivot_ratio, mbkin_save_pattern and
 // mbkin_residual_ok.
 //
@@ -22,7 +23,8 @@ inline double mbkin_max_abs(const double* x, int n) {
 }
 
 kernel void mbkin_batch_solve(const int count, global const double* drvIn, global const double* guess,
-                              const int guessStride, const double residualTolerance, const double stepTolerance,
+                              const int guessStride, global const double* geoIn, const int geoStride,
+                              const double residualTolerance, const double stepTolerance,
                               const int maxIterations, const double pivotRatioLimit,
                               const double solveTolerance, global double* qOut,
                               global double* qdOut, global double* qddOut, global int* statusOut,
@@ -30,14 +32,15 @@ kernel void mbkin_batch_solve(const int count, global const double* drvIn, globa
   const int p = get_global_id(0);
   if (p >= count) return;
   double q[MBKIN_NQ], phi[MBKIN_NQ], dq[MBKIN_NQ], qdd[MBKIN_NQ], invd[MBKIN_NQ], v[MBKIN_NV], jv[MBKIN_NJ];
-  double drv[MBKIN_ND + 1];
+  double drv[MBKIN_ND + 1], geo[MBKIN_NG + 1];
   for (int i = 0; i < MBKIN_ND; ++i) drv[i] = drvIn[(size_t)p * MBKIN_ND + i];
+  for (int i = 0; i < MBKIN_NG; ++i) geo[i] = geoIn[(size_t)p * (size_t)geoStride + i];
   global const double* g = guess + (size_t)p * (size_t)guessStride;
   for (int i = 0; i < MBKIN_NQ; ++i) q[i] = g[i];
   int status = 0, it = 0;
   double res = 0.0, last = 0.0;
   for (;;) {
-    mbkin_eval_pj(q, drv, phi, v);
+    mbkin_eval_pj(q, drv, geo, phi, v);
     res = mbkin_max_abs(phi, MBKIN_NQ);
     if (!isfinite(res)) { status = 3; break; }
     if (res <= residualTolerance && last <= stepTolerance) break;
@@ -59,10 +62,10 @@ kernel void mbkin_batch_solve(const int count, global const double* drvIn, globa
     if (mbkin_lu(v, invd) || !(mbkin_pivot_ratio(v) >= pivotRatioLimit)) status = 4;
   }
   if (status == 0) {
-    mbkin_eval_nu(q, drv, phi);
+    mbkin_eval_nu(q, drv, geo, phi);
     mbkin_lu_solve(v, invd, phi, dq);  // dq holds qd
     if (!mbkin_residual_ok(jv, dq, phi, solveTolerance)) status = 4;
-    mbkin_eval_gamma(q, dq, drv, phi);
+    mbkin_eval_gamma(q, dq, drv, geo, phi);
     mbkin_lu_solve(v, invd, phi, qdd);
     if (!mbkin_residual_ok(jv, qdd, phi, solveTolerance)) status = 4;
     if (!isfinite(mbkin_max_abs(dq, MBKIN_NQ)) || !isfinite(mbkin_max_abs(qdd, MBKIN_NQ))) status = 3;

@@ -118,6 +118,17 @@ inline Vec3 planarAngles(double theta) { return Vec3(0.0, 0.5 * std::acos(-1.0),
 // The model.
 // ------------------------------------------------------------------------------------------------
 
+/// \brief The pin positions of the model, each in its body's planar frame (C and D in the chassis'),
+///        and the two link lengths: the nominal geometry by default. A tolerance study perturbs them.
+struct PinLayout {
+  Planar C = geometry::kC, D = geometry::kD;                  ///< chassis: boom foot, boom-cylinder barrel
+  Planar E = geometry::kE, F = geometry::kF, H = geometry::kH;  ///< boom: rod eye, arm-cylinder barrel, arm pin
+  Planar G = geometry::kG, I = geometry::kI, K = geometry::kK, M = geometry::kM;  ///< arm
+  Planar L = geometry::kL;                                    ///< bucket: side-link pin
+  double hLink = geometry::kHLinkLength;                      ///< H-link, K to J
+  double sideLink = geometry::kSideLinkLength;                ///< side link, L to J
+};
+
 /// \brief Builds the excavator with cylinder lengths l(t) given by three time functions (constant,
 ///        cubicSpline, timeFunction(...) ...), one for each cylinder's pin-to-pin length.
 ///
@@ -133,42 +144,48 @@ inline Vec3 planarAngles(double theta) { return Vec3(0.0, 0.5 * std::acos(-1.0),
 /// Each driver accepts only lengths inside its cylinder's stroke (Distance::withRange): a cycle that
 /// asks for more fails with Status::InvalidInput naming the cylinder, the length and the time.
 template <class BoomLength, class ArmLength, class BucketLength>
-auto makeBackhoe(BoomLength boomLength, ArmLength armLength, BucketLength bucketLength) {
+auto makeBackhoe(const PinLayout& p, BoomLength boomLength, ArmLength armLength, BucketLength bucketLength) {
   using namespace geometry;
   const Vec3 o = Vec3::Zero();
   const Vec3 pin = pinAxis();
-  const Vec3 jInHLink = inBody({kHLinkLength, 0.0});
-  const Vec3 jInSideLink = inBody({kSideLinkLength, 0.0});
+  const Vec3 jInHLink = inBody({p.hLink, 0.0});
+  const Vec3 jInSideLink = inBody({p.sideLink, 0.0});
   return makeSystem(
       // main pins
-      Revolute(chassis, boom, inChassis(kC), o, pin, axisZ).named("boom foot pin"),
-      Revolute(boom, arm, inBody(kH), o, axisZ, axisZ).named("arm pin"),
-      Revolute(arm, bucket, inBody(kM), o, axisZ, axisZ).named("bucket pin"),
+      Revolute(chassis, boom, inChassis(p.C), o, pin, axisZ).named("boom foot pin"),
+      Revolute(boom, arm, inBody(p.H), o, axisZ, axisZ).named("arm pin"),
+      Revolute(arm, bucket, inBody(p.M), o, axisZ, axisZ).named("bucket pin"),
       // boom cylinder D-E
-      Universal(chassis, boomBarrel, inChassis(kD), o, pin, axisY).named("boom cylinder barrel pin"),
+      Universal(chassis, boomBarrel, inChassis(p.D), o, pin, axisY).named("boom cylinder barrel pin"),
       Translational(boomBarrel, boomRod, o, o, axisX, axisX).named("boom cylinder slide"),
-      Spherical(boomRod, boom, o, inBody(kE)).named("boom cylinder rod eye"),
+      Spherical(boomRod, boom, o, inBody(p.E)).named("boom cylinder rod eye"),
       DistanceDriver(boomBarrel, boomRod, o, o, std::move(boomLength))
           .withRange(kBoomStroke.min, kBoomStroke.max)
           .named("boom cylinder"),
       // arm cylinder F-G
-      Universal(boom, armBarrel, inBody(kF), o, axisZ, axisY).named("arm cylinder barrel pin"),
+      Universal(boom, armBarrel, inBody(p.F), o, axisZ, axisY).named("arm cylinder barrel pin"),
       Translational(armBarrel, armRod, o, o, axisX, axisX).named("arm cylinder slide"),
-      Spherical(armRod, arm, o, inBody(kG)).named("arm cylinder rod eye"),
+      Spherical(armRod, arm, o, inBody(p.G)).named("arm cylinder rod eye"),
       DistanceDriver(armBarrel, armRod, o, o, std::move(armLength))
           .withRange(kArmStroke.min, kArmStroke.max)
           .named("arm cylinder"),
       // bucket cylinder I-J, its rod eye on the common pin J of H-link and side link
-      Universal(arm, bucketBarrel, inBody(kI), o, axisZ, axisY).named("bucket cylinder barrel pin"),
+      Universal(arm, bucketBarrel, inBody(p.I), o, axisZ, axisY).named("bucket cylinder barrel pin"),
       Translational(bucketBarrel, bucketRod, o, o, axisX, axisX).named("bucket cylinder slide"),
       Spherical(bucketRod, hLink, o, jInHLink).named("bucket cylinder rod eye"),
       DistanceDriver(bucketBarrel, bucketRod, o, o, std::move(bucketLength))
           .withRange(kBucketStroke.min, kBucketStroke.max)
           .named("bucket cylinder"),
       // bucket linkage: the four-bar arm K-J-L-M with H-link and side link
-      Revolute(arm, hLink, inBody(kK), o, axisZ, axisZ).named("H-link pin"),
+      Revolute(arm, hLink, inBody(p.K), o, axisZ, axisZ).named("H-link pin"),
       Spherical(hLink, sideLink, jInHLink, jInSideLink).named("side link - H-link pin"),
-      Universal(sideLink, bucket, o, inBody(kL), axisY, axisZ).named("side link - bucket pin"));
+      Universal(sideLink, bucket, o, inBody(p.L), axisY, axisZ).named("side link - bucket pin"));
+}
+
+/// \brief The excavator with the nominal pins (PinLayout{}); see the overload above.
+template <class BoomLength, class ArmLength, class BucketLength>
+auto makeBackhoe(BoomLength boomLength, ArmLength armLength, BucketLength bucketLength) {
+  return makeBackhoe(PinLayout{}, std::move(boomLength), std::move(armLength), std::move(bucketLength));
 }
 
 /// \brief The type of makeBackhoe() for the given time-function types.

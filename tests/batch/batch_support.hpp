@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "backhoe_model.hpp"
 
@@ -92,6 +93,47 @@ double worstAgainstAlone(const Sys& sys, const BatchInputs& in, const BatchResul
   for (Eigen::Index k = 0; k < res.size(); ++k) {
     State s;
     const SolveReport rep = solveAlone<Policy>(sys, in, k, s);
+    INFO("pose " << k << ": " << rep.message << " / " << res.messages[static_cast<std::size_t>(k)]);
+    REQUIRE(rep.status == res.status[static_cast<std::size_t>(k)]);
+    if (!rep) continue;
+    worst = std::max({worst, relativeError(res.q.col(k), s.q), relativeError(res.qd.col(k), s.qd),
+                      relativeError(res.qdd.col(k), s.qdd)});
+  }
+  return worst;
+}
+
+/// \brief \p N pin layouts with every pin moved by a uniform error of up to \p tol metres in each
+///        planar coordinate (and the two link lengths likewise): a Monte-Carlo tolerance set.
+inline std::vector<backhoe::PinLayout> pinLayouts(int N, unsigned seed, double tol) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-tol, tol);
+  std::vector<backhoe::PinLayout> out(static_cast<std::size_t>(N));
+  for (backhoe::PinLayout& p : out) {
+    for (backhoe::Planar* q : {&p.C, &p.D, &p.E, &p.F, &p.H, &p.G, &p.I, &p.K, &p.M, &p.L}) {
+      q->x += u(rng);
+      q->z += u(rng);
+    }
+    p.hLink += u(rng);
+    p.sideLink += u(rng);
+  }
+  return out;
+}
+
+/// \brief The input-slot backhoe on each of \p layouts.
+inline std::vector<InputBackhoe> backhoeVariants(const std::vector<backhoe::PinLayout>& layouts) {
+  std::vector<InputBackhoe> out;
+  for (const backhoe::PinLayout& p : layouts) out.push_back(backhoe::makeBackhoe(p, input(0), input(1), input(2)));
+  return out;
+}
+
+/// \brief Like worstAgainstAlone, pose k solved alone on its own variant \p variants[k].
+template <class Policy, class Sys>
+double worstAgainstAloneVariants(const std::vector<Sys>& variants, const BatchInputs& in, const BatchResult& res) {
+  REQUIRE(static_cast<Eigen::Index>(variants.size()) == res.size());
+  double worst = 0.0;
+  for (Eigen::Index k = 0; k < res.size(); ++k) {
+    State s;
+    const SolveReport rep = solveAlone<Policy>(variants[static_cast<std::size_t>(k)], in, k, s);
     INFO("pose " << k << ": " << rep.message << " / " << res.messages[static_cast<std::size_t>(k)]);
     REQUIRE(rep.status == res.status[static_cast<std::size_t>(k)]);
     if (!rep) continue;

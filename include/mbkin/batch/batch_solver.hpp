@@ -12,9 +12,14 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cstddef>
+#include <functional>
+#include <limits>
+#include <stdexcept>
 #include <memory>
 #include <string>
 #include <thread>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "../linalg/sparse_policy.hpp"
@@ -113,12 +118,85 @@ struct BatchResult {
   }
 };
 
+/// \brief Geometry variants of one system type as a batch input: pose k is solved on its own system,
+///        variant k (other pin positions, link lengths, axes), with its own status.
+///
+/// Either a list of systems built by the caller's factory (kept by reference: it must outlive the
+/// solve), or a callable `make(k)` returning pose k's system by value, called once per pose (on the
+/// worker threads, concurrently: it must be thread-safe). Every variant has the type of the batch
+/// solver's system; its drivers are evaluated as usual, from the pose's time and input slots. For a
+/// Monte-Carlo tolerance analysis of pin positions, say, build N systems with perturbed pins.
+///
+/// \tparam Sys a System<...>; copy-assignable (each worker thread copies the variant it solves into
+///         the system its solver is bound to)
+template <class Sys>
+class BatchVariants {
+ public:
+  /// \brief No variants: every pose is solved on the batch solver's own system.
+  BatchVariants() = default;
+  /// \brief Pose k on \p systems[k] (kept by reference).
+  BatchVariants(const std::vector<Sys>& systems)  // NOLINT: implicit, so that solve(in, systems) reads naturally
+      : list_(&systems), count_(static_cast<Eigen::Index>(systems.size())), given_(true) {}
+  /// \brief Pose k on `make(k)`, for k in [0, count).
+  template <class Make, class = std::enable_if_t<std::is_convertible_v<std::invoke_result_t<Make&, Eigen::Index>, Sys>>>
+  BatchVariants(Eigen::Index count, Make make) : make_(std::move(make)), count_(count), given_(true) {}
+
+  /// \brief Whether variants are given (else every pose uses the solver's system).
+  bool given() const { return given_; }
+  /// \brief The number of variants.
+  Eigen::Index size() const { return count_; }
+  /// \brief Variant \p k: a reference into the list, or made by the callable into \p scratch.
+  /// \throws std::logic_error when the variant must be made but Sys is not assignable
+  const Sys& get(Eigen::Index k, Sys& scratch) const {
+    if (list_) return (*list_)[static_cast<std::size_t>(k)];
+    if constexpr (std::is_move_assignable_v<Sys>) {
+      scratch = make_(k);
+      return scratch;
+    } else {
+      throw std::logic_error(kNotAssignable);
+    }
+  }
+  /// \brief Copies variant \p k into \p slot.
+  /// \throws std::logic_error when Sys is not copy-assignable
+  void assignTo(Eigen::Index k, Sys& slot) const {
+    if constexpr (std::is_copy_assignable_v<Sys>) {
+      if (list_)
+        slot = (*list_)[static_cast<std::size_t>(k)];
+      else
+        slot = make_(k);
+    } else {
+      throw std::logic_error(kNotAssignable);
+    }
+  }
+
+  /// \brief Why a system type cannot take variants.
+  static constexpr const char* kNotAssignable =
+      "mbkin::BatchVariants: geometry variants need a copy-assignable system type (a driver whose time "
+      "function is a lambda is not; use a function object or input(k))";
+
+ private:
+  const std::vector<Sys>* list_ = nullptr;
+  std::function<Sys(Eigen::Index)> make_;
+  Eigen::Index count_ = 0;
+  bool given_ = false;
+};
+
 namespace detail {
 
+/// \brief The number of poses: the length of the times, else the columns of the inputs, else the
+///        number of geometry variants (\p variants, -1 when none are given).
+inline Eigen::Index batchSize(const BatchInputs& in, Eigen::Index variants) {
+  return in.size() > 0 || variants < 0 ? in.size() : variants;
+}
+
 /// \brief What is wrong with the shape of a batch for a system of \p n coordinates ("" when nothing).
-inline std::string checkBatchShape(const BatchInputs& in, int n) {
-  const Eigen::Index N = in.size();
+/// \p variants is the number of geometry variants, or -1 when none are given.
+inline std::string checkBatchShape(const BatchInputs& in, int n, Eigen::Index variants = -1) {
+  const Eigen::Index N = batchSize(in, variants);
   auto count = [](Eigen::Index v) { return std::to_string(static_cast<long long>(v)); };
+  if (variants >= 0 && in.size() > 0 && variants != in.size())
+    return "the batch has " + count(in.size()) + (in.times.size() > 0 ? " times" : " columns of inputs") + " but " +
+           count(variants) + " geometry variants (give one per pose)";
   if (in.times.size() > 0 && in.inputs.size() > 0 && in.inputs.cols() != N)
     return "the batch has " + count(N) + " times but " + count(in.inputs.cols()) + " columns of inputs";
   for (const Eigen::MatrixXd* m : {&in.inputRates, &in.inputAccelerations})
@@ -161,45 +239,58 @@ class BatchSolver {
     solve(in, out);
     return out;
   }
+  /// \brief Solves every pose of \p in, pose k on its own geometry variant (see BatchVariants): a
+  ///        `std::vector<Sys>` of N systems, or `BatchVariants<Sys>(N, make)`. N is the length of the
+  ///        times, else the columns of the inputs, else the number of variants; a count that differs is
+  ///        a malformed batch.
+  BatchResult solve(const BatchInputs& in, const BatchVariants<Sys>& variants) {
+    BatchResult out;
+    solve(in, out, variants);
+    return out;
+  }
 
-  /// \brief Solves every pose of \p in into \p out (its buffers are reused when the sizes match).
-  void solve(const BatchInputs& in, BatchResult& out) {
-    const std::string bad = detail::checkBatchShape(in, kSize);
+  /// \brief Solves every pose of \p in into \p out (its buffers are reused when the sizes match),
+  ///        on the geometry \p variants when they are given.
+  void solve(const BatchInputs& in, BatchResult& out, const BatchVariants<Sys>& variants = {}) {
+    const Eigen::Index nv = variants.given() ? variants.size() : -1;
+    const std::string bad = detail::checkBatchShape(in, kSize, nv);
     if (!bad.empty()) {
       out.resize(kSize, 0);
       out.error = "mbkin::BatchSolver: " + bad;
       return;
     }
-    const Eigen::Index N = in.size();
+    const Eigen::Index N = detail::batchSize(in, nv);
     out.resize(kSize, N);
     if (N == 0) return;
     const int threads = threadsFor(N);
-    while (static_cast<int>(solvers_.size()) < threads)
-      solvers_.push_back(std::make_unique<KinematicSolver<Sys, Policy>>(sys_, opt_.solver));
+    ensureWorkers(threads, variants.given());
+    const BatchVariants<Sys>* var = variants.given() ? &variants : nullptr;
     if (threads == 1) {
-      solveRange(*solvers_[0], in, out, 0, N);
+      solveRange(0, in, out, 0, N, var);
       return;
     }
     std::vector<std::thread> pool;
     pool.reserve(static_cast<std::size_t>(threads - 1));
     for (int w = 1; w < threads; ++w)
-      pool.emplace_back([&, w] { solveRange(*solvers_[static_cast<std::size_t>(w)], in, out, begin(w, threads, N), begin(w + 1, threads, N)); });
-    solveRange(*solvers_[0], in, out, 0, begin(1, threads, N));
+      pool.emplace_back([&, w] { solveRange(w, in, out, begin(w, threads, N), begin(w + 1, threads, N), var); });
+    solveRange(0, in, out, 0, begin(1, threads, N), var);
     for (std::thread& t : pool) t.join();
   }
 
   /// \brief Solves the poses listed in \p which (indices into \p in) into the same columns of \p out,
-  ///        which must already have the batch's size: for re-solving a subset (each from its given guess).
-  void solveSubset(const BatchInputs& in, const std::vector<Eigen::Index>& which, BatchResult& out) {
+  ///        which must already have the batch's size: for re-solving a subset (each from its given guess),
+  ///        on the geometry \p variants when they are given.
+  void solveSubset(const BatchInputs& in, const std::vector<Eigen::Index>& which, BatchResult& out,
+                   const BatchVariants<Sys>& variants = {}) {
     const Eigen::Index M = static_cast<Eigen::Index>(which.size());
     if (M == 0) return;
     const int threads = threadsFor(M);
-    while (static_cast<int>(solvers_.size()) < threads)
-      solvers_.push_back(std::make_unique<KinematicSolver<Sys, Policy>>(sys_, opt_.solver));
+    ensureWorkers(threads, variants.given());
+    const BatchVariants<Sys>* var = variants.given() ? &variants : nullptr;
     const auto part = [&](int w) {
       for (Eigen::Index i = begin(w, threads, M); i < begin(w + 1, threads, M); ++i) {
         const Eigen::Index k = which[static_cast<std::size_t>(i)];
-        solveRange(*solvers_[static_cast<std::size_t>(w)], in, out, k, k + 1, false);
+        solveRange(w, in, out, k, k + 1, var, false);
       }
     };
     std::vector<std::thread> pool;
@@ -220,16 +311,45 @@ class BatchSolver {
   /// \brief Changes the options (the solvers are made anew).
   void setOptions(const BatchOptions& o) {
     opt_ = o;
-    solvers_.clear();
+    workers_.clear();
   }
   /// \brief The system.
   const Sys& system() const { return sys_; }
 
  private:
+  // One worker thread's solvers: one bound to the batch's system, and (made when variants first come)
+  // one bound to the worker's own copy of the system, into which each variant is copied in turn.
+  struct Worker {
+    std::unique_ptr<KinematicSolver<Sys, Policy>> solver;
+    std::unique_ptr<Sys> slot;
+    std::unique_ptr<KinematicSolver<Sys, Policy>> variantSolver;
+  };
+
+  void ensureWorkers(int threads, bool variants) {
+    if constexpr (!std::is_copy_assignable_v<Sys>) {
+      if (variants) throw std::logic_error(BatchVariants<Sys>::kNotAssignable);
+    }
+    while (static_cast<int>(workers_.size()) < threads) {
+      Worker w;
+      w.solver = std::make_unique<KinematicSolver<Sys, Policy>>(sys_, opt_.solver);
+      workers_.push_back(std::move(w));
+    }
+    if (variants)
+      for (int i = 0; i < threads; ++i) {
+        Worker& w = workers_[static_cast<std::size_t>(i)];
+        if (!w.variantSolver) {
+          w.slot = std::make_unique<Sys>(sys_);
+          w.variantSolver = std::make_unique<KinematicSolver<Sys, Policy>>(*w.slot, opt_.solver);
+        }
+      }
+  }
+
   static Eigen::Index begin(int w, int threads, Eigen::Index N) { return N * w / threads; }
 
-  void solveRange(KinematicSolver<Sys, Policy>& solver, const BatchInputs& in, BatchResult& out, Eigen::Index b,
-                  Eigen::Index e, bool allowChain = true) const {
+  void solveRange(int worker, const BatchInputs& in, BatchResult& out, Eigen::Index b, Eigen::Index e,
+                  const BatchVariants<Sys>* var, bool allowChain = true) {
+    Worker& wk = workers_[static_cast<std::size_t>(worker)];
+    KinematicSolver<Sys, Policy>& solver = var ? *wk.variantSolver : *wk.solver;
     State s;
     s.q.resize(kSize);
     s.qd.setZero(kSize);
@@ -252,7 +372,19 @@ class BatchSolver {
       else
         s.q = in.guess;
       SolveReport rep;
-      if (in.inputs.size() > 0) {
+      bool made = true;
+      if (var) {
+        try {
+          var->assignTo(k, *wk.slot);
+        } catch (const std::exception& ex) {
+          made = false;
+          rep.status = Status::InvalidInput;
+          rep.message = std::string("geometry variant ") + std::to_string(static_cast<long long>(k)) +
+                        " could not be made: " + ex.what();
+        }
+      }
+      if (!made) {
+      } else if (in.inputs.size() > 0) {
         const InputScope scope(in.inputs.col(k).data(), m,
                                in.inputRates.size() > 0 ? in.inputRates.col(k).data() : nullptr,
                                in.inputAccelerations.size() > 0 ? in.inputAccelerations.col(k).data() : nullptr);
@@ -264,8 +396,8 @@ class BatchSolver {
       out.times[k] = t;
       out.q.col(k) = s.q;
       out.status[kk] = rep.status;
-      out.iterations[kk] = s.iterations;
-      out.residual[k] = s.residual;
+      out.iterations[kk] = made ? s.iterations : 0;
+      out.residual[k] = made ? s.residual : std::numeric_limits<double>::quiet_NaN();
       if (rep) {
         out.qd.col(k) = s.qd;
         out.qdd.col(k) = s.qdd;
@@ -288,13 +420,26 @@ class BatchSolver {
 
   const Sys& sys_;
   BatchOptions opt_;
-  std::vector<std::unique_ptr<KinematicSolver<Sys, Policy>>> solvers_;
+  std::vector<Worker> workers_;
 };
 
 /// \brief Solves every pose of \p in on every core with the sparse LU policy (see BatchSolver).
 template <class Sys>
 BatchResult solveBatch(const Sys& system, const BatchInputs& in, const BatchOptions& options = {}) {
   return BatchSolver<Sys>(system, options).solve(in);
+}
+
+/// \brief Solves every pose of \p in on every core, pose k on geometry variant k of \p variants
+///        (a `std::vector<Sys>`, or BatchVariants<Sys>(N, make)); see BatchSolver.
+template <class Sys>
+BatchResult solveBatch(const std::vector<Sys>& variants, const BatchInputs& in, const BatchOptions& options = {}) {
+  if (variants.empty()) {
+    BatchResult out;
+    out.resize(Sys::kCoordinates, 0);
+    out.error = "mbkin::solveBatch: no geometry variants given (the list is empty)";
+    return out;
+  }
+  return BatchSolver<Sys>(variants.front(), options).solve(in, BatchVariants<Sys>(variants));
 }
 
 }  // namespace mbkin

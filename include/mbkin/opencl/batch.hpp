@@ -143,7 +143,22 @@ class DeviceBatchSolver {
   ///        solve() does this with its first pose when it has not been done.
   /// \return false when that pose cannot be solved on the host (nothing is prepared then)
   bool prepare(const Eigen::VectorXd& guess, double t = 0.0, const Eigen::VectorXd& inputs = Eigen::VectorXd()) {
-    KinematicSolver<Sys, SparseLUPolicy> solver(sys_, opt_.solver);
+    return prepareOn(sys_, guess, t, inputs);
+  }
+
+  /// \brief Solves every pose of \p in, pose k on its own geometry variant (see mbkin::BatchVariants):
+  ///        the numbers that differ between the variants and the solver's system are read by the kernel
+  ///        from a per-pose array (a second kernel, built when variants first come, and again when
+  ///        more numbers vary than it reads); the others stay literals.
+  BatchResult solve(const BatchInputs& in, const BatchVariants<Sys>& variants) {
+    BatchResult out;
+    solve(in, out, variants);
+    return out;
+  }
+
+ private:
+  bool prepareOn(const Sys& sys, const Eigen::VectorXd& guess, double t, const Eigen::VectorXd& inputs) {
+    KinematicSolver<Sys, SparseLUPolicy> solver(sys, opt_.solver);
     State s;
     s.q = guess;
     SolveReport rep;
@@ -155,15 +170,23 @@ class DeviceBatchSolver {
     }
     if (!rep) return false;
     plan_ = analyseElimination(kSize, Sys::kJacobianEntries, solver.data().J, SparseLUPolicy::kPivotThreshold);
-    const char* common = kernels::find("batch_common");
-    const char* newton = kernels::find("batch_newton");
-    if (!common || !newton) throw Error(ErrorKind::Runtime, "kernels/batch_common.cl or batch_newton.cl is not embedded");
-    source_ = std::string(common) + "\n" + batchSystemSource(sys_, plan_, kGrowthLimit) + "\n" + newton;
+    source_ = program(nullptr);
     kernel_ = rt_->kernel("mbkin_batch_solve", source_, "-cl-std=CL1.2");
+    kernelGeo_ = cl::Kernel();
+    geoSlots_.clear();
+    geoCount_ = 0;
     prepared_ = true;
     return true;
   }
 
+  std::string program(const std::vector<int>* geoSlots) const {
+    const char* common = kernels::find("batch_common");
+    const char* newton = kernels::find("batch_newton");
+    if (!common || !newton) throw Error(ErrorKind::Runtime, "kernels/batch_common.cl or batch_newton.cl is not embedded");
+    return std::string(common) + "\n" + batchSystemSource(sys_, plan_, kGrowthLimit, geoSlots) + "\n" + newton;
+  }
+
+ public:
   /// \brief Solves every pose of \p in.
   BatchResult solve(const BatchInputs& in) {
     BatchResult out;
@@ -171,28 +194,40 @@ class DeviceBatchSolver {
     return out;
   }
 
-  /// \brief Solves every pose of \p in into \p out.
+  /// \brief Solves every pose of \p in into \p out, on the geometry \p variants when they are given.
   /// \throws mbkin::opencl::Error when the device fails (out of memory, a launch failure)
-  void solve(const BatchInputs& in, BatchResult& out) {
+  void solve(const BatchInputs& in, BatchResult& out, const BatchVariants<Sys>& variants = {}) {
     timing_ = BatchTiming{};
-    const std::string bad = mbkin::detail::checkBatchShape(in, kSize);
+    const Eigen::Index nv = variants.given() ? variants.size() : -1;
+    const std::string bad = mbkin::detail::checkBatchShape(in, kSize, nv);
     if (!bad.empty()) {
       out.resize(kSize, 0);
       out.error = "mbkin::opencl::DeviceBatchSolver: " + bad;
       return;
     }
-    const Eigen::Index N = in.size();
+    const Eigen::Index N = mbkin::detail::batchSize(in, nv);
     out.resize(kSize, N);
     if (N == 0) return;
+    const BatchVariants<Sys>* var = variants.given() ? &variants : nullptr;
     if (!prepared_) {
-      for (Eigen::Index k = 0; k < std::min<Eigen::Index>(N, 8) && !prepared_; ++k)
-        prepare(in.guesses.size() > 0 ? Eigen::VectorXd(in.guesses.col(k)) : in.guess,
-                in.times.size() > 0 ? in.times[k] : 0.0,
-                in.inputs.size() > 0 ? Eigen::VectorXd(in.inputs.col(k)) : Eigen::VectorXd());
+      for (Eigen::Index k = 0; k < std::min<Eigen::Index>(N, 8) && !prepared_; ++k) {
+        const Eigen::VectorXd g = in.guesses.size() > 0 ? Eigen::VectorXd(in.guesses.col(k)) : in.guess;
+        const double t = in.times.size() > 0 ? in.times[k] : 0.0;
+        const Eigen::VectorXd u = in.inputs.size() > 0 ? Eigen::VectorXd(in.inputs.col(k)) : Eigen::VectorXd();
+        if (!var) {
+          prepareOn(sys_, g, t, u);
+          continue;
+        }
+        try {  // the elimination is fixed at a pose of the first variant that assembles
+          Sys scratch(sys_);
+          prepareOn(var->get(k, scratch), g, t, u);
+        } catch (const std::exception&) {
+        }
+      }
       if (!prepared_) {  // nothing to fix the elimination at: the host solves everything
         std::vector<Eigen::Index> all(static_cast<std::size_t>(N));
         for (Eigen::Index k = 0; k < N; ++k) all[static_cast<std::size_t>(k)] = k;
-        host_.solveSubset(in, all, out);
+        host_.solveSubset(in, all, out, variants);
         timing_.hostPoses = N;
         return;
       }
@@ -207,15 +242,18 @@ class DeviceBatchSolver {
     // driver values on the host (the time functions are C++): 3 numbers per driver equation
     drv_.resize(static_cast<std::size_t>(N) * std::max(1, kDriverValues));
     hostOnly_.assign(static_cast<std::size_t>(N), 0);
-    computeDriverValues(in, N);
+    if (var) prepareGeometry(*var, N);
+    computeDriverValues(in, N, var);
     for (Eigen::Index k = 0; k < N; ++k) out.times[k] = in.times.size() > 0 ? in.times[k] : 0.0;
     lap(timing_.driverValues);
 
     const bool perPose = in.guesses.size() > 0;
     const std::size_t guessCount = perPose ? static_cast<std::size_t>(N) * kSize : static_cast<std::size_t>(kSize);
-    ensureBuffers(static_cast<std::size_t>(N), guessCount);
+    ensureBuffers(static_cast<std::size_t>(N), guessCount, var ? static_cast<std::size_t>(N) * geoCount_ : 1);
     cl::CommandQueue& q = rt_->queue();
     const std::size_t n = static_cast<std::size_t>(N);
+    if (var && geoCount_ > 0)
+      check(q.enqueueWriteBuffer(bGeo_, CL_FALSE, 0, sizeof(double) * geo_.size(), geo_.data()), "geometry");
     check(q.enqueueWriteBuffer(bDrv_, CL_FALSE, 0, sizeof(double) * drv_.size(), drv_.data()), "driver values");
     check(q.enqueueWriteBuffer(bGuess_, CL_FALSE, 0, sizeof(double) * guessCount,
                                perPose ? in.guesses.data() : in.guess.data()),
@@ -223,14 +261,17 @@ class DeviceBatchSolver {
     rt_->finish();
     lap(timing_.upload);
 
+    cl::Kernel& kernel = var ? kernelGeo_ : kernel_;
     int a = 0;
-    cl_int e = kernel_.setArg(a++, static_cast<cl_int>(N));
+    cl_int e = kernel.setArg(a++, static_cast<cl_int>(N));
     const auto arg = [&](const auto& v) {
-      if (e == CL_SUCCESS) e = kernel_.setArg(a++, v);
+      if (e == CL_SUCCESS) e = kernel.setArg(a++, v);
     };
     arg(bDrv_);
     arg(bGuess_);
     arg(static_cast<cl_int>(perPose ? kSize : 0));
+    arg(bGeo_);
+    arg(static_cast<cl_int>(var ? geoCount_ : 0));
     arg(opt_.solver.residualTolerance);
     arg(opt_.solver.stepTolerance);
     arg(static_cast<cl_int>(opt_.solver.maxIterations));
@@ -245,7 +286,7 @@ class DeviceBatchSolver {
     check(e, "kernel arguments");
     const std::size_t local = static_cast<std::size_t>(local_);
     const std::size_t global = (n + local - 1) / local * local;
-    e = q.enqueueNDRangeKernel(kernel_, cl::NullRange, cl::NDRange(global), cl::NDRange(local));
+    e = q.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(global), cl::NDRange(local));
     if (e != CL_SUCCESS)
       throw Error(ErrorKind::LaunchFailed, "cannot launch mbkin_batch_solve for " + std::to_string(n) + " poses", e);
     rt_->finish();
@@ -265,13 +306,17 @@ class DeviceBatchSolver {
     std::vector<Eigen::Index> again;
     for (std::size_t k = 0; k < n; ++k)
       if (status_[k] != 0 || hostOnly_[k]) again.push_back(static_cast<Eigen::Index>(k));
-    if (!again.empty()) host_.solveSubset(in, again, out);
+    if (!again.empty()) host_.solveSubset(in, again, out, variants);
     timing_.hostPoses = static_cast<Eigen::Index>(again.size());
     lap(timing_.host);
   }
 
   /// \brief The whole program text of the kernel (after prepare() or the first solve()).
   const std::string& source() const { return source_; }
+  /// \brief The program text of the kernel for geometry variants (empty before the first batch with them).
+  const std::string& variantSource() const { return sourceGeo_; }
+  /// \brief How many model numbers the variant kernel reads per pose (those that varied so far).
+  int variantNumbers() const { return static_cast<int>(geoCount_); }
   /// \brief The elimination the kernel replays.
   const EliminationPlan& plan() const { return plan_; }
   /// \brief Where the time of the last solve went.
@@ -308,20 +353,87 @@ class DeviceBatchSolver {
       throw Error(ErrorKind::Runtime, std::string("mbkin::opencl::DeviceBatchSolver: transfer of ") + what + " failed", e);
   }
 
-  void computeDriverValues(const BatchInputs& in, Eigen::Index N) {
+  // Walks every variant twice: which model numbers differ from the solver's system (a new variant
+  // kernel when numbers vary that the current one does not read), then each pose's varying numbers
+  // into geo_. A variant that cannot be made goes to the host (which words the failure).
+  void prepareGeometry(const BatchVariants<Sys>& var, Eigen::Index N) {
+    if (nominalGeo_.empty()) batchGeometry(sys_, nominalGeo_);
+    const std::size_t P = nominalGeo_.size();
+    const int threads = host_.threadsFor(N / 64);
+    std::vector<std::vector<char>> masks(static_cast<std::size_t>(threads), std::vector<char>(P, 0));
+    const auto each = [&](int w, const auto& f) {
+      const Eigen::Index b = N * w / threads, e = N * (w + 1) / threads;
+      Sys scratch(sys_);
+      std::vector<double> g;
+      for (Eigen::Index k = b; k < e; ++k) {
+        try {
+          batchGeometry(var.get(k, scratch), g);
+        } catch (const std::exception&) {
+          hostOnly_[static_cast<std::size_t>(k)] = 1;
+          g = nominalGeo_;
+        }
+        f(k, g, masks[static_cast<std::size_t>(w)]);
+      }
+    };
+    const auto parallel = [&](const auto& f) {
+      std::vector<std::thread> pool;
+      for (int w = 1; w < threads; ++w) pool.emplace_back([&, w] { each(w, f); });
+      each(0, f);
+      for (std::thread& t : pool) t.join();
+    };
+    parallel([&](Eigen::Index, const std::vector<double>& g, std::vector<char>& mask) {
+      for (std::size_t i = 0; i < P; ++i)
+        if (!(g[i] == nominalGeo_[i])) mask[i] = 1;  // NaN differs too
+    });
+    bool grow = kernelGeo_.get() == nullptr;
+    std::vector<int> slots = geoSlots_.empty() ? std::vector<int>(P, -1) : geoSlots_;
+    int count = static_cast<int>(geoCount_);
+    for (std::size_t i = 0; i < P; ++i) {
+      bool varies = false;
+      for (const auto& m : masks) varies = varies || m[i];
+      if (varies && slots[i] < 0) {
+        slots[i] = count++;
+        grow = true;
+      }
+    }
+    if (grow) {
+      sourceGeo_ = program(&slots);
+      kernelGeo_ = rt_->kernel("mbkin_batch_solve", sourceGeo_, "-cl-std=CL1.2");
+      geoSlots_ = std::move(slots);
+      geoCount_ = static_cast<std::size_t>(count);
+    }
+    geo_.resize(std::max<std::size_t>(1, static_cast<std::size_t>(N) * geoCount_));
+    parallel([&](Eigen::Index k, const std::vector<double>& g, std::vector<char>&) {
+      double* out = geo_.data() + static_cast<std::size_t>(k) * geoCount_;
+      for (std::size_t i = 0; i < P; ++i)
+        if (geoSlots_[i] >= 0) out[geoSlots_[i]] = g[i];
+    });
+  }
+
+  void computeDriverValues(const BatchInputs& in, Eigen::Index N, const BatchVariants<Sys>* var) {
     const auto range = [&](Eigen::Index b, Eigen::Index e) {
       const int m = static_cast<int>(in.inputs.rows());
+      std::unique_ptr<Sys> scratch = var ? std::make_unique<Sys>(sys_) : nullptr;
       for (Eigen::Index k = b; k < e; ++k) {
         const double t = in.times.size() > 0 ? in.times[k] : 0.0;
         double* out = drv_.data() + static_cast<std::size_t>(k) * std::max(1, kDriverValues);
-        bool ok;
-        if (in.inputs.size() > 0) {
+        bool ok = !hostOnly_[static_cast<std::size_t>(k)];
+        const Sys* sys = &sys_;
+        if (ok && var) {  // the variant's own drivers (strokes, time functions)
+          try {
+            sys = &var->get(k, *scratch);
+          } catch (const std::exception&) {
+            ok = false;
+          }
+        }
+        if (!ok) {
+        } else if (in.inputs.size() > 0) {
           const InputScope scope(in.inputs.col(k).data(), m,
                                  in.inputRates.size() > 0 ? in.inputRates.col(k).data() : nullptr,
                                  in.inputAccelerations.size() > 0 ? in.inputAccelerations.col(k).data() : nullptr);
-          ok = detail::driverValues(sys_, t, out, std::make_index_sequence<Sys::kConstraintCount>{});
+          ok = detail::driverValues(*sys, t, out, std::make_index_sequence<Sys::kConstraintCount>{});
         } else {
-          ok = detail::driverValues(sys_, t, out, std::make_index_sequence<Sys::kConstraintCount>{});
+          ok = detail::driverValues(*sys, t, out, std::make_index_sequence<Sys::kConstraintCount>{});
         }
         if (!ok) {
           hostOnly_[static_cast<std::size_t>(k)] = 1;
@@ -337,7 +449,12 @@ class DeviceBatchSolver {
     for (std::thread& t : pool) t.join();
   }
 
-  void ensureBuffers(std::size_t n, std::size_t guessCount) {
+  void ensureBuffers(std::size_t n, std::size_t guessCount, std::size_t geoCount) {
+    if (geoCount > geoCapacity_) {
+      const std::size_t c = std::max(geoCount, geoCapacity_ + geoCapacity_ / 2);
+      bGeo_ = rt_->allocate(sizeof(double) * c, CL_MEM_READ_ONLY);
+      geoCapacity_ = c;
+    }
     if (n > capacity_) {
       const std::size_t c = std::max(n, capacity_ + capacity_ / 2);
       bDrv_ = rt_->allocate(sizeof(double) * c * std::max(1, kDriverValues), CL_MEM_READ_ONLY);
@@ -361,15 +478,18 @@ class DeviceBatchSolver {
   BatchOptions opt_;
   BatchSolver<Sys, SparseLUPolicy> host_;
   EliminationPlan plan_;
-  std::string source_;
-  cl::Kernel kernel_;
+  std::string source_, sourceGeo_;
+  cl::Kernel kernel_, kernelGeo_;
+  std::vector<double> nominalGeo_, geo_;  // the solver's system's model numbers; the varying ones per pose
+  std::vector<int> geoSlots_;             // per model number: its index in a pose's geometry, or -1
+  std::size_t geoCount_ = 0, geoCapacity_ = 0;
   bool prepared_ = false;
   int local_ = kLocalSize;
   BatchTiming timing_;
   std::vector<double> drv_;
   std::vector<char> hostOnly_;
   std::vector<cl_int> status_;
-  cl::Buffer bDrv_, bGuess_, bQ_, bQd_, bQdd_, bStatus_, bIter_, bRes_;
+  cl::Buffer bGeo_, bDrv_, bGuess_, bQ_, bQd_, bQdd_, bStatus_, bIter_, bRes_;
   std::size_t capacity_ = 0, guessCapacity_ = 0;
 };
 

@@ -10,6 +10,8 @@
 /// drivers), the same row formulas as constraints/constraint_base.hpp. The generic kernel text is
 /// kernels/batch_common.cl and kernels/batch_newton.cl.
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -52,8 +54,11 @@ struct CLPoint {
 /// \brief Writes the code of one evaluation function, constraint by constraint.
 class BatchEmitter {
  public:
-  BatchEmitter(std::ostringstream& out, EmitMode mode, const EliminationPlan& plan)
-      : o_(out), mode_(mode), plan_(plan), written_(static_cast<std::size_t>(plan.values), 0) {}
+  /// \p geoSlots: for each model number in visiting order (see GeometryCollector), its index in the
+  /// per-pose geometry array geo[] of the kernel, or -1 for a literal; null: every number a literal.
+  BatchEmitter(std::ostringstream& out, EmitMode mode, const EliminationPlan& plan,
+               const std::vector<int>* geoSlots = nullptr)
+      : o_(out), mode_(mode), plan_(plan), written_(static_cast<std::size_t>(plan.values), 0), geo_(geoSlots) {}
 
   /// \brief A double literal that OpenCL C reads as double.
   static std::string lit(double x) {
@@ -78,14 +83,39 @@ class BatchEmitter {
     return n;
   }
 
+  /// \brief The next model number in visiting order: its per-pose slot "geo[s]", or -1 (a literal).
+  int nextSlot() {
+    const std::size_t i = static_cast<std::size_t>(visited_++);
+    if (!geo_) return -1;
+    if (i >= geo_->size()) throw std::logic_error("mbkin::opencl: more model numbers than the geometry layout has");
+    return (*geo_)[i];
+  }
+  /// \brief A model number (a body-fixed coordinate, a constant length): a literal, or its slot of the
+  ///        per-pose geometry array when it varies between the batch's geometry variants.
+  std::string number(double x) {
+    const int s = nextSlot();
+    return s >= 0 ? "geo[" + std::to_string(s) + "]" : lit(x);
+  }
+  /// \brief How many model numbers were visited.
+  int visited() const { return visited_; }
+
   /// \brief The global form of the local vector \p v of body \p body (-1: ground, where A = I).
   std::string rotated(int body, const Vec3& v) {
-    if (body < 0) return "(double3)(" + lit(v.x()) + ", " + lit(v.y()) + ", " + lit(v.z()) + ")";
+    if (body < 0) {
+      const std::string x = number(v.x()), y = number(v.y()), z = number(v.z());
+      return "(double3)(" + x + ", " + y + ", " + z + ")";
+    }
     std::string e;
     for (int c = 0; c < 3; ++c) {
-      if (v[c] == 0.0) continue;
+      const int slot = nextSlot();
       const std::string col = "A[" + std::to_string(3 * body + c) + "]";
-      std::string term = v[c] == 1.0 ? col : (v[c] == -1.0 ? "-" + col : lit(v[c]) + " * " + col);
+      std::string term;
+      if (slot >= 0)
+        term = "geo[" + std::to_string(slot) + "] * " + col;
+      else if (v[c] == 0.0)
+        continue;
+      else
+        term = v[c] == 1.0 ? col : (v[c] == -1.0 ? "-" + col : lit(v[c]) + " * " + col);
       e += e.empty() ? term : " + " + term;
     }
     return e.empty() ? "(double3)(0.0)" : e;
@@ -260,6 +290,55 @@ class BatchEmitter {
   const EliminationPlan& plan_;
   std::vector<char> written_;
   int next_ = 0;
+  const std::vector<int>* geo_ = nullptr;
+  int visited_ = 0;
+};
+
+/// \brief Walks the constraints the way BatchEmitter does and records every model number it would
+///        emit (body-fixed coordinates, constant lengths), in the same order, writing no code: the
+///        per-pose geometry of a variant, and the layout against which variants are compared.
+class GeometryCollector {
+ public:
+  explicit GeometryCollector(std::vector<double>& out) : out_(out) { out_.clear(); }
+  EmitMode mode() const { return EmitMode::PhiJacobian; }
+  std::string number(double x) {
+    out_.push_back(x);
+    return {};
+  }
+  CLVector vector(int body, const Vec3& v) {
+    push(v);
+    CLVector t;
+    t.body = body;
+    return t;
+  }
+  CLPoint point(int body, const Vec3& v) {
+    push(v);
+    CLPoint t;
+    t.body = body;
+    return t;
+  }
+  template <class... A>
+  void spherical(A&&...) {}
+  template <class... A>
+  void dot1(A&&...) {}
+  template <class... A>
+  void dot2(A&&...) {}
+  template <class... A>
+  void distance(A&&...) {}
+  template <class... A>
+  void rotation(A&&...) {}
+  template <class... A>
+  void row(A&&...) {}
+  template <class... A>
+  void jac(A&&...) {}
+
+ private:
+  void push(const Vec3& v) {
+    out_.push_back(v.x());
+    out_.push_back(v.y());
+    out_.push_back(v.z());
+  }
+  std::vector<double>& out_;
 };
 
 template <class B>
@@ -275,34 +354,34 @@ inline std::array<std::string, 3> driverSlot(int d) {
 
 // ---- each constraint type's OpenCL C form, from the primitives ----
 
-template <class BI, class BJ>
-void emitConstraint(BatchEmitter& e, const Spherical<BI, BJ>& c, int r0, int) {
+template <class E, class BI, class BJ>
+void emitConstraint(E& e, const Spherical<BI, BJ>& c, int r0, int) {
   const auto [si, sj] = c.geometry();
   e.spherical(r0, e.point(bodyIndex<BI>(), si), e.point(bodyIndex<BJ>(), sj));
 }
-template <class BI, class BJ>
-void emitConstraint(BatchEmitter& e, const Dot1<BI, BJ>& c, int r0, int) {
+template <class E, class BI, class BJ>
+void emitConstraint(E& e, const Dot1<BI, BJ>& c, int r0, int) {
   const auto [ai, aj] = c.geometry();
   e.dot1(r0, e.vector(bodyIndex<BI>(), ai), e.vector(bodyIndex<BJ>(), aj));
 }
-template <class BI, class BJ>
-void emitConstraint(BatchEmitter& e, const Dot2<BI, BJ>& c, int r0, int) {
+template <class E, class BI, class BJ>
+void emitConstraint(E& e, const Dot2<BI, BJ>& c, int r0, int) {
   const auto [ai, si, sj] = c.geometry();
   e.dot2(r0, e.vector(bodyIndex<BI>(), ai), e.point(bodyIndex<BI>(), si), e.point(bodyIndex<BJ>(), sj));
 }
-template <class BI, class BJ, class F>
-void emitConstraint(BatchEmitter& e, const Distance<BI, BJ, F>& c, int r0, int driver) {
+template <class E, class BI, class BJ, class F>
+void emitConstraint(E& e, const Distance<BI, BJ, F>& c, int r0, int driver) {
   const auto [si, sj] = c.geometry();
   const CLPoint pi = e.point(bodyIndex<BI>(), si), pj = e.point(bodyIndex<BJ>(), sj);
   if constexpr (Distance<BI, BJ, F>::kIsDriver) {
     const auto l = driverSlot(driver);
     e.distance(r0, pi, pj, l[0], l[1], l[2]);
   } else {
-    e.distance(r0, pi, pj, BatchEmitter::lit(c.length(0.0).f), "0.0", "0.0");
+    e.distance(r0, pi, pj, e.number(c.length(0.0).f), "0.0", "0.0");
   }
 }
-template <class BI, class BJ>
-void emitConstraint(BatchEmitter& e, const Revolute<BI, BJ>& c, int r0, int) {
+template <class E, class BI, class BJ>
+void emitConstraint(E& e, const Revolute<BI, BJ>& c, int r0, int) {
   const auto [si, sj, hj, fi, gi] = c.geometry();
   constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
   e.spherical(r0, e.point(bi, si), e.point(bj, sj));
@@ -310,15 +389,15 @@ void emitConstraint(BatchEmitter& e, const Revolute<BI, BJ>& c, int r0, int) {
   e.dot1(r0 + 3, e.vector(bi, fi), h);
   e.dot1(r0 + 4, e.vector(bi, gi), h);
 }
-template <class BI, class BJ>
-void emitConstraint(BatchEmitter& e, const Universal<BI, BJ>& c, int r0, int) {
+template <class E, class BI, class BJ>
+void emitConstraint(E& e, const Universal<BI, BJ>& c, int r0, int) {
   const auto [si, sj, hi, hj] = c.geometry();
   constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
   e.spherical(r0, e.point(bi, si), e.point(bj, sj));
   e.dot1(r0 + 3, e.vector(bi, hi), e.vector(bj, hj));
 }
-template <int bi, int bj>
-void emitAxisLine(BatchEmitter& e, int r0, const Vec3& si, const Vec3& sj, const Vec3& hj, const Vec3& fi,
+template <int bi, int bj, class E>
+void emitAxisLine(E& e, int r0, const Vec3& si, const Vec3& sj, const Vec3& hj, const Vec3& fi,
                   const Vec3& gi) {
   const CLVector f = e.vector(bi, fi), g = e.vector(bi, gi), h = e.vector(bj, hj);
   const CLPoint pi = e.point(bi, si), pj = e.point(bj, sj);
@@ -327,35 +406,35 @@ void emitAxisLine(BatchEmitter& e, int r0, const Vec3& si, const Vec3& sj, const
   e.dot2(r0 + 2, f, pi, pj);
   e.dot2(r0 + 3, g, pi, pj);
 }
-template <class BI, class BJ>
-void emitConstraint(BatchEmitter& e, const Cylindrical<BI, BJ>& c, int r0, int) {
+template <class E, class BI, class BJ>
+void emitConstraint(E& e, const Cylindrical<BI, BJ>& c, int r0, int) {
   const auto [si, sj, hj, fi, gi] = c.geometry();
   emitAxisLine<bodyIndex<BI>(), bodyIndex<BJ>()>(e, r0, si, sj, hj, fi, gi);
 }
-template <class BI, class BJ>
-void emitConstraint(BatchEmitter& e, const Translational<BI, BJ>& c, int r0, int) {
+template <class E, class BI, class BJ>
+void emitConstraint(E& e, const Translational<BI, BJ>& c, int r0, int) {
   const auto [si, sj, hj, fi, gi, gStop, rj] = c.geometry();
   constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
   emitAxisLine<bi, bj>(e, r0, si, sj, hj, fi, gi);
   e.dot1(r0 + 4, e.vector(bi, gStop), e.vector(bj, rj));
 }
-template <class BI, class BJ>
-void emitConstraint(BatchEmitter& e, const Fixed<BI, BJ>& c, int r0, int) {
+template <class E, class BI, class BJ>
+void emitConstraint(E& e, const Fixed<BI, BJ>& c, int r0, int) {
   const auto [si, sj, Ci, Cj] = c.geometry();
   constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
   e.spherical(r0, e.point(bi, si), e.point(bj, sj));
   for (int k = 0; k < 3; ++k) e.dot1(r0 + 3 + k, e.vector(bi, Ci.col(k)), e.vector(bj, Cj.col((k + 1) % 3)));
 }
-template <class BI, class BJ, class F>
-void emitConstraint(BatchEmitter& e, const RotationDriver<BI, BJ, F>& c, int r0, int driver) {
+template <class E, class BI, class BJ, class F>
+void emitConstraint(E& e, const RotationDriver<BI, BJ, F>& c, int r0, int driver) {
   const auto [fi, gi, fj] = c.geometry();
   constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
   const CLVector f = e.vector(bi, fi), g = e.vector(bi, gi), fv = e.vector(bj, fj);
   const auto th = driverSlot(driver);
   e.rotation(r0, f, g, fv, th[0], th[1], th[2]);
 }
-template <class B, class F>
-void emitConstraint(BatchEmitter& e, const CoordinateDriver<B, F>& c, int r0, int driver) {
+template <class E, class B, class F>
+void emitConstraint(E& e, const CoordinateDriver<B, F>& c, int r0, int driver) {
   const auto v = driverSlot(driver);
   const int k = c.coordinate(), col = 6 * B::kId + k;
   switch (e.mode()) {
@@ -393,6 +472,17 @@ void emitBodies(std::ostringstream& o, EmitMode mode, std::index_sequence<Ids...
 }
 
 template <class Sys, std::size_t... Ks>
+void collectConstraints(const Sys& sys, GeometryCollector& e, std::index_sequence<Ks...>) {
+  int driver = 0;
+  const auto one = [&](const auto& c, int offset) {
+    using C = std::decay_t<decltype(c)>;
+    emitConstraint(e, c, offset, C::kIsDriver ? driver : -1);
+    if (C::kIsDriver) driver += C::kEquations;
+  };
+  (one(sys.template constraint<Ks>(), Sys::kRowOffsets[Ks]), ...);
+}
+
+template <class Sys, std::size_t... Ks>
 void emitConstraints(const Sys& sys, BatchEmitter& e, std::index_sequence<Ks...>) {
   int driver = 0;
   const auto one = [&](const auto& c, int offset) {
@@ -406,19 +496,25 @@ void emitConstraints(const Sys& sys, BatchEmitter& e, std::index_sequence<Ks...>
 }
 
 template <class Sys>
-void emitEvaluation(const Sys& sys, const EliminationPlan& plan, EmitMode mode, std::ostringstream& o) {
+void emitEvaluation(const Sys& sys, const EliminationPlan& plan, EmitMode mode, std::ostringstream& o,
+                    const std::vector<int>* geoSlots) {
   switch (mode) {
     case EmitMode::PhiJacobian:
-      o << "void mbkin_eval_pj(const double* q, const double* drv, double* out, double* v) {\n";
+      o << "void mbkin_eval_pj(const double* q, const double* drv, const double* geo, double* out, double* v) {\n";
       break;
-    case EmitMode::Nu: o << "void mbkin_eval_nu(const double* q, const double* drv, double* out) {\n"; break;
+    case EmitMode::Nu:
+      o << "void mbkin_eval_nu(const double* q, const double* drv, const double* geo, double* out) {\n";
+      break;
     case EmitMode::Gamma:
-      o << "void mbkin_eval_gamma(const double* q, const double* qd, const double* drv, double* out) {\n";
+      o << "void mbkin_eval_gamma(const double* q, const double* qd, const double* drv, const double* geo, "
+           "double* out) {\n";
       break;
   }
   emitBodies<Sys>(o, mode, std::make_index_sequence<Sys::kBodies>{});
-  BatchEmitter e(o, mode, plan);
+  BatchEmitter e(o, mode, plan, geoSlots);
   emitConstraints(sys, e, std::make_index_sequence<Sys::kConstraintCount>{});
+  if (geoSlots && e.visited() != static_cast<int>(geoSlots->size()))
+    throw std::logic_error("mbkin::opencl: the geometry layout does not match the system's model numbers");
   e.zeroTheRest();
   o << "}\n\n";
 }
@@ -485,20 +581,36 @@ void emitResidualCheck(const EliminationPlan& p, std::ostringstream& o) {
 
 }  // namespace detail
 
+/// \brief The model numbers of \p sys that the generated kernel reads (body-fixed coordinates of
+///        every point and vector, constant lengths), in the emitter's visiting order, into \p out.
+///        Two systems of one type have the same count; where they differ, geometry variants differ.
+template <class Sys>
+void batchGeometry(const Sys& sys, std::vector<double>& out) {
+  detail::GeometryCollector c(out);
+  detail::collectConstraints(sys, c, std::make_index_sequence<Sys::kConstraintCount>{});
+}
+
 /// \brief The generated, system-specific part of the batch kernel for \p sys with the elimination
 ///        \p plan: the size macros, the three evaluation functions, the elimination (flagging
-///        multipliers above \p growthLimit) and the residual check of the linear solves.
+///        multipliers above \p growthLimit) and the residual check of the linear solves. With
+///        \p geoSlots (one entry per model number of batchGeometry(), its index in the kernel's
+///        per-pose geometry array or -1), those numbers are read from that array, the others stay
+///        literals; MBKIN_NG is the array's length.
 template <class Sys>
-std::string batchSystemSource(const Sys& sys, const EliminationPlan& plan, double growthLimit) {
+std::string batchSystemSource(const Sys& sys, const EliminationPlan& plan, double growthLimit,
+                              const std::vector<int>* geoSlots = nullptr) {
+  int slots = 0;
+  if (geoSlots)
+    for (int s : *geoSlots) slots = std::max(slots, s + 1);
   std::ostringstream o;
   o << "// generated by mbkin/opencl/batch_source.hpp: " << Sys::kBodies << " bodies, " << Sys::kConstraintCount
     << " constraints, " << Sys::kJacobianNonZeros << " Jacobian entries, " << plan.values << " LU entries, "
     << plan.updates() << " multiply-adds a factorization\n";
   o << "#define MBKIN_NQ " << Sys::kCoordinates << "\n#define MBKIN_NV " << plan.values << "\n#define MBKIN_ND "
-    << 3 * Sys::kDriverEquations << "\n\n";
-  detail::emitEvaluation(sys, plan, detail::EmitMode::PhiJacobian, o);
-  detail::emitEvaluation(sys, plan, detail::EmitMode::Nu, o);
-  detail::emitEvaluation(sys, plan, detail::EmitMode::Gamma, o);
+    << 3 * Sys::kDriverEquations << "\n#define MBKIN_NG " << slots << "\n\n";
+  detail::emitEvaluation(sys, plan, detail::EmitMode::PhiJacobian, o, geoSlots);
+  detail::emitEvaluation(sys, plan, detail::EmitMode::Nu, o, geoSlots);
+  detail::emitEvaluation(sys, plan, detail::EmitMode::Gamma, o, geoSlots);
   detail::emitElimination(plan, growthLimit, o);
   detail::emitResidualCheck<Sys>(plan, o);
   return o.str();
