@@ -12,6 +12,8 @@
 //   near     per-pose guesses 3 mm and 3 mrad off in every coordinate: a typical predictor
 //   chain    (CPU) a serpentine grid in 1 cm steps, each pose from its neighbour's solution
 //   nominal  one common guess at mid-stroke for every pose: a poor guess, many iterations
+//   near_given_order (CPU) the near poses in their given, scattered order (BatchOptions::localityOrder
+//            off): the baseline of the locality order
 //   schedule (CPU) the digging cycle (spline drivers) in 1 ms steps (back and forth), chained: each
 //            pose from the one before by q + h qd + h^2/2 qdd, as a simulation does
 // Counters: poses_per_s (the figure), newton_per_pose, host_poses (device poses the host redid).
@@ -130,10 +132,11 @@ void cpuSchedule(benchmark::State& st) {
   report(st, res, N);
 }
 
-void cpuBatch(benchmark::State& st, Guess g) {
+void cpuBatch(benchmark::State& st, Guess g, bool ordered = true) {
   const long N = st.range(0);
   const BatchInputs& in = inputs(N, g);
   BatchOptions opt;
+  opt.localityOrder = ordered;
   if (g == Guess::Chain) opt.guess = BatchGuess::Chain;
   BatchSolver<Sys> solver(model(), opt);
   st.counters["threads"] = solver.threadsFor(N);
@@ -194,6 +197,11 @@ void registerAll() {
   auto* sched = benchmark::RegisterBenchmark("batch/cpu/schedule", cpuSchedule);
   sched->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
   for (long N : {1L, 10L, 100L, 1000L, 10000L, 100000L}) sched->Arg(N);
+  // the same near poses solved in the given (scattered) order: the baseline of BatchOptions::localityOrder
+  auto* given = benchmark::RegisterBenchmark("batch/cpu/near_given_order",
+                                             [](benchmark::State& st) { cpuBatch(st, Guess::Near, false); });
+  given->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
+  for (long N : {1000L, 10000L, 100000L}) given->Arg(N);
   const std::pair<const char*, Guess> guesses[] = {
       {"exact", Guess::Exact}, {"near", Guess::Near}, {"chain", Guess::Chain}, {"nominal", Guess::Nominal}};
   for (const auto& [name, g] : guesses) {

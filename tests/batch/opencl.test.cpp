@@ -1,7 +1,7 @@
 // The OpenCL batch path (mbkin/opencl/batch.hpp) on the CPU device (PoCL): the generated kernel's
 // poses against the CPU batch and the poses solved alone, to 1e-10 relative in q, qd and qdd; bad
 // poses answered by the host with the CPU's status and message; times through spline drivers; the
-// rotation driver (slider-crank); N = 0 and N = 1.
+// rotation driver (slider-crank); N = 0 and N = 1; pinned and pageable transfers alike.
 #include "batch_support.hpp"
 
 #ifdef MBKIN_BATCH_HAVE_OPENCL
@@ -102,6 +102,27 @@ TEST_CASE("OpenCL batch (PoCL): the slider-crank's rotation driver, N = 0 and N 
   const BatchResult d1 = dev.solve(one);
   REQUIRE(d1.size() == 1);
   CHECK(worstDeviceVsCpu(d1, BatchSolver<Sys>(sys).solve(one)) < 1e-10);
+}
+
+TEST_CASE("OpenCL batch (PoCL): pinned and pageable transfers give the same poses", "[batch][opencl]") {
+  const auto sys = makeInputBackhoe();
+  const BatchInputs in = randomInputs(300, 61u, true);
+  opencl::DeviceBatchSolver<InputBackhoe> dev(sys, cpuDevice());
+  CHECK(dev.pinnedTransfers());  // the default
+  const BatchResult pinned = dev.solve(in);
+  dev.setPinnedTransfers(false);
+  const BatchResult pageable = dev.solve(in);
+  REQUIRE(pinned.succeeded() == 300);
+  REQUIRE(pageable.succeeded() == 300);
+  CHECK(pinned.q == pageable.q);
+  CHECK(pinned.qd == pageable.qd);
+  CHECK(pinned.qdd == pageable.qdd);
+  CHECK(pinned.iterations == pageable.iterations);
+  CHECK(worstAgainstAlone<SparseLUPolicy>(sys, in, pinned) < 1e-10);
+  // a larger batch after a smaller one grows the pinned buffers
+  dev.setPinnedTransfers(true);
+  const BatchInputs more = randomInputs(700, 62u, true);
+  CHECK(worstDeviceVsCpu(dev.solve(more), BatchSolver<InputBackhoe>(sys).solve(more)) < 1e-10);
 }
 
 #else

@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <functional>
 #include <limits>
@@ -64,6 +65,12 @@ struct BatchOptions {
   BatchGuess guess = BatchGuess::Given;  ///< where each pose's Newton iteration starts
   int threads = 0;                    ///< worker threads; 0: one per hardware thread
   int minPosesPerThread = 16;         ///< fewer poses than this per thread use fewer threads
+  /// With BatchGuess::Given, solve the poses in an order that keeps neighbours close (a serpentine
+  /// walk over their input slots, else their times), each into its own column: the sparse LU keeps
+  /// its pivot sequence from pose to pose as long as it suits, and a batch of scattered poses
+  /// (Monte-Carlo inputs) otherwise makes it re-analyse every few hundred poses. The results do not
+  /// depend on it beyond round-off.
+  bool localityOrder = true;
 };
 
 /// \brief The results of a batch: positions, velocities and accelerations (n x N, one column per
@@ -189,6 +196,57 @@ inline Eigen::Index batchSize(const BatchInputs& in, Eigen::Index variants) {
   return in.size() > 0 || variants < 0 ? in.size() : variants;
 }
 
+/// \brief A solving order of the \p N poses of \p in that keeps neighbours close, into \p order:
+///        a serpentine walk over a grid of the first input slots (8 cells a slot, the last slot
+///        continuous), else the poses sorted by time. False (no order) when the poses have neither.
+inline bool localityOrder(const BatchInputs& in, Eigen::Index N, std::vector<Eigen::Index>& order) {
+  const int d = in.inputs.size() > 0 ? static_cast<int>(std::min<Eigen::Index>(3, in.inputs.rows()))
+                                     : (in.times.size() > 0 ? 1 : 0);
+  if (d == 0 || N < 3) return false;
+  const auto value = [&](int j, Eigen::Index k) { return in.inputs.size() > 0 ? in.inputs(j, k) : in.times[k]; };
+  constexpr long kCells = 8;
+  double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  for (int j = 0; j < d; ++j) {
+    lo[j] = std::numeric_limits<double>::infinity();
+    hi[j] = -lo[j];
+    for (Eigen::Index k = 0; k < N; ++k) {
+      const double x = value(j, k);
+      if (std::isfinite(x)) {
+        lo[j] = std::min(lo[j], x);
+        hi[j] = std::max(hi[j], x);
+      }
+    }
+  }
+  struct Key {
+    long cell;
+    double last;
+    Eigen::Index k;
+  };
+  std::vector<Key> keys(static_cast<std::size_t>(N));
+  for (Eigen::Index k = 0; k < N; ++k) {
+    long cell = 0;
+    bool finite = true;
+    for (int j = 0; j + 1 < d; ++j) {
+      const double x = value(j, k);
+      finite = finite && std::isfinite(x);
+      long c = hi[j] > lo[j] && std::isfinite(x) ? static_cast<long>((x - lo[j]) / (hi[j] - lo[j]) * kCells) : 0;
+      c = std::min(kCells - 1, std::max(0L, c));
+      if (cell % 2 == 1) c = kCells - 1 - c;  // serpentine: every other row walks back
+      cell = cell * kCells + c;
+    }
+    double x = value(d - 1, k);
+    finite = finite && std::isfinite(x);
+    if (cell % 2 == 1) x = -x;
+    keys[static_cast<std::size_t>(k)] = Key{finite ? cell : std::numeric_limits<long>::max(), finite ? x : 0.0, k};
+  }
+  std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
+    return a.cell != b.cell ? a.cell < b.cell : (a.last != b.last ? a.last < b.last : a.k < b.k);
+  });
+  order.resize(static_cast<std::size_t>(N));
+  for (std::size_t i = 0; i < keys.size(); ++i) order[i] = keys[i].k;
+  return true;
+}
+
 /// \brief What is wrong with the shape of a batch for a system of \p n coordinates ("" when nothing).
 /// \p variants is the number of geometry variants, or -1 when none are given.
 inline std::string checkBatchShape(const BatchInputs& in, int n, Eigen::Index variants = -1) {
@@ -265,15 +323,19 @@ class BatchSolver {
     const int threads = threadsFor(N);
     ensureWorkers(threads, variants.given());
     const BatchVariants<Sys>* var = variants.given() ? &variants : nullptr;
+    const Eigen::Index* order = nullptr;
+    if (opt_.localityOrder && opt_.guess == BatchGuess::Given && detail::localityOrder(in, N, order_))
+      order = order_.data();
     if (threads == 1) {
-      solveRange(0, in, out, 0, N, var);
+      solveRange(0, in, out, 0, N, var, true, order);
       return;
     }
     std::vector<std::thread> pool;
     pool.reserve(static_cast<std::size_t>(threads - 1));
     for (int w = 1; w < threads; ++w)
-      pool.emplace_back([&, w] { solveRange(w, in, out, begin(w, threads, N), begin(w + 1, threads, N), var); });
-    solveRange(0, in, out, 0, begin(1, threads, N), var);
+      pool.emplace_back(
+          [&, w] { solveRange(w, in, out, begin(w, threads, N), begin(w + 1, threads, N), var, true, order); });
+    solveRange(0, in, out, 0, begin(1, threads, N), var, true, order);
     for (std::thread& t : pool) t.join();
   }
 
@@ -288,10 +350,7 @@ class BatchSolver {
     ensureWorkers(threads, variants.given());
     const BatchVariants<Sys>* var = variants.given() ? &variants : nullptr;
     const auto part = [&](int w) {
-      for (Eigen::Index i = begin(w, threads, M); i < begin(w + 1, threads, M); ++i) {
-        const Eigen::Index k = which[static_cast<std::size_t>(i)];
-        solveRange(w, in, out, k, k + 1, var, false);
-      }
+      solveRange(w, in, out, begin(w, threads, M), begin(w + 1, threads, M), var, false, which.data());
     };
     std::vector<std::thread> pool;
     for (int w = 1; w < threads; ++w) pool.emplace_back(part, w);
@@ -346,8 +405,9 @@ class BatchSolver {
 
   static Eigen::Index begin(int w, int threads, Eigen::Index N) { return N * w / threads; }
 
+  // Solves the poses order[b..e) (or b..e without an order) on worker \p worker.
   void solveRange(int worker, const BatchInputs& in, BatchResult& out, Eigen::Index b, Eigen::Index e,
-                  const BatchVariants<Sys>* var, bool allowChain = true) {
+                  const BatchVariants<Sys>* var, bool allowChain, const Eigen::Index* order) {
     Worker& wk = workers_[static_cast<std::size_t>(worker)];
     KinematicSolver<Sys, Policy>& solver = var ? *wk.variantSolver : *wk.solver;
     State s;
@@ -359,7 +419,8 @@ class BatchSolver {
     const bool chain = allowChain && opt_.guess == BatchGuess::Chain;
     const bool predict = chain && in.times.size() > 0 && in.inputs.size() == 0;  // a schedule of times
     const int m = static_cast<int>(in.inputs.rows());
-    for (Eigen::Index k = b; k < e; ++k) {
+    for (Eigen::Index i = b; i < e; ++i) {
+      const Eigen::Index k = order ? order[i] : i;
       const double t = in.times.size() > 0 ? in.times[k] : 0.0;
       if (chain && last.size() == kSize) {
         s.q = last;
@@ -421,6 +482,7 @@ class BatchSolver {
   const Sys& sys_;
   BatchOptions opt_;
   std::vector<Worker> workers_;
+  std::vector<Eigen::Index> order_;
 };
 
 /// \brief Solves every pose of \p in on every core with the sparse LU policy (see BatchSolver).

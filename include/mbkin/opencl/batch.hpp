@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <memory>
 #include <string>
 #include <thread>
@@ -107,6 +108,67 @@ bool driverValues(const Sys& sys, double t, double* out, std::index_sequence<Ks.
   };
   (one(sys.template constraint<Ks>()), ...);
   return ok;
+}
+
+/// \brief A host buffer in pinned (page-locked) memory, CL_MEM_ALLOC_HOST_PTR, mapped for as long as it
+///        lives: transfers from and to it run at the bus's DMA speed, where pageable memory goes
+///        through the driver's own staging copy.
+class PinnedStaging {
+ public:
+  explicit PinnedStaging(Runtime& rt) : rt_(rt) {}
+  ~PinnedStaging() { release(); }
+  PinnedStaging(const PinnedStaging&) = delete;
+  PinnedStaging& operator=(const PinnedStaging&) = delete;
+
+  /// \brief At least \p bytes of mapped pinned memory (grown by half again when too small).
+  double* ensure(std::size_t bytes) {
+    if (bytes <= bytes_ && ptr_) return ptr_;
+    release();
+    const std::size_t b = std::max(bytes, bytes_ + bytes_ / 2);
+    buf_ = rt_.allocate(b, CL_MEM_ALLOC_HOST_PTR | CL_MEM_READ_WRITE);
+    cl_int err = CL_SUCCESS;
+    void* p = rt_.queue().enqueueMapBuffer(buf_, CL_TRUE, CL_MAP_READ | CL_MAP_WRITE, 0, b, nullptr, nullptr, &err);
+    if (err != CL_SUCCESS || !p)
+      throw Error(ErrorKind::OutOfMemory, "mbkin::opencl::DeviceBatchSolver: cannot map a pinned host buffer", err);
+    ptr_ = static_cast<double*>(p);
+    bytes_ = b;
+    return ptr_;
+  }
+  double* data() const { return ptr_; }
+
+ private:
+  void release() {
+    if (ptr_) {
+      rt_.queue().enqueueUnmapMemObject(buf_, ptr_);
+      rt_.queue().finish();
+    }
+    ptr_ = nullptr;
+    buf_ = cl::Buffer();
+  }
+  Runtime& rt_;
+  cl::Buffer buf_;
+  double* ptr_ = nullptr;
+  std::size_t bytes_ = 0;
+};
+
+/// \brief memcpy over \p threads threads for large blocks (the bus outruns one core's copy).
+inline void parallelCopy(void* dst, const void* src, std::size_t bytes, int threads) {
+  constexpr std::size_t kPerThread = std::size_t(4) << 20;
+  const int t = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(std::max(1, threads)),
+                                                       std::max<std::size_t>(1, bytes / kPerThread)));
+  if (t <= 1) {
+    if (bytes) std::memcpy(dst, src, bytes);
+    return;
+  }
+  const auto part = [&](int w) {
+    const std::size_t b = bytes * static_cast<std::size_t>(w) / static_cast<std::size_t>(t);
+    const std::size_t e = bytes * static_cast<std::size_t>(w + 1) / static_cast<std::size_t>(t);
+    std::memcpy(static_cast<char*>(dst) + b, static_cast<const char*>(src) + b, e - b);
+  };
+  std::vector<std::thread> pool;
+  for (int w = 1; w < t; ++w) pool.emplace_back(part, w);
+  part(0);
+  for (std::thread& th : pool) th.join();
 }
 
 }  // namespace detail
@@ -240,7 +302,14 @@ class DeviceBatchSolver {
       t0 = t1;
     };
     // driver values on the host (the time functions are C++): 3 numbers per driver equation
-    drv_.resize(static_cast<std::size_t>(N) * std::max(1, kDriverValues));
+    const std::size_t drvCount = static_cast<std::size_t>(N) * std::max(1, kDriverValues);
+    if (pinned_) {
+      if (!stDrv_) stDrv_ = std::make_unique<detail::PinnedStaging>(*rt_);
+      drvOut_ = stDrv_->ensure(sizeof(double) * drvCount);
+    } else {
+      drv_.resize(drvCount);
+      drvOut_ = drv_.data();
+    }
     hostOnly_.assign(static_cast<std::size_t>(N), 0);
     if (var) prepareGeometry(*var, N);
     computeDriverValues(in, N, var);
@@ -254,10 +323,15 @@ class DeviceBatchSolver {
     const std::size_t n = static_cast<std::size_t>(N);
     if (var && geoCount_ > 0)
       check(q.enqueueWriteBuffer(bGeo_, CL_FALSE, 0, sizeof(double) * geo_.size(), geo_.data()), "geometry");
-    check(q.enqueueWriteBuffer(bDrv_, CL_FALSE, 0, sizeof(double) * drv_.size(), drv_.data()), "driver values");
-    check(q.enqueueWriteBuffer(bGuess_, CL_FALSE, 0, sizeof(double) * guessCount,
-                               perPose ? in.guesses.data() : in.guess.data()),
-          "guesses");
+    check(q.enqueueWriteBuffer(bDrv_, CL_FALSE, 0, sizeof(double) * drvCount, drvOut_), "driver values");
+    const double* guessSrc = perPose ? in.guesses.data() : in.guess.data();
+    if (pinned_ && perPose) {  // through pinned memory, copied on every core while the driver values go over
+      if (!stGuess_) stGuess_ = std::make_unique<detail::PinnedStaging>(*rt_);
+      double* staged = stGuess_->ensure(sizeof(double) * guessCount);
+      detail::parallelCopy(staged, guessSrc, sizeof(double) * guessCount, copyThreads());
+      guessSrc = staged;
+    }
+    check(q.enqueueWriteBuffer(bGuess_, CL_FALSE, 0, sizeof(double) * guessCount, guessSrc), "guesses");
     rt_->finish();
     lap(timing_.upload);
 
@@ -293,9 +367,28 @@ class DeviceBatchSolver {
     lap(timing_.kernel);
 
     status_.resize(n);
-    check(q.enqueueReadBuffer(bQ_, CL_FALSE, 0, sizeof(double) * n * kSize, out.q.data()), "positions");
-    check(q.enqueueReadBuffer(bQd_, CL_FALSE, 0, sizeof(double) * n * kSize, out.qd.data()), "velocities");
-    check(q.enqueueReadBuffer(bQdd_, CL_FALSE, 0, sizeof(double) * n * kSize, out.qdd.data()), "accelerations");
+    const std::size_t block = sizeof(double) * n * kSize;
+    if (pinned_) {
+      // q, qd, qdd into pinned memory, each copied out on every core while the next one comes over
+      if (!stOut_) stOut_ = std::make_unique<detail::PinnedStaging>(*rt_);
+      double* staged = stOut_->ensure(3 * block);
+      const cl::Buffer* from[3] = {&bQ_, &bQd_, &bQdd_};
+      double* to[3] = {out.q.data(), out.qd.data(), out.qdd.data()};
+      cl::Event done[3];
+      for (int i = 0; i < 3; ++i)
+        check(q.enqueueReadBuffer(*from[i], CL_FALSE, 0, block, staged + static_cast<std::size_t>(i) * n * kSize,
+                                  nullptr, &done[i]),
+              "poses");
+      check(q.flush(), "poses");
+      for (int i = 0; i < 3; ++i) {
+        check(done[i].wait(), "poses");
+        detail::parallelCopy(to[i], staged + static_cast<std::size_t>(i) * n * kSize, block, copyThreads());
+      }
+    } else {
+      check(q.enqueueReadBuffer(bQ_, CL_FALSE, 0, block, out.q.data()), "positions");
+      check(q.enqueueReadBuffer(bQd_, CL_FALSE, 0, block, out.qd.data()), "velocities");
+      check(q.enqueueReadBuffer(bQdd_, CL_FALSE, 0, block, out.qdd.data()), "accelerations");
+    }
     check(q.enqueueReadBuffer(bStatus_, CL_FALSE, 0, sizeof(cl_int) * n, status_.data()), "statuses");
     static_assert(sizeof(cl_int) == sizeof(int), "mbkin::opencl: cl_int and int differ");
     check(q.enqueueReadBuffer(bIter_, CL_FALSE, 0, sizeof(cl_int) * n, out.iterations.data()), "iterations");
@@ -333,6 +426,12 @@ class DeviceBatchSolver {
   }
   /// \brief Whether the kernel is built.
   bool prepared() const { return prepared_; }
+  /// \brief Whether the inputs and poses cross the bus through pinned host buffers (CL_MEM_ALLOC_HOST_PTR,
+  ///        mapped; on by default), copied from and into the BatchInputs and BatchResult on every
+  ///        core; off: straight from and into them, through the driver's pageable path.
+  void setPinnedTransfers(bool on) { pinned_ = on; }
+  /// \brief See setPinnedTransfers().
+  bool pinnedTransfers() const { return pinned_; }
 
  private:
   // The fixed pivots are trusted further than SparseLUPolicy trusts its own (it re-analyses above a
@@ -342,6 +441,8 @@ class DeviceBatchSolver {
   static constexpr double kGrowthLimit = 1e6;
   static constexpr double kPivotRatioLimit = 1e-10;
   static constexpr double kSolveTolerance = 1e-13;
+
+  int copyThreads() const { return static_cast<int>(std::max(1u, std::min(16u, std::thread::hardware_concurrency()))); }
 
   static BatchOptions hostOptions(BatchOptions o) {
     o.guess = BatchGuess::Given;
@@ -416,7 +517,7 @@ class DeviceBatchSolver {
       std::unique_ptr<Sys> scratch = var ? std::make_unique<Sys>(sys_) : nullptr;
       for (Eigen::Index k = b; k < e; ++k) {
         const double t = in.times.size() > 0 ? in.times[k] : 0.0;
-        double* out = drv_.data() + static_cast<std::size_t>(k) * std::max(1, kDriverValues);
+        double* out = drvOut_ + static_cast<std::size_t>(k) * std::max(1, kDriverValues);
         bool ok = !hostOnly_[static_cast<std::size_t>(k)];
         const Sys* sys = &sys_;
         if (ok && var) {  // the variant's own drivers (strokes, time functions)
@@ -487,6 +588,9 @@ class DeviceBatchSolver {
   int local_ = kLocalSize;
   BatchTiming timing_;
   std::vector<double> drv_;
+  double* drvOut_ = nullptr;  // where this batch's driver values go: drv_ or pinned staging
+  bool pinned_ = true;
+  std::unique_ptr<detail::PinnedStaging> stDrv_, stGuess_, stOut_;
   std::vector<char> hostOnly_;
   std::vector<cl_int> status_;
   cl::Buffer bGeo_, bDrv_, bGuess_, bQ_, bQd_, bQdd_, bStatus_, bIter_, bRes_;
