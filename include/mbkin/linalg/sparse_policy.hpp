@@ -95,11 +95,7 @@ class SparseLUPolicy {
       x.setConstant(n_, std::numeric_limits<double>::quiet_NaN());
       return;
     }
-    const Plan& p = active();
-    for (int k = 0; k < n_; ++k) y_[k] = b[p.prow[k]];
-    p.lowerUpper(y_);
-    x.resize(n_);
-    for (int k = 0; k < n_; ++k) x[p.pcol[k]] = y_[k];
+    active().solve(b, y_, x);  // y_ is private: never b or x, which may be one vector
   }
 
   /// \brief Computes and keeps the dense J^{-1} (n sparse solves), for applyInverse().
@@ -162,29 +158,45 @@ class SparseLUPolicy {
     int n = 0;
     std::vector<int> prow, pcol;                        // pivot k is J(prow[k], pcol[k])
     std::vector<int> diag, lStart, lRow, uStart, uCol;  // the packed factors' layout
+    std::vector<int> lRowJ, uColJ;  // the same rows and columns as rows and columns of J (the solves' permutations folded in)
     std::vector<int> fill, scatterFrom, scatterTo, updTarget;
     std::vector<int> active;     // pivots whose L column has entries, in order
     std::vector<int> updating;   // ... and whose U row has entries too: they update later rows
-    std::vector<int> deferredPos, deferredPivot;  // L entries of the other active pivots, and their pivot
+    std::vector<int> deferred;   // ... and whose U row is empty: their L column is scaled after the elimination
     std::vector<double> values;  // L, then U, then the diagonal
     std::vector<double> invDiag;
+    double pivotMin = 0.0, pivotMax = 0.0;  // smallest and largest |u_kk| of the last refactorization
 
-    // Numeric LU along the fixed pivot sequence; false when it shows growth or a zero pivot.
-    // Only pivots whose L column and U row are both non-empty update anything (the list
-    // `updating`); the L columns of pivots with an empty U row are final once the elimination is
-    // done and are scaled afterwards in one flat pass (`deferred`), with the reciprocal pivots that
-    // the solves need. Loop bounds and bases live in locals so that the compiler keeps them in
-    // registers; the U row of the pivot is read through a restrict pointer, since no update of
-    // step k writes into it.
+    // Numeric LU along the fixed pivot sequence; false when it shows growth (a multiplier above
+    // kGrowthLimit), a zero pivot or a non-finite factor.
+    //
+    // Only pivots whose L column and U row are both non-empty update anything (`updating`). A U row
+    // holds one to three entries for most pivots of a mechanism's Jacobian, so those widths have
+    // their own loops with the row in registers: the update of one L entry is then a few
+    // multiply-adds at listed positions, with no inner loop. (No update of step k writes into row k
+    // of U or column k of L, so holding them in registers is exact.) The L columns of pivots with an
+    // empty U row (`deferred`) are final once the elimination is done and are scaled afterwards by
+    // the reciprocal pivots that the solves need anyway. Growth and finiteness are checked in one
+    // flat pass over the factors at the end, not entry by entry.
     bool refactor(const double* a) {
       double* v = values.data();
       const int* fl = fill.data();
       for (std::size_t e = 0, m = fill.size(); e < m; ++e) v[fl[e]] = 0.0;
-      const int* from = scatterFrom.data();
-      const int* to = scatterTo.data();
-      for (std::size_t e = 0, m = scatterFrom.size(); e < m; ++e) v[to[e]] = a[from[e]];
-      double growth = 0.0;
-      const int* target = updTarget.data();
+      {
+        const int* from = scatterFrom.data();
+        const int* to = scatterTo.data();
+        const std::size_t m = scatterFrom.size();
+        std::size_t e = 0;
+        for (; e + 4 <= m; e += 4) {
+          const double a0 = a[from[e]], a1 = a[from[e + 1]], a2 = a[from[e + 2]], a3 = a[from[e + 3]];
+          v[to[e]] = a0;
+          v[to[e + 1]] = a1;
+          v[to[e + 2]] = a2;
+          v[to[e + 3]] = a3;
+        }
+        for (; e < m; ++e) v[to[e]] = a[from[e]];
+      }
+      const int* t = updTarget.data();
       const int* ls = lStart.data();
       const int* us = uStart.data();
       const int* dg = diag.data();
@@ -194,54 +206,112 @@ class SparseLUPolicy {
         const double inv = 1.0 / piv;
         const double* __restrict__ urow = v + us[k];
         const int width = us[k + 1] - us[k];
-        const int e1 = ls[k + 1];
-        for (int e = ls[k]; e < e1; ++e) {
-          const double l = v[e] * inv;
-          v[e] = l;
-          growth = std::max(growth, std::abs(l));
-          for (int u = 0; u < width; ++u) v[target[u]] -= l * urow[u];
-          target += width;
+        const int e0 = ls[k], e1 = ls[k + 1];
+        switch (width) {
+          case 1: {
+            const double u0 = urow[0];
+            for (int e = e0; e < e1; ++e, t += 1) {
+              const double l = v[e] * inv;
+              v[e] = l;
+              v[t[0]] -= l * u0;
+            }
+            break;
+          }
+          case 2: {
+            const double u0 = urow[0], u1 = urow[1];
+            for (int e = e0; e < e1; ++e, t += 2) {
+              const double l = v[e] * inv;
+              v[e] = l;
+              v[t[0]] -= l * u0;
+              v[t[1]] -= l * u1;
+            }
+            break;
+          }
+          case 3: {
+            const double u0 = urow[0], u1 = urow[1], u2 = urow[2];
+            for (int e = e0; e < e1; ++e, t += 3) {
+              const double l = v[e] * inv;
+              v[e] = l;
+              v[t[0]] -= l * u0;
+              v[t[1]] -= l * u1;
+              v[t[2]] -= l * u2;
+            }
+            break;
+          }
+          default:
+            for (int e = e0; e < e1; ++e, t += width) {
+              const double l = v[e] * inv;
+              v[e] = l;
+              for (int u = 0; u < width; ++u) v[t[u]] -= l * urow[u];
+            }
         }
       }
-      // the diagonal is stored last and contiguously: its reciprocals in one vectorisable pass
+      // the diagonal is stored last and contiguously: its reciprocals, and the extreme pivots for
+      // the condition estimate, in one pass
       const double* d = v + dg[0];
       double* idg = invDiag.data();
-      double smallest = std::numeric_limits<double>::infinity();
+      double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
       for (int k = 0; k < n; ++k) {
-        smallest = std::min(smallest, std::abs(d[k]));
+        const double ad = std::abs(d[k]);
+        lo = std::min(lo, ad);
+        hi = std::max(hi, ad);
         idg[k] = 1.0 / d[k];
       }
-      if (!(smallest > 0.0)) return false;
-      const int* dpos = deferredPos.data();
-      const int* dpiv = deferredPivot.data();
-      for (std::size_t e = 0, m = deferredPos.size(); e < m; ++e) {
-        const double l = v[dpos[e]] * idg[dpiv[e]];
-        v[dpos[e]] = l;
-        growth = std::max(growth, std::abs(l));
+      pivotMin = lo;
+      pivotMax = hi;
+      if (!(lo > 0.0)) return false;
+      for (const int k : deferred) {
+        const double inv = idg[k];
+        for (int e = ls[k], e1 = ls[k + 1]; e < e1; ++e) v[e] *= inv;
       }
-      return growth <= kGrowthLimit && std::isfinite(growth);
+      // L is stored first and contiguously: the largest multiplier, and the finiteness of every
+      // factor (a sum propagates NaN and inf where a max would skip NaN), in independent chains
+      double g0 = 0.0, g1 = 0.0, s0 = 0.0, s1 = 0.0;
+      const int nl = ls[n];
+      int e = 0;
+      for (; e + 2 <= nl; e += 2) {
+        const double a0 = std::abs(v[e]), a1 = std::abs(v[e + 1]);
+        g0 = a0 > g0 ? a0 : g0;
+        g1 = a1 > g1 ? a1 : g1;
+        s0 += a0;
+        s1 += a1;
+      }
+      for (; e < nl; ++e) {
+        const double a0 = std::abs(v[e]);
+        g0 = a0 > g0 ? a0 : g0;
+        s0 += a0;
+      }
+      for (std::size_t u = static_cast<std::size_t>(nl), m = values.size(); u < m; ++u) s1 += v[u];
+      return std::max(g0, g1) <= kGrowthLimit && std::isfinite(s0 + s1);
     }
 
-    // In place: y <- U^{-1} L^{-1} y in pivot positions (L only over the pivots that have entries).
-    void lowerUpper(Eigen::VectorXd& y) const {
+    // x = J^{-1} b with the factors: y = L^{-1} P b, x = Q U^{-1} y, computed in the rows and
+    // columns of J (lRowJ, uColJ) so that neither permutation costs a pass. \p w is a work vector
+    // in the rows of J; \p x must not be \p w.
+    void solve(const Eigen::VectorXd& b, Eigen::VectorXd& w, Eigen::VectorXd& x) const {
+      w = b;
+      x.resize(n);
       const double* v = values.data();
-      double* yy = y.data();
-      const int* lrow = lRow.data();
-      const int* ucol = uCol.data();
+      double* ww = w.data();
+      double* xx = x.data();
+      const int* lrow = lRowJ.data();
+      const int* ucol = uColJ.data();
       const int* ls = lStart.data();
       const int* us = uStart.data();
+      const int* pr = prow.data();
+      const int* pc = pcol.data();
       const double* idg = invDiag.data();
       for (const int k : active) {
-        const double yk = yy[k];
+        const double yk = ww[pr[k]];
         const int e1 = ls[k + 1];
-        for (int e = ls[k]; e < e1; ++e) yy[lrow[e]] -= v[e] * yk;
+        for (int e = ls[k]; e < e1; ++e) ww[lrow[e]] -= v[e] * yk;
       }
       const int u00 = us[0];
       for (int k = n - 1; k >= 0; --k) {
-        double sum = yy[k];
+        double sum = ww[pr[k]];
         const int u1 = us[k + 1];
-        for (int u = us[k]; u < u1; ++u) sum -= v[u] * yy[ucol[u - u00]];
-        yy[k] = sum * idg[k];
+        for (int u = us[k]; u < u1; ++u) sum -= v[u] * xx[ucol[u - u00]];
+        xx[pc[k]] = sum * idg[k];
       }
     }
 
@@ -395,18 +465,12 @@ class SparseLUPolicy {
     }
     p.uStart[n] = next;
     p.updating.clear();
-    p.deferredPos.clear();
-    p.deferredPivot.clear();
-    for (const int k : p.active) {
-      if (p.uStart[k + 1] > p.uStart[k]) {
-        p.updating.push_back(k);
-      } else {
-        for (int e = p.lStart[k]; e < p.lStart[k + 1]; ++e) {
-          p.deferredPos.push_back(e);
-          p.deferredPivot.push_back(k);
-        }
-      }
-    }
+    p.deferred.clear();
+    for (const int k : p.active) (p.uStart[k + 1] > p.uStart[k] ? p.updating : p.deferred).push_back(k);
+    p.lRowJ.resize(p.lRow.size());
+    for (std::size_t e = 0; e < p.lRow.size(); ++e) p.lRowJ[e] = p.prow[p.lRow[e]];
+    p.uColJ.resize(p.uCol.size());
+    for (std::size_t u = 0; u < p.uCol.size(); ++u) p.uColJ[u] = p.pcol[p.uCol[u]];
     for (int k = 0; k < n; ++k) at(k, k) = p.diag[k] = next++;
     p.values.assign(static_cast<std::size_t>(next), 0.0);
     p.invDiag.assign(static_cast<std::size_t>(n), 0.0);
@@ -446,12 +510,7 @@ class SparseLUPolicy {
   // estimate decides, so that a merely badly scaled matrix is not called singular.
   double conditionEstimate(const Eigen::MatrixXd& J) const {
     const Plan& p = active();
-    double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
-    for (int k = 0; k < n_; ++k) {
-      const double d = std::abs(p.values[p.diag[k]]);
-      lo = std::min(lo, d);
-      hi = std::max(hi, d);
-    }
+    const double lo = p.pivotMin, hi = p.pivotMax;  // of the refactorization that made the factors
     if (!(hi > 0.0) || !std::isfinite(lo)) return 0.0;
     const double ratio = lo / hi;
     if (ratio > 1e-6) return std::min(1.0, ratio);
