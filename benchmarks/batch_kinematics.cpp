@@ -14,6 +14,10 @@
 //   nominal  one common guess at mid-stroke for every pose: a poor guess, many iterations
 //   near_given_order (CPU) the near poses in their given, scattered order (BatchOptions::localityOrder
 //            off): the baseline of the locality order
+//   near_pageable (device) the near poses through pageable host memory: the baseline of the pinned
+//            transfers
+//   pin_variants the near poses, each on its own geometry variant (every pin and both links within
+//            +-1 mm: a Monte-Carlo tolerance set), BatchVariants
 //   schedule (CPU) the digging cycle (spline drivers) in 1 ms steps (back and forth), chained: each
 //            pose from the one before by q + h qd + h^2/2 qdd, as a simulation does
 // Counters: poses_per_s (the figure), newton_per_pose, host_poses (device poses the host redid).
@@ -27,6 +31,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "backhoe_model.hpp"
 
@@ -155,9 +160,48 @@ opencl::DeviceSelector deviceSelector() {
   return d && std::string(d) == "cpu" ? opencl::DeviceSelector::cpu() : opencl::DeviceSelector::gpu();
 }
 
-void deviceBatch(benchmark::State& st, Guess g) {
+/// \brief N Monte-Carlo pin layouts of the backhoe (every pin and both links within +-1 mm).
+const std::vector<Sys>& pinVariants(long N) {
+  static std::map<long, std::unique_ptr<std::vector<Sys>>> cache;
+  auto& slot = cache[N];
+  if (!slot) {
+    slot = std::make_unique<std::vector<Sys>>();
+    std::mt19937 rng(777u);
+    std::uniform_real_distribution<double> u(-1e-3, 1e-3);
+    slot->reserve(static_cast<std::size_t>(N));
+    for (long k = 0; k < N; ++k) {
+      backhoe::PinLayout p;
+      for (backhoe::Planar* q : {&p.C, &p.D, &p.E, &p.F, &p.H, &p.G, &p.I, &p.K, &p.M, &p.L}) {
+        q->x += u(rng);
+        q->z += u(rng);
+      }
+      p.hLink += u(rng);
+      p.sideLink += u(rng);
+      slot->push_back(backhoe::makeBackhoe(p, input(0), input(1), input(2)));
+    }
+  }
+  return *slot;
+}
+
+void cpuVariants(benchmark::State& st) {
+  const long N = st.range(0);
+  const BatchInputs& in = inputs(N, Guess::Near);
+  const std::vector<Sys>& var = pinVariants(N);
+  BatchSolver<Sys> solver(model());
+  st.counters["threads"] = solver.threadsFor(N);
+  BatchResult res;
+  solver.solve(in, res, var);
+  for (auto _ : st) {
+    solver.solve(in, res, var);
+    benchmark::DoNotOptimize(res.qdd.data());
+  }
+  report(st, res, N);
+}
+
+void deviceBatch(benchmark::State& st, Guess g, int mode = 0) {  // mode 0: pinned, 1: pageable, 2: pin variants
   const long N = st.range(0);
   const BatchInputs& in = inputs(N, g);
+  const std::vector<Sys>* var = mode == 2 ? &pinVariants(N) : nullptr;
   static std::unique_ptr<opencl::DeviceBatchSolver<Sys>> solver;
   try {
     if (!solver) {
@@ -168,11 +212,13 @@ void deviceBatch(benchmark::State& st, Guess g) {
     st.SkipWithError(e.what());
     return;
   }
+  solver->setPinnedTransfers(mode != 1);
+  const BatchVariants<Sys> variants = var ? BatchVariants<Sys>(*var) : BatchVariants<Sys>();
   BatchResult res;
-  solver->solve(in, res);  // warm-up: the kernel build, the buffers
+  solver->solve(in, res, variants);  // warm-up: the kernel build, the buffers
   double drv = 0, up = 0, kern = 0, down = 0, host = 0;
   for (auto _ : st) {
-    solver->solve(in, res);
+    solver->solve(in, res, variants);
     const opencl::BatchTiming& t = solver->timing();
     drv += t.driverValues;
     up += t.upload;
@@ -202,6 +248,19 @@ void registerAll() {
                                              [](benchmark::State& st) { cpuBatch(st, Guess::Near, false); });
   given->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
   for (long N : {1000L, 10000L, 100000L}) given->Arg(N);
+  auto* cv = benchmark::RegisterBenchmark("batch/cpu/pin_variants", cpuVariants);
+  cv->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
+  for (long N : {1000L, 10000L, 100000L}) cv->Arg(N);
+#ifdef MBKIN_BENCH_OPENCL
+  auto* pg = benchmark::RegisterBenchmark("batch/device/near_pageable",
+                                          [](benchmark::State& st) { deviceBatch(st, Guess::Near, 1); });
+  pg->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
+  for (long N : {10000L, 100000L, 1000000L}) pg->Arg(N);
+  auto* dv = benchmark::RegisterBenchmark("batch/device/pin_variants",
+                                          [](benchmark::State& st) { deviceBatch(st, Guess::Near, 2); });
+  dv->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
+  for (long N : {1000L, 10000L, 100000L, 1000000L}) dv->Arg(N);
+#endif
   const std::pair<const char*, Guess> guesses[] = {
       {"exact", Guess::Exact}, {"near", Guess::Near}, {"chain", Guess::Chain}, {"nominal", Guess::Nominal}};
   for (const auto& [name, g] : guesses) {

@@ -311,8 +311,7 @@ class DeviceBatchSolver {
       drvOut_ = drv_.data();
     }
     hostOnly_.assign(static_cast<std::size_t>(N), 0);
-    if (var) prepareGeometry(*var, N);
-    computeDriverValues(in, N, var);
+    hostPass(in, N, var);
     for (Eigen::Index k = 0; k < N; ++k) out.times[k] = in.times.size() > 0 ? in.times[k] : 0.0;
     lap(timing_.driverValues);
 
@@ -454,100 +453,94 @@ class DeviceBatchSolver {
       throw Error(ErrorKind::Runtime, std::string("mbkin::opencl::DeviceBatchSolver: transfer of ") + what + " failed", e);
   }
 
-  // Walks every variant twice: which model numbers differ from the solver's system (a new variant
-  // kernel when numbers vary that the current one does not read), then each pose's varying numbers
-  // into geo_. A variant that cannot be made goes to the host (which words the failure).
-  void prepareGeometry(const BatchVariants<Sys>& var, Eigen::Index N) {
-    if (nominalGeo_.empty()) batchGeometry(sys_, nominalGeo_);
+  // One pass over the poses on every core: each pose's driver values (from its own variant's drivers:
+  // strokes, time functions) and, with variants, its model numbers that the variant kernel reads
+  // into geo_. A variant that differs from the solver's system in a number the kernel does not read
+  // makes a new kernel that reads those too, and the pass runs again: in a steady state (the same
+  // kind of variants batch after batch) each variant is read once. A variant that cannot be made
+  // goes to the host, which words the failure.
+  void hostPass(const BatchInputs& in, Eigen::Index N, const BatchVariants<Sys>* var) {
+    if (var && nominalGeo_.empty()) batchGeometry(sys_, nominalGeo_);
     const std::size_t P = nominalGeo_.size();
-    const int threads = host_.threadsFor(N / 64);
-    std::vector<std::vector<char>> masks(static_cast<std::size_t>(threads), std::vector<char>(P, 0));
-    const auto each = [&](int w, const auto& f) {
-      const Eigen::Index b = N * w / threads, e = N * (w + 1) / threads;
-      Sys scratch(sys_);
-      std::vector<double> g;
-      for (Eigen::Index k = b; k < e; ++k) {
-        try {
-          batchGeometry(var.get(k, scratch), g);
-        } catch (const std::exception&) {
-          hostOnly_[static_cast<std::size_t>(k)] = 1;
-          g = nominalGeo_;
-        }
-        f(k, g, masks[static_cast<std::size_t>(w)]);
-      }
-    };
-    const auto parallel = [&](const auto& f) {
-      std::vector<std::thread> pool;
-      for (int w = 1; w < threads; ++w) pool.emplace_back([&, w] { each(w, f); });
-      each(0, f);
-      for (std::thread& t : pool) t.join();
-    };
-    parallel([&](Eigen::Index, const std::vector<double>& g, std::vector<char>& mask) {
-      for (std::size_t i = 0; i < P; ++i)
-        if (!(g[i] == nominalGeo_[i])) mask[i] = 1;  // NaN differs too
-    });
-    bool grow = kernelGeo_.get() == nullptr;
-    std::vector<int> slots = geoSlots_.empty() ? std::vector<int>(P, -1) : geoSlots_;
-    int count = static_cast<int>(geoCount_);
-    for (std::size_t i = 0; i < P; ++i) {
-      bool varies = false;
-      for (const auto& m : masks) varies = varies || m[i];
-      if (varies && slots[i] < 0) {
-        slots[i] = count++;
-        grow = true;
-      }
-    }
-    if (grow) {
-      sourceGeo_ = program(&slots);
-      kernelGeo_ = rt_->kernel("mbkin_batch_solve", sourceGeo_, "-cl-std=CL1.2");
-      geoSlots_ = std::move(slots);
-      geoCount_ = static_cast<std::size_t>(count);
-    }
-    geo_.resize(std::max<std::size_t>(1, static_cast<std::size_t>(N) * geoCount_));
-    parallel([&](Eigen::Index k, const std::vector<double>& g, std::vector<char>&) {
-      double* out = geo_.data() + static_cast<std::size_t>(k) * geoCount_;
-      for (std::size_t i = 0; i < P; ++i)
-        if (geoSlots_[i] >= 0) out[geoSlots_[i]] = g[i];
-    });
-  }
-
-  void computeDriverValues(const BatchInputs& in, Eigen::Index N, const BatchVariants<Sys>* var) {
-    const auto range = [&](Eigen::Index b, Eigen::Index e) {
-      const int m = static_cast<int>(in.inputs.rows());
-      std::unique_ptr<Sys> scratch = var ? std::make_unique<Sys>(sys_) : nullptr;
-      for (Eigen::Index k = b; k < e; ++k) {
-        const double t = in.times.size() > 0 ? in.times[k] : 0.0;
-        double* out = drvOut_ + static_cast<std::size_t>(k) * std::max(1, kDriverValues);
-        bool ok = !hostOnly_[static_cast<std::size_t>(k)];
-        const Sys* sys = &sys_;
-        if (ok && var) {  // the variant's own drivers (strokes, time functions)
-          try {
-            sys = &var->get(k, *scratch);
-          } catch (const std::exception&) {
-            ok = false;
+    if (var && geoSlots_.empty()) geoSlots_.assign(P, -1);
+    const int threads = std::max(1, host_.threadsFor(N / 64));
+    for (int pass = 0;; ++pass) {
+      if (var) geo_.resize(std::max<std::size_t>(1, static_cast<std::size_t>(N) * geoCount_));
+      std::vector<std::vector<char>> clash(static_cast<std::size_t>(threads));
+      const auto range = [&](int w) {
+        const Eigen::Index b = N * w / threads, e = N * (w + 1) / threads;
+        const int m = static_cast<int>(in.inputs.rows());
+        std::unique_ptr<Sys> scratch = var ? std::make_unique<Sys>(sys_) : nullptr;
+        std::vector<double> g;
+        std::vector<char>& mine = clash[static_cast<std::size_t>(w)];
+        for (Eigen::Index k = b; k < e; ++k) {
+          const std::size_t kk = static_cast<std::size_t>(k);
+          const double t = in.times.size() > 0 ? in.times[k] : 0.0;
+          double* out = drvOut_ + kk * static_cast<std::size_t>(std::max(1, kDriverValues));
+          bool ok = true;
+          const Sys* sys = &sys_;
+          if (var) {
+            try {
+              sys = &var->get(k, *scratch);
+              batchGeometry(*sys, g);
+            } catch (const std::exception&) {
+              ok = false;
+            }
+            if (ok && g.size() != P) ok = false;
+            if (ok) {
+              double* geo = geo_.data() + kk * geoCount_;
+              for (std::size_t i = 0; i < P; ++i) {
+                const int slot = geoSlots_[i];
+                if (slot >= 0) {
+                  geo[slot] = g[i];
+                } else if (!(g[i] == nominalGeo_[i])) {  // NaN differs too
+                  if (pass > 0) {
+                    ok = false;  // make(k) gave another system than in the first pass: the host decides
+                    break;
+                  }
+                  if (mine.empty()) mine.assign(P, 0);
+                  mine[i] = 1;
+                }
+              }
+            }
           }
+          if (!ok) {
+          } else if (in.inputs.size() > 0) {
+            const InputScope scope(in.inputs.col(k).data(), m,
+                                   in.inputRates.size() > 0 ? in.inputRates.col(k).data() : nullptr,
+                                   in.inputAccelerations.size() > 0 ? in.inputAccelerations.col(k).data() : nullptr);
+            ok = detail::driverValues(*sys, t, out, std::make_index_sequence<Sys::kConstraintCount>{});
+          } else {
+            ok = detail::driverValues(*sys, t, out, std::make_index_sequence<Sys::kConstraintCount>{});
+          }
+          hostOnly_[kk] = ok ? 0 : 1;
+          if (!ok)
+            for (int i = 0; i < kDriverValues; ++i) out[i] = 1.0;  // harmless values; the host solves this pose
         }
-        if (!ok) {
-        } else if (in.inputs.size() > 0) {
-          const InputScope scope(in.inputs.col(k).data(), m,
-                                 in.inputRates.size() > 0 ? in.inputRates.col(k).data() : nullptr,
-                                 in.inputAccelerations.size() > 0 ? in.inputAccelerations.col(k).data() : nullptr);
-          ok = detail::driverValues(*sys, t, out, std::make_index_sequence<Sys::kConstraintCount>{});
-        } else {
-          ok = detail::driverValues(*sys, t, out, std::make_index_sequence<Sys::kConstraintCount>{});
-        }
-        if (!ok) {
-          hostOnly_[static_cast<std::size_t>(k)] = 1;
-          for (int i = 0; i < kDriverValues; ++i) out[i] = 1.0;  // harmless values; the host solves this pose
+      };
+      std::vector<std::thread> pool;
+      for (int w = 1; w < threads; ++w) pool.emplace_back(range, w);
+      range(0);
+      for (std::thread& t : pool) t.join();
+      if (!var) return;
+      bool grow = !kernelGeo_.get();
+      int count = static_cast<int>(geoCount_);
+      for (std::size_t i = 0; i < P; ++i) {
+        bool varies = false;
+        for (const auto& c : clash) varies = varies || (!c.empty() && c[i]);
+        if (varies && geoSlots_[i] < 0) {
+          geoSlots_[i] = count++;
+          grow = true;
         }
       }
-    };
-    const int threads = host_.threadsFor(N / 64);
-    if (threads <= 1) return range(0, N);
-    std::vector<std::thread> pool;
-    for (int w = 1; w < threads; ++w) pool.emplace_back(range, N * w / threads, N * (w + 1) / threads);
-    range(0, N / threads);
-    for (std::thread& t : pool) t.join();
+      if (grow) {
+        sourceGeo_ = program(&geoSlots_);
+        kernelGeo_ = rt_->kernel("mbkin_batch_solve", sourceGeo_, "-cl-std=CL1.2");
+      }
+      const bool again = static_cast<std::size_t>(count) != geoCount_;
+      geoCount_ = static_cast<std::size_t>(count);
+      if (!again) return;
+    }
   }
 
   void ensureBuffers(std::size_t n, std::size_t guessCount, std::size_t geoCount) {

@@ -98,6 +98,11 @@ class BatchEmitter {
   }
   /// \brief How many model numbers were visited.
   int visited() const { return visited_; }
+  /// \brief The expressions of driver slot \p d's value, rate and second rate.
+  static std::array<std::string, 3> driverSlot(int d) {
+    return {"drv[" + std::to_string(3 * d) + "]", "drv[" + std::to_string(3 * d + 1) + "]",
+            "drv[" + std::to_string(3 * d + 2) + "]"};
+  }
 
   /// \brief The global form of the local vector \p v of body \p body (-1: ground, where A = I).
   std::string rotated(int body, const Vec3& v) {
@@ -296,7 +301,9 @@ class BatchEmitter {
 
 /// \brief Walks the constraints the way BatchEmitter does and records every model number it would
 ///        emit (body-fixed coordinates, constant lengths), in the same order, writing no code: the
-///        per-pose geometry of a variant, and the layout against which variants are compared.
+///        per-pose geometry of a variant, and the layout against which variants are compared. (The
+///        emitters name every point and vector in sequence, never two in one call's arguments, whose
+///        order of evaluation C++ leaves open: so the two walks visit the numbers alike.)
 class GeometryCollector {
  public:
   explicit GeometryCollector(std::vector<double>& out) : out_(out) { out_.clear(); }
@@ -305,18 +312,16 @@ class GeometryCollector {
     out_.push_back(x);
     return {};
   }
-  CLVector vector(int body, const Vec3& v) {
+  struct Nothing {};  // what the emitter's point and vector expressions are to the collector
+  Nothing vector(int, const Vec3& v) {
     push(v);
-    CLVector t;
-    t.body = body;
-    return t;
+    return {};
   }
-  CLPoint point(int body, const Vec3& v) {
+  Nothing point(int, const Vec3& v) {
     push(v);
-    CLPoint t;
-    t.body = body;
-    return t;
+    return {};
   }
+  static std::array<int, 3> driverSlot(int) { return {}; }
   template <class... A>
   void spherical(A&&...) {}
   template <class... A>
@@ -346,35 +351,38 @@ constexpr int bodyIndex() {
   return kIsGround<B> ? -1 : B::kId;
 }
 
-/// \brief Driver value expressions: slot d of the pose's driver values (f, f', f'').
-inline std::array<std::string, 3> driverSlot(int d) {
-  return {"drv[" + std::to_string(3 * d) + "]", "drv[" + std::to_string(3 * d + 1) + "]",
-          "drv[" + std::to_string(3 * d + 2) + "]"};
-}
 
 // ---- each constraint type's OpenCL C form, from the primitives ----
 
 template <class E, class BI, class BJ>
 void emitConstraint(E& e, const Spherical<BI, BJ>& c, int r0, int) {
   const auto [si, sj] = c.geometry();
-  e.spherical(r0, e.point(bodyIndex<BI>(), si), e.point(bodyIndex<BJ>(), sj));
+  const auto pi = e.point(bodyIndex<BI>(), si);
+  const auto pj = e.point(bodyIndex<BJ>(), sj);
+  e.spherical(r0, pi, pj);
 }
 template <class E, class BI, class BJ>
 void emitConstraint(E& e, const Dot1<BI, BJ>& c, int r0, int) {
   const auto [ai, aj] = c.geometry();
-  e.dot1(r0, e.vector(bodyIndex<BI>(), ai), e.vector(bodyIndex<BJ>(), aj));
+  const auto vi = e.vector(bodyIndex<BI>(), ai);
+  const auto vj = e.vector(bodyIndex<BJ>(), aj);
+  e.dot1(r0, vi, vj);
 }
 template <class E, class BI, class BJ>
 void emitConstraint(E& e, const Dot2<BI, BJ>& c, int r0, int) {
   const auto [ai, si, sj] = c.geometry();
-  e.dot2(r0, e.vector(bodyIndex<BI>(), ai), e.point(bodyIndex<BI>(), si), e.point(bodyIndex<BJ>(), sj));
+  const auto a = e.vector(bodyIndex<BI>(), ai);
+  const auto pi = e.point(bodyIndex<BI>(), si);
+  const auto pj = e.point(bodyIndex<BJ>(), sj);
+  e.dot2(r0, a, pi, pj);
 }
 template <class E, class BI, class BJ, class F>
 void emitConstraint(E& e, const Distance<BI, BJ, F>& c, int r0, int driver) {
   const auto [si, sj] = c.geometry();
-  const CLPoint pi = e.point(bodyIndex<BI>(), si), pj = e.point(bodyIndex<BJ>(), sj);
+  const auto pi = e.point(bodyIndex<BI>(), si);
+  const auto pj = e.point(bodyIndex<BJ>(), sj);
   if constexpr (Distance<BI, BJ, F>::kIsDriver) {
-    const auto l = driverSlot(driver);
+    const auto l = e.driverSlot(driver);
     e.distance(r0, pi, pj, l[0], l[1], l[2]);
   } else {
     e.distance(r0, pi, pj, e.number(c.length(0.0).f), "0.0", "0.0");
@@ -384,23 +392,34 @@ template <class E, class BI, class BJ>
 void emitConstraint(E& e, const Revolute<BI, BJ>& c, int r0, int) {
   const auto [si, sj, hj, fi, gi] = c.geometry();
   constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
-  e.spherical(r0, e.point(bi, si), e.point(bj, sj));
-  const CLVector h = e.vector(bj, hj);
-  e.dot1(r0 + 3, e.vector(bi, fi), h);
-  e.dot1(r0 + 4, e.vector(bi, gi), h);
+  const auto pi = e.point(bi, si);
+  const auto pj = e.point(bj, sj);
+  e.spherical(r0, pi, pj);
+  const auto h = e.vector(bj, hj);
+  const auto f = e.vector(bi, fi);
+  e.dot1(r0 + 3, f, h);
+  const auto g = e.vector(bi, gi);
+  e.dot1(r0 + 4, g, h);
 }
 template <class E, class BI, class BJ>
 void emitConstraint(E& e, const Universal<BI, BJ>& c, int r0, int) {
   const auto [si, sj, hi, hj] = c.geometry();
   constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
-  e.spherical(r0, e.point(bi, si), e.point(bj, sj));
-  e.dot1(r0 + 3, e.vector(bi, hi), e.vector(bj, hj));
+  const auto pi = e.point(bi, si);
+  const auto pj = e.point(bj, sj);
+  e.spherical(r0, pi, pj);
+  const auto vi = e.vector(bi, hi);
+  const auto vj = e.vector(bj, hj);
+  e.dot1(r0 + 3, vi, vj);
 }
 template <int bi, int bj, class E>
 void emitAxisLine(E& e, int r0, const Vec3& si, const Vec3& sj, const Vec3& hj, const Vec3& fi,
                   const Vec3& gi) {
-  const CLVector f = e.vector(bi, fi), g = e.vector(bi, gi), h = e.vector(bj, hj);
-  const CLPoint pi = e.point(bi, si), pj = e.point(bj, sj);
+  const auto f = e.vector(bi, fi);
+  const auto g = e.vector(bi, gi);
+  const auto h = e.vector(bj, hj);
+  const auto pi = e.point(bi, si);
+  const auto pj = e.point(bj, sj);
   e.dot1(r0, f, h);
   e.dot1(r0 + 1, g, h);
   e.dot2(r0 + 2, f, pi, pj);
@@ -416,26 +435,39 @@ void emitConstraint(E& e, const Translational<BI, BJ>& c, int r0, int) {
   const auto [si, sj, hj, fi, gi, gStop, rj] = c.geometry();
   constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
   emitAxisLine<bi, bj>(e, r0, si, sj, hj, fi, gi);
-  e.dot1(r0 + 4, e.vector(bi, gStop), e.vector(bj, rj));
+  const auto vi = e.vector(bi, gStop);
+  const auto vj = e.vector(bj, rj);
+  e.dot1(r0 + 4, vi, vj);
 }
 template <class E, class BI, class BJ>
 void emitConstraint(E& e, const Fixed<BI, BJ>& c, int r0, int) {
   const auto [si, sj, Ci, Cj] = c.geometry();
   constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
-  e.spherical(r0, e.point(bi, si), e.point(bj, sj));
-  for (int k = 0; k < 3; ++k) e.dot1(r0 + 3 + k, e.vector(bi, Ci.col(k)), e.vector(bj, Cj.col((k + 1) % 3)));
+  const auto pi = e.point(bi, si);
+  const auto pj = e.point(bj, sj);
+  e.spherical(r0, pi, pj);
+  for (int k = 0; k < 3; ++k) {
+    const auto vi = e.vector(bi, Ci.col(k));
+    const auto vj = e.vector(bj, Cj.col((k + 1) % 3));
+    e.dot1(r0 + 3 + k, vi, vj);
+  }
 }
 template <class E, class BI, class BJ, class F>
 void emitConstraint(E& e, const RotationDriver<BI, BJ, F>& c, int r0, int driver) {
   const auto [fi, gi, fj] = c.geometry();
   constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
-  const CLVector f = e.vector(bi, fi), g = e.vector(bi, gi), fv = e.vector(bj, fj);
-  const auto th = driverSlot(driver);
+  const auto f = e.vector(bi, fi);
+  const auto g = e.vector(bi, gi);
+  const auto fv = e.vector(bj, fj);
+  const auto th = e.driverSlot(driver);
   e.rotation(r0, f, g, fv, th[0], th[1], th[2]);
 }
 template <class E, class B, class F>
 void emitConstraint(E& e, const CoordinateDriver<B, F>& c, int r0, int driver) {
-  const auto v = driverSlot(driver);
+  if constexpr (std::is_same_v<E, GeometryCollector>) {
+    return;  // no model numbers
+  } else {
+  const auto v = e.driverSlot(driver);
   const int k = c.coordinate(), col = 6 * B::kId + k;
   switch (e.mode()) {
     case EmitMode::PhiJacobian:
@@ -444,6 +476,7 @@ void emitConstraint(E& e, const CoordinateDriver<B, F>& c, int r0, int driver) {
       break;
     case EmitMode::Nu: e.row(r0, v[1]); break;
     case EmitMode::Gamma: e.row(r0, v[2]); break;
+  }
   }
 }
 
