@@ -1,6 +1,7 @@
 // The sparse LU path (the backhoe example's default) against the dense Eigen LU path over the whole
 // digging cycle: every step's positions, velocities and accelerations must agree to 1e-12 relative.
-// The two factorizations share nothing: Eigen's partial-pivoting dense LU on one side, the
+// The sparse path also writes Phi_q straight into its factors (no dense matrix): data().J must still
+// be the Jacobian when asked for. The two factorizations share nothing: Eigen's partial-pivoting dense LU on one side, the
 // Markowitz-ordered packed refactorization (with the plan that leaves out the numeric zeros) on
 // the other.
 #include <catch2/catch.hpp>
@@ -65,6 +66,12 @@ TEST_CASE("backhoe: the sparse LU path gives the dense Eigen LU answers to 1e-12
       REQUIRE(ra);
       REQUIRE(rb);
       if (sparse.policy().numericPlanActive()) ++numericPlanSteps;
+      if (k % 1000 == 0) {
+        // The sparse path writes Phi_q into its factors, not into data().J: asked for, data().J is
+        // evaluated then, and is the dense path's Phi_q at the same (agreeing) pose.
+        INFO("data().J at t = " << t);
+        CHECK((sparse.data().J - dense.data().J).lpNorm<Eigen::Infinity>() <= 1e-9 * dense.data().J.lpNorm<Eigen::Infinity>());
+      }
       const double d = relativeDifference(a, b);
       if (d > worst) {
         worst = d;

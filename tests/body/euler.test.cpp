@@ -3,6 +3,7 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <mbkin/body/body.hpp>
 #include <mbkin/body/euler.hpp>
 
 #include "../support/finite_difference.hpp"
@@ -163,5 +164,49 @@ TEMPLATE_TEST_CASE("Euler sequence: singularityMeasure is |det G| and vanishes a
     // there, the first and third rotation axes coincide (up to sign)
     const Mat3 g = S::globalRateMatrix(phi);
     CHECK(g.col(0).cross(g.col(2)).norm() <= 1e-15);
+  }
+}
+
+// BodyState::setPositionNear updates sines and cosines by angle addition: it must agree with the
+// exact path (std::sin, std::cos of the new angles) to about an ulp, cut its chains, and step aside
+// for larger changes.
+TEMPLATE_TEST_CASE("BodyState: setPositionNear agrees with setPosition to an ulp and cuts its chains", "[body][euler]",
+                   Euler313, Cardan123, Euler121) {
+  using S = TestType;
+  Random rnd(777u);
+  const Vec3 r0(0.1, -0.2, 0.3);
+  for (int n = 0; n < kSamples; ++n) {
+    const Vec3 phi0 = rnd.vector(4.0);
+    for (const double size : {0.0, 1e-12, 1e-9, 1e-6, 1e-4}) {
+      BodyState near, exact;
+      near.setPosition<S>(r0, phi0);
+      Vec3 phi = phi0;
+      for (int step = 0; step < BodyState::kMaxIncrements; ++step) {
+        phi += size * rnd.vector(1.0);  // each change at most `size` per angle
+        near.setPositionNear<S>(r0, phi);
+        exact.setPosition<S>(r0, phi);
+        CAPTURE(phi0.transpose(), size, step);
+        CHECK(near.increments == (size <= BodyState::kIncrementLimit ? step + 1 : 0));
+        for (int k = 0; k < 3; ++k) {
+          CHECK(std::abs(near.sinPhi[k] - std::sin(phi[k])) <= 5e-16);  // a few ulp after a chain of updates
+          CHECK(std::abs(near.cosPhi[k] - std::cos(phi[k])) <= 5e-16);  // a few ulp after a chain of updates
+        }
+        CHECK(maxAbs(near.A - exact.A) <= 1e-15);
+        CHECK(maxAbs(near.G - exact.G) <= 1e-15);
+        CHECK(near.phi == phi);
+      }
+      // after kMaxIncrements updates the next call is exact again, whatever the change
+      phi += size * rnd.vector(1.0);
+      near.setPositionNear<S>(r0, phi);
+      CHECK(near.increments == 0);
+      CHECK(near.sinPhi == Vec3(std::sin(phi[0]), std::sin(phi[1]), std::sin(phi[2])));
+    }
+    // a change above the limit takes the exact path
+    BodyState b;
+    b.setPosition<S>(r0, phi0);
+    const Vec3 far = phi0 + Vec3(2.0 * BodyState::kIncrementLimit, 0.0, 0.0);
+    b.setPositionNear<S>(r0, far);
+    CHECK(b.increments == 0);
+    CHECK(b.cosPhi[0] == std::cos(far[0]));
   }
 }

@@ -146,3 +146,82 @@ TEST_CASE("SparseLUPolicy: many random sparse matrices against the dense LU", "[
     CHECK((y - m.J * b).lpNorm<Eigen::Infinity>() <= 1e-14 * (m.J * b).lpNorm<Eigen::Infinity>() + 1e-300);
   }
 }
+
+namespace {
+// What an in-place evaluation does: every pattern entry of J to where jacobianSlots() says.
+void writeInPlace(SparseLUPolicy& p, const TestMatrix& m) {
+  const auto slots = p.jacobianSlots();
+  for (std::size_t e = 0; e < m.pattern.size(); ++e) slots.first[slots.second[e]] = m.J(m.pattern[e].row, m.pattern[e].col);
+}
+}  // namespace
+
+TEST_CASE("SparseLUPolicy: Phi_q written straight into the factors solves like a dense LU", "[linalg][sparse]") {
+  TestMatrix m = makeMatrix(40, 11u);
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(m.n, 2.0, -1.0);
+  SparseLUPolicy p;
+  p.setPattern(m.n, m.pattern);
+
+  // before the first analysis the policy cannot factorize in place: it asks for the matrix
+  writeInPlace(p, m);
+  CHECK(p.factorizeInPlace() == SparseLUPolicy::kNeedsMatrix);
+  Eigen::VectorXd x;
+  p.solve(b, x);
+  CHECK_FALSE(x.allFinite());  // and there are no factors to solve with
+  REQUIRE(p.factorize(m.J) > 0.0);
+  REQUIRE(p.numericPlanActive());
+
+  // from then on, in place along the sparser plan, with the answers of the dense LU
+  for (int round = 0; round < 3; ++round) {
+    for (const Entry& e : m.pattern)
+      if (e.row != e.col && m.J(e.row, e.col) != 0.0) m.J(e.row, e.col) *= 0.9;  // a new Phi_q, same zeros
+    writeInPlace(p, m);
+    REQUIRE(p.factorizeInPlace() > 0.0);
+    CHECK(p.numericPlanActive());
+    CHECK(solveError(p, m.J, b) <= 1e-13);
+  }
+  CHECK(p.analyses() == 1);
+
+  SECTION("a left-out entry that fills in moves to the structural plan, and back when it vanishes") {
+    const Entry e = m.zeroed[m.zeroed.size() / 3];
+    m.J(e.row, e.col) = -0.5;
+    writeInPlace(p, m);
+    REQUIRE(p.factorizeInPlace() > 0.0);
+    CHECK_FALSE(p.numericPlanActive());
+    CHECK(solveError(p, m.J, b) <= 1e-13);
+    writeInPlace(p, m);  // now written to the structural storage
+    REQUIRE(p.factorizeInPlace() > 0.0);
+    CHECK_FALSE(p.numericPlanActive());
+    CHECK(solveError(p, m.J, b) <= 1e-13);
+    m.J(e.row, e.col) = 0.0;
+    writeInPlace(p, m);  // structural storage; the left-out entries are found negligible again
+    REQUIRE(p.factorizeInPlace() > 0.0);
+    CHECK(solveError(p, m.J, b) <= 1e-13);
+    writeInPlace(p, m);  // ... so the next one goes to the sparser plan
+    REQUIRE(p.factorizeInPlace() > 0.0);
+    CHECK(p.numericPlanActive());
+    CHECK(solveError(p, m.J, b) <= 1e-13);
+    CHECK(p.analyses() == 1);
+  }
+  SECTION("a zero pivot in place asks for the matrix, and the dense path reports the singular matrix") {
+    for (const Entry& e : m.pattern)
+      if (e.row == 0 || e.col == 0) m.J(e.row, e.col) = 0.0;  // row and column 0 vanish
+    writeInPlace(p, m);
+    CHECK(p.factorizeInPlace() == SparseLUPolicy::kNeedsMatrix);
+    CHECK(p.factorize(m.J) == 0.0);
+  }
+  SECTION("NaN anywhere in place is never passed off as factors") {
+    const Entry e = m.pattern[m.pattern.size() / 2];
+    m.J(e.row, e.col) = std::numeric_limits<double>::quiet_NaN();
+    writeInPlace(p, m);
+    CHECK(p.factorizeInPlace() == SparseLUPolicy::kNeedsMatrix);
+    p.solve(b, x);
+    CHECK_FALSE(x.allFinite());
+  }
+  SECTION("a NaN in a left-out entry is not taken for zero") {
+    m.J(m.zeroed[0].row, m.zeroed[0].col) = std::numeric_limits<double>::quiet_NaN();
+    writeInPlace(p, m);
+    const double rc = p.factorizeInPlace();
+    CHECK_FALSE(p.numericPlanActive());
+    CHECK(rc == SparseLUPolicy::kNeedsMatrix);
+  }
+}

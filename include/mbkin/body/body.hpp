@@ -2,6 +2,7 @@
 /// \file
 /// \brief Compile-time body handles and the per-body kinematic state that constraints read.
 
+#include <cmath>
 #include <string>
 #include <type_traits>
 
@@ -58,13 +59,58 @@ struct BodyState {
   Vec3 rd = Vec3::Zero();     ///< velocity of the body frame
   Vec3 omega = Vec3::Zero();  ///< global angular velocity
   Vec3 bias = Vec3::Zero();   ///< \f$\dot G\dot\phi\f$
+  Vec3 cosPhi = Vec3::Ones();  ///< cosines of the three angles
+  Vec3 sinPhi = Vec3::Zero();  ///< sines of the three angles
+  int increments = kMaxIncrements;  ///< setPositionNear() updates since the last exact trigonometry
+
+  /// \brief setPositionNear() updates the sines and cosines by the angle-addition formulas for at most
+  ///        this many consecutive calls before it evaluates them afresh.
+  static constexpr int kMaxIncrements = 4;
+  /// \brief ... and only for angle changes of at most this (rad).
+  static constexpr double kIncrementLimit = 1e-4;
 
   /// \brief Position-level state of a body of sequence \p S at Euler angles \p angles, origin \p r0.
   template <class S>
   void setPosition(const Vec3& r0, const Vec3& angles) {
     r = r0;
     phi = angles;
-    S::rotationAndRates(angles, A, G);
+    for (int k = 0; k < 3; ++k) {
+      cosPhi[k] = std::cos(angles[k]);
+      sinPhi[k] = std::sin(angles[k]);
+    }
+    increments = 0;
+    S::rotationAndRates(cosPhi, sinPhi, A, G);
+  }
+
+  /// \brief The same as setPosition() for angles close to the present ones (a Newton iterate after a
+  ///        small correction), without the trigonometric functions.
+  ///
+  /// For a change \f$\delta\f$ of at most kIncrementLimit, \f$\sin(\phi + \delta) = \sin\phi +
+  /// (\cos\phi\,\sin\delta - \sin\phi\,(1 - \cos\delta))\f$ with \f$\sin\delta = \delta - \delta^3/6\f$ and
+  /// \f$1 - \cos\delta = \delta^2/2 - \delta^4/24\f$: the series' remainders are below
+  /// \f$\delta^5/120 < 10^{-22}\f$, and the correction is rounded at its own, far smaller scale, so
+  /// the result is within about one unit in the last place of the correctly rounded value. The
+  /// difference of the angles is exact in floating point (Sterbenz). Chains of updates are cut after
+  /// kMaxIncrements, so that rounding cannot accumulate; larger changes take the exact path.
+  template <class S>
+  void setPositionNear(const Vec3& r0, const Vec3& angles) {
+    const Vec3 d = angles - phi;
+    if (increments >= kMaxIncrements || !(d.cwiseAbs().maxCoeff() <= kIncrementLimit)) {
+      setPosition<S>(r0, angles);
+      return;
+    }
+    r = r0;
+    phi = angles;
+    for (int k = 0; k < 3; ++k) {
+      const double d2 = d[k] * d[k];
+      const double sd = d[k] - d[k] * d2 * (1.0 / 6.0);
+      const double cm = d2 * (0.5 - d2 * (1.0 / 24.0));
+      const double c = cosPhi[k], s = sinPhi[k];
+      sinPhi[k] = s + (c * sd - s * cm);
+      cosPhi[k] = c - (s * sd + c * cm);
+    }
+    ++increments;
+    S::rotationAndRates(cosPhi, sinPhi, A, G);
   }
   /// \brief Velocity-level state; call after setPosition.
   template <class S>

@@ -34,8 +34,9 @@ struct EulerSequence {
   static constexpr bool kProper = (I_ == K_);
 
   /// \brief The elementary rotation about coordinate axis \p axis by \p angle.
-  static Mat3 elementary(int axis, double angle) {
-    const double c = std::cos(angle), s = std::sin(angle);
+  static Mat3 elementary(int axis, double angle) { return elementary(axis, std::cos(angle), std::sin(angle)); }
+  /// \brief The elementary rotation about coordinate axis \p axis by the angle of cosine \p c and sine \p s.
+  static Mat3 elementary(int axis, double c, double s) {
     Mat3 r = Mat3::Identity();
     const int a = (axis + 1) % 3, b = (axis + 2) % 3;
     r(a, a) = c;
@@ -49,12 +50,18 @@ struct EulerSequence {
   ///        so far, and the columns of G are read off on the way (about half the work of rotation()
   ///        and globalRateMatrix() apart).
   static void rotationAndRates(const Vec3& phi, Mat3& A, Mat3& G) {
-    A = elementary(I_, phi[0]);
+    const Vec3 c(std::cos(phi[0]), std::cos(phi[1]), std::cos(phi[2]));
+    const Vec3 s(std::sin(phi[0]), std::sin(phi[1]), std::sin(phi[2]));
+    rotationAndRates(c, s, A, G);
+  }
+  /// \brief A and G from the cosines \p c and sines \p s of the three angles.
+  static void rotationAndRates(const Vec3& c, const Vec3& s, Mat3& A, Mat3& G) {
+    A = elementary(I_, c[0], s[0]);
     G.col(0) = Vec3::Unit(I_);
     G.col(1) = A.col(J_);
-    rotateColumns(A, J_, phi[1]);
+    rotateColumns(A, J_, c[1], s[1]);
     G.col(2) = A.col(K_);
-    rotateColumns(A, K_, phi[2]);
+    rotateColumns(A, K_, c[2], s[2]);
   }
 
   /// \brief The rotation matrix A that maps body-fixed vectors to global ones.
@@ -63,8 +70,9 @@ struct EulerSequence {
   }
 
   /// \brief M <- M R_axis(angle): only the two columns other than \p axis change.
-  static void rotateColumns(Mat3& M, int axis, double angle) {
-    const double c = std::cos(angle), s = std::sin(angle);
+  static void rotateColumns(Mat3& M, int axis, double angle) { rotateColumns(M, axis, std::cos(angle), std::sin(angle)); }
+  /// \brief M <- M R_axis: the rotation by the angle of cosine \p c and sine \p s.
+  static void rotateColumns(Mat3& M, int axis, double c, double s) {
     const int a = (axis + 1) % 3, b = (axis + 2) % 3;
     const Vec3 ca = M.col(a), cb = M.col(b);
     M.col(a) = c * ca + s * cb;

@@ -19,7 +19,11 @@ enum EvalFlags : unsigned {
   kEvalJacobian = 2u,  ///< the Jacobian blocks \f$\Phi_{q_i}\f$, \f$\Phi_{q_j}\f$
   kEvalNu = 4u,        ///< the velocity right-hand side \f$\nu = -\Phi_t\f$
   kEvalGamma = 8u,     ///< the acceleration right-hand side \f$\gamma\f$ (needs velocity-level body state)
-  kEvalAll = 15u
+  kEvalAll = 15u,
+  /// For System evaluations only: \f$\Phi_q\f$ entry by entry to where SystemData::jacobianTargets
+  /// points (a sparse policy's factor storage) instead of into the dense SystemData::J. Constraints
+  /// never see it: they are asked for kEvalJacobian.
+  kEvalJacobianTargets = 16u
 };
 
 /// \brief The rows one constraint with \p M_ equations writes: residual, the Jacobian with respect to

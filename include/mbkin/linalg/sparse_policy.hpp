@@ -74,11 +74,77 @@ class SparseLUPolicy {
   /// \return an estimate of the reciprocal condition number of \p J (0 when singular)
   double factorize(const Eigen::MatrixXd& J) {
     factored_ = false;
+    handedOut_ = Handed::None;
     if (!analysed_ || !refactorWithBestPlan(J)) {
       if (!analyse(J)) return 0.0;
     }
     factored_ = true;
+    preferNumeric_ = numericActive_;
     return conditionEstimate(J);
+  }
+
+  /// \brief The policy takes \f$\Phi_q\f$ straight into its factor storage: the solver has the
+  ///        system write the pattern's entries where jacobianSlots() says, then calls
+  ///        factorizeInPlace(). No dense matrix is written or read on that path.
+  static constexpr bool kFactorsInPlace = true;
+  /// \brief factorizeInPlace() could not factorize without the dense \f$\Phi_q\f$: before the first
+  ///        analysis, when the pivot sequence fails (a zero pivot, growth: the analysis must be
+  ///        redone) and when the condition estimate needs the norm of \f$\Phi_q\f$ (a pivot ratio
+  ///        below 1e-6). The caller then evaluates \f$\Phi_q\f$ densely and calls factorize().
+  static constexpr double kNeedsMatrix = -1.0;
+
+  /// \brief Where the next evaluation must write \f$\Phi_q\f$: entry n of the pattern (in the order
+  ///        setPattern() received it) goes to first[second[n]]. The storage is the factors' own, so
+  ///        the kept factors are gone from here on, until factorizeInPlace() or factorize().
+  ///
+  /// The storage belongs to the plan the last factorization found usable: the sparser one while
+  /// the numeric zeros hold (the entries it leaves out land in a contiguous sink, where
+  /// factorizeInPlace() checks them), else the structural one. Before the first analysis, a
+  /// staging area.
+  std::pair<double*, const int*> jacobianSlots() {
+    factored_ = false;
+    if (!analysed_) {
+      handedOut_ = Handed::Staging;
+      return {staging_.data(), stagingIndex_.data()};
+    }
+    Plan& p = (preferNumeric_ && !dropped_.empty()) ? numeric_ : structural_;
+    handedOut_ = (&p == &numeric_) ? Handed::Numeric : Handed::Structural;
+    return {p.values.data(), p.target.data()};
+  }
+
+  /// \brief LU-factorizes the \f$\Phi_q\f$ that was written into jacobianSlots(), in place.
+  /// \return the reciprocal condition estimate, or kNeedsMatrix (see there; then call factorize()).
+  ///
+  /// Along the sparser plan when the entries it leaves out are still negligible (their sum, read
+  /// from the sink in one pass); otherwise the entries move to the structural plan's storage, which
+  /// is valid for every value, and the next evaluation writes there, until a structural
+  /// refactorization finds the left-out entries negligible again.
+  double factorizeInPlace() {
+    factored_ = false;
+    const Handed handed = handedOut_;
+    handedOut_ = Handed::None;
+    if (!analysed_ || handed == Handed::None || handed == Handed::Staging) return kNeedsMatrix;
+    bool ok;
+    if (handed == Handed::Numeric && sinkNegligible()) {
+      numericActive_ = true;
+      ok = numeric_.refactorInPlace();
+    } else {
+      if (handed == Handed::Numeric) {  // the left-out entries grew: to the structural storage
+        for (std::size_t e = 0; e < numeric_.target.size(); ++e)
+          structural_.values[structural_.target[e]] = numeric_.values[numeric_.target[e]];
+        preferNumeric_ = false;
+      } else if (!dropped_.empty()) {
+        preferNumeric_ = droppedNegligible(structural_.values.data(), droppedEntries_.data(), structural_.target.data());
+      }
+      numericActive_ = false;
+      ok = structural_.refactorInPlace();
+    }
+    if (!ok) return kNeedsMatrix;
+    const Plan& p = active();
+    const double ratio = p.pivotMin / p.pivotMax;
+    if (!(ratio > kRatioShortcut)) return kNeedsMatrix;
+    factored_ = true;
+    return std::min(1.0, ratio);
   }
 
   /// \brief Whether entries that are exactly zero at the analysis may be left out (default true);
@@ -136,7 +202,7 @@ class SparseLUPolicy {
 
   /// \brief Non-zeros of L + U of the plan the last factorization used (fill and the diagonal
   ///        included, the unit diagonal of L not).
-  int factorNonZeros() const { return static_cast<int>(active().values.size()); }
+  int factorNonZeros() const { return active().packed; }
   /// \brief Structural non-zeros of the pattern of \f$\Phi_q\f$.
   int patternNonZeros() const { return static_cast<int>(rowEntry_.size()); }
   /// \brief Pattern entries that were exactly zero at the analysis (left out by the sparser plan).
@@ -163,8 +229,10 @@ class SparseLUPolicy {
     std::vector<int> active;     // pivots whose L column has entries, in order
     std::vector<int> updating;   // ... and whose U row has entries too: they update later rows
     std::vector<int> deferred;   // ... and whose U row is empty: their L column is scaled after the elimination
-    std::vector<double> values;  // L, then U, then the diagonal
+    std::vector<double> values;  // L, then U, then the diagonal (`packed` in all); then the sink of left-out entries
     std::vector<double> invDiag;
+    std::vector<int> target;     // where pattern entry n lives in `values` (in the sink when left out)
+    int packed = 0;
     double pivotMin = 0.0, pivotMax = 0.0;  // smallest and largest |u_kk| of the last refactorization
 
     // Numeric LU along the fixed pivot sequence; false when it shows growth (a multiplier above
@@ -180,8 +248,6 @@ class SparseLUPolicy {
     // flat pass over the factors at the end, not entry by entry.
     bool refactor(const double* a) {
       double* v = values.data();
-      const int* fl = fill.data();
-      for (std::size_t e = 0, m = fill.size(); e < m; ++e) v[fl[e]] = 0.0;
       {
         const int* from = scatterFrom.data();
         const int* to = scatterTo.data();
@@ -196,6 +262,14 @@ class SparseLUPolicy {
         }
         for (; e < m; ++e) v[to[e]] = a[from[e]];
       }
+      return refactorInPlace();
+    }
+
+    // The same on the entries already in `values` (written there through `target`).
+    bool refactorInPlace() {
+      double* v = values.data();
+      const int* fl = fill.data();
+      for (std::size_t e = 0, m = fill.size(); e < m; ++e) v[fl[e]] = 0.0;
       const int* t = updTarget.data();
       const int* ls = lStart.data();
       const int* us = uStart.data();
@@ -281,7 +355,7 @@ class SparseLUPolicy {
         g0 = a0 > g0 ? a0 : g0;
         s0 += a0;
       }
-      for (std::size_t u = static_cast<std::size_t>(nl), m = values.size(); u < m; ++u) s1 += v[u];
+      for (int u = nl; u < packed; ++u) s1 += v[u];
       return std::max(g0, g1) <= kGrowthLimit && std::isfinite(s0 + s1);
     }
 
@@ -350,6 +424,11 @@ class SparseLUPolicy {
         }
       rowStart_[static_cast<std::size_t>(r) + 1] = static_cast<int>(rowEntry_.size());
     }
+    entries_ = rc;
+    staging_.assign(rc.size(), 0.0);
+    stagingIndex_.resize(rc.size());
+    for (std::size_t e = 0; e < rc.size(); ++e) stagingIndex_[e] = static_cast<int>(e);
+    handedOut_ = Handed::None;
     y_.resize(n);
     hx_.resize(n);
     hy_.resize(n);
@@ -406,7 +485,12 @@ class SparseLUPolicy {
           s[e] = 0;
           zeros.push_back(static_cast<int>(e));
         }
-      if (!zeros.empty() && plan(J, s, numeric_)) dropped_ = std::move(zeros);
+      if (!zeros.empty() && plan(J, s, numeric_)) {
+        dropped_ = std::move(zeros);
+        droppedEntries_.clear();
+        for (std::size_t e = 0; e < entries_.size(); ++e)
+          if (!s[dense(entries_[e].first, entries_[e].second)]) droppedEntries_.push_back(static_cast<int>(e));
+      }
     }
     analysed_ = true;
     if (refactorWithBestPlan(J)) return true;
@@ -472,7 +556,7 @@ class SparseLUPolicy {
     p.uColJ.resize(p.uCol.size());
     for (std::size_t u = 0; u < p.uCol.size(); ++u) p.uColJ[u] = p.pcol[p.uCol[u]];
     for (int k = 0; k < n; ++k) at(k, k) = p.diag[k] = next++;
-    p.values.assign(static_cast<std::size_t>(next), 0.0);
+    p.packed = next;
     p.invDiag.assign(static_cast<std::size_t>(n), 0.0);
     // where each entry of J goes, and which positions are fill (zeroed before the scatter)
     std::vector<int> rpos(n), cpos(n);
@@ -494,6 +578,15 @@ class SparseLUPolicy {
           p.fill.push_back(to);
         }
       }
+    // where each pattern entry is written by an in-place evaluation: its packed position, or the
+    // next slot of the sink after the factors when this plan leaves it out
+    p.target.resize(entries_.size());
+    int sink = next;
+    for (std::size_t e = 0; e < entries_.size(); ++e) {
+      const auto [r, c] = entries_[e];
+      p.target[e] = pattern[dense(r, c)] ? at(rpos[r], cpos[c]) : sink++;
+    }
+    p.values.assign(static_cast<std::size_t>(sink), 0.0);
     // the elimination: for pivot k, each L entry (i, k) updates row i at the columns of U row k
     p.updTarget.clear();
     for (int k = 0; k < n; ++k)
@@ -506,6 +599,33 @@ class SparseLUPolicy {
       }
   }
 
+  // The sink of the sparser plan (the left-out entries, contiguous after its factors) still
+  // negligible: the sum of magnitudes in two chains; NaN and inf fail.
+  bool sinkNegligible() const {
+    const double* v = numeric_.values.data();
+    const int m = static_cast<int>(numeric_.values.size());
+    double s0 = 0.0, s1 = 0.0;
+    int e = numeric_.packed;
+    for (; e + 2 <= m; e += 2) {
+      s0 += std::abs(v[e]);
+      s1 += std::abs(v[e + 1]);
+    }
+    if (e < m) s0 += std::abs(v[e]);
+    return s0 + s1 <= negligible_;
+  }
+  // The same for the left-out entries where the structural plan stores them.
+  bool droppedNegligible(const double* v, const int* entries, const int* target) const {
+    double s0 = 0.0, s1 = 0.0;
+    const std::size_t m = droppedEntries_.size();
+    std::size_t e = 0;
+    for (; e + 2 <= m; e += 2) {
+      s0 += std::abs(v[target[entries[e]]]);
+      s1 += std::abs(v[target[entries[e + 1]]]);
+    }
+    if (e < m) s0 += std::abs(v[target[entries[e]]]);
+    return s0 + s1 <= negligible_;
+  }
+
   // Pivot ratio min|u_kk| / max|u_kk| as a cheap indicator; when it is small, Hager's 1-norm
   // estimate decides, so that a merely badly scaled matrix is not called singular.
   double conditionEstimate(const Eigen::MatrixXd& J) const {
@@ -513,7 +633,7 @@ class SparseLUPolicy {
     const double lo = p.pivotMin, hi = p.pivotMax;  // of the refactorization that made the factors
     if (!(hi > 0.0) || !std::isfinite(lo)) return 0.0;
     const double ratio = lo / hi;
-    if (ratio > 1e-6) return std::min(1.0, ratio);
+    if (ratio > kRatioShortcut) return std::min(1.0, ratio);
     double normJ = 0.0;
     for (int c = 0; c < n_; ++c) {
       double sum = 0.0;
@@ -529,7 +649,17 @@ class SparseLUPolicy {
     return detail::reciprocal(normJ, inv);
   }
 
+  static constexpr double kRatioShortcut = 1e-6;  // pivot ratios above this are the condition estimate
+  // which storage jacobianSlots() handed out last
+  enum class Handed { None, Staging, Structural, Numeric };
+
   int n_ = 0;
+  std::vector<std::pair<int, int>> entries_;  // the pattern in the order setPattern() gave it
+  std::vector<double> staging_;               // in-place writes before the first analysis
+  std::vector<int> stagingIndex_;
+  std::vector<int> droppedEntries_;           // pattern entries the sparser plan leaves out
+  Handed handedOut_ = Handed::None;
+  bool preferNumeric_ = false;                // the next in-place evaluation goes to the sparser plan
   bool analysed_ = false;
   bool factored_ = false;  // the last factorize() succeeded: the factors may be used
   int analyses_ = 0;

@@ -35,6 +35,32 @@ template <class P, class = void>
 struct CheapFactorization : std::false_type {};
 template <class P>
 struct CheapFactorization<P, std::enable_if_t<P::kCheapFactorization>> : std::true_type {};
+
+/// \brief A policy that factorizes \f$\Phi_q\f$ where the evaluation wrote it (a sparse one) says so
+///        with `static constexpr bool kFactorsInPlace = true;` and offers jacobianSlots() and
+///        factorizeInPlace() (see SparseLUPolicy): then the solver's evaluations of \f$\Phi_q\f$ in
+///        full Newton go straight into the policy's factor storage.
+template <class P, class = void>
+struct FactorsInPlace : std::false_type {};
+template <class P>
+struct FactorsInPlace<P, std::enable_if_t<P::kFactorsInPlace>> : std::true_type {};
+
+/// \brief True when every entry of \p v is finite: a sum in two chains, which NaN and inf
+///        propagate into. It can also overflow on finite entries near the largest double, so false
+///        only means "look closer" (a caller that names the bad entry searches for it anyway).
+inline bool probablyAllFinite(const Eigen::VectorXd& v) {
+  const double* x = v.data();
+  const Eigen::Index n = v.size();
+  double s0 = 0.0, s1 = 0.0;
+  Eigen::Index i = 0;
+  for (; i + 2 <= n; i += 2) {
+    s0 += x[i];
+    s1 += x[i + 1];
+  }
+  if (i < n) s0 += x[i];
+  return std::isfinite(s0 + s1);
+}
+inline bool allFinite(const Eigen::VectorXd& v) { return probablyAllFinite(v) || v.allFinite(); }
 }  // namespace detail
 
 /// \brief How the Newton correction is computed.
@@ -163,9 +189,11 @@ class KinematicSolver {
     double lastStep = 0.0, lastResidual = std::numeric_limits<double>::infinity();
     // Full Newton needs Phi_q at every iterate, and the velocity solve needs it at the last one:
     // evaluating both together shares the point and vector terms.
-    const unsigned flags = opt_.step == NewtonStep::LUSolve ? (kEvalPhi | kEvalJacobian) : unsigned(kEvalPhi);
+    const unsigned flags = opt_.step == NewtonStep::LUSolve ? (kEvalPhi | kJacobianFlag) : unsigned(kEvalPhi);
     for (int k = 0;; ++k) {
-      if (!evaluate(q, nullptr, t, flags, rep)) return rep;
+      // iterates after the first are a small correction away from the last: their trigonometry is
+      // an update of the last one's (System::evaluateNear)
+      if (!evaluate(q, nullptr, t, flags, rep, k > 0)) return rep;
       rep.residual = maxAbs(data_.phi, rep.worstEquation);
       if (!std::isfinite(rep.residual)) return failNonFinite(rep, "residual");
       if (rep.residual <= opt_.residualTolerance && lastStep <= opt_.stepTolerance) return rep;
@@ -295,7 +323,20 @@ class KinematicSolver {
   /// \brief The policy (for example to query an OpenCL device).
   Policy& policy() { return policy_; }
   /// \brief The buffers of the last evaluation: \f$\Phi\f$, \f$\Phi_q\f$, \f$\nu\f$, \f$\gamma\f$.
-  const typename Sys::Data& data() const { return data_; }
+  ///
+  /// With a policy that takes \f$\Phi_q\f$ into its factors (SparseLUPolicy), the Newton
+  /// iterations write no dense \f$\Phi_q\f$; the dense J here is then evaluated when asked for,
+  /// at the body states of the last evaluation.
+  const typename Sys::Data& data() const {
+    if (denseJacobianStale_) {
+      denseJacobianStale_ = false;
+      try {
+        sys_.evaluateAt(jacobianTime_, kEvalJacobian, data_);
+      } catch (const EvaluationError&) {  // cannot happen where the same evaluation just succeeded
+      }
+    }
+    return data_;
+  }
   /// \brief Forgets kept factors and the kept inverse (the next solve factorizes afresh).
   void reset() {
     haveFactors_ = false;
@@ -361,6 +402,7 @@ class KinematicSolver {
                std::to_string(kSize) + " coordinates");
       return false;
     }
+    if (detail::probablyAllFinite(v)) return true;
     for (int i = 0; i < kSize; ++i)
       if (!std::isfinite(v[i])) {
         fail(rep, Status::InvalidInput, std::string(what) + " is not finite at " + Sys::describeCoordinate(i));
@@ -369,28 +411,61 @@ class KinematicSolver {
     return true;
   }
 
-  bool evaluate(const Eigen::VectorXd& q, const Eigen::VectorXd* qd, double t, unsigned flags, SolveReport& rep) {
+  bool evaluate(const Eigen::VectorXd& q, const Eigen::VectorXd* qd, double t, unsigned flags, SolveReport& rep,
+                bool near = false) {
+    prepareTargets(flags);
     try {
       if (qd)
         sys_.evaluate(q, *qd, t, flags, data_);
+      else if (near)
+        sys_.evaluateNear(q, t, flags, data_);
       else
         sys_.evaluate(q, t, flags, data_);
     } catch (const EvaluationError& e) {
       fail(rep, Status::InvalidInput, e.what());
       return false;
     }
-    if (flags & kEvalJacobian) factorsFresh_ = false;
+    jacobianEvaluated(flags, t);
     return true;
   }
 
+  // Bookkeeping after an evaluation with \p flags: new Phi_q means the factors are not fresh, and
+  // Phi_q written into the policy's factor storage means there are no factors at all.
+  void jacobianEvaluated(unsigned flags, double t) {
+    if (flags & (kEvalJacobian | kEvalJacobianTargets)) factorsFresh_ = false;
+    if (flags & kEvalJacobian) {
+      jacobianInTargets_ = false;
+      denseJacobianStale_ = false;
+    }
+    if (flags & kEvalJacobianTargets) {
+      jacobianInTargets_ = true;
+      denseJacobianStale_ = true;
+      jacobianTime_ = t;
+      haveFactors_ = false;
+    }
+  }
+
+  // Points the next evaluation's Phi_q at the policy's factor storage, when \p flags writes it there.
+  void prepareTargets(unsigned flags) {
+    if constexpr (detail::FactorsInPlace<Policy>::value) {
+      if (flags & kEvalJacobianTargets) {
+        const auto slots = policy_.jacobianSlots();
+        data_.jacobianTargets = JacobianTargets{slots.first, slots.second};
+      }
+    } else {
+      (void)flags;
+    }
+  }
+
   bool evaluateAt(double t, unsigned flags, SolveReport& rep) {
+    prepareTargets(flags);
     try {
       sys_.evaluateAt(t, flags, data_);
     } catch (const EvaluationError& e) {
       fail(rep, Status::InvalidInput, e.what());
       return false;
     }
-    if (flags & kEvalJacobian) factorsFresh_ = false;
+    jacobianEvaluated(flags, t);
     return true;
   }
 
@@ -410,8 +485,23 @@ class KinematicSolver {
 
   // Factorizes (or inverts) the Jacobian in data_.J; reports a singular one.
   bool refresh(SolveReport& rep) {
-    const double rc =
-        (opt_.step == NewtonStep::LUSolve) ? policy_.factorize(data_.J) : policy_.invert(data_.J);
+    double rc = 0.0;
+    if (opt_.step != NewtonStep::LUSolve) {
+      rc = policy_.invert(data_.J);
+    } else if (jacobianInTargets_) {
+      if constexpr (detail::FactorsInPlace<Policy>::value) {
+        jacobianInTargets_ = false;  // from here on the storage holds factors, not Phi_q
+        rc = policy_.factorizeInPlace();
+        if (rc == Policy::kNeedsMatrix) {  // the policy needs the dense Phi_q: at the same body states
+          if (!evaluateAt(jacobianTime_, kEvalJacobian, rep)) return false;
+          rc = policy_.factorize(data_.J);
+        }
+      }
+    } else {
+      // a Phi_q that went into the factors and was factorized already: the dense one, to refactorize
+      if (denseJacobianStale_ && !evaluateAt(jacobianTime_, kEvalJacobian, rep)) return false;
+      rc = policy_.factorize(data_.J);
+    }
     ++rep.factorizations;
     rep.reciprocalCondition = rc;
     if (!(rc >= opt_.singularTolerance)) {
@@ -443,7 +533,7 @@ class KinematicSolver {
       if (!refresh(rep)) return false;
     }
     applyKept(data_.phi, dq_);
-    if (!dq_.allFinite()) {
+    if (!detail::allFinite(dq_)) {
       tmp_ = dq_;
       failNonFinite(rep, "Newton correction");
       return false;
@@ -456,7 +546,7 @@ class KinematicSolver {
   // at round-off: when the residual is below kRefineTolerance |b|, or when it no longer halves. A
   // stall with stale factors refreshes them at this q; a stall with fresh ones is round-off itself.
   SolveReport& linearSolve(const Eigen::VectorXd& b, Eigen::VectorXd& x, const char* what, SolveReport& rep) {
-    if (!b.allFinite()) {
+    if (!detail::allFinite(b)) {
       int row = 0;
       while (row < b.size() && std::isfinite(b[row])) ++row;
       rep.worstEquation = row;
@@ -474,7 +564,7 @@ class KinematicSolver {
       // Fresh LU factors of this very Phi_q (threshold pivoting, growth checked) give a backward-stable
       // solution: refinement would only redo the same arithmetic. Only a non-finite result is caught.
       if (fresh && opt_.step == NewtonStep::LUSolve) {
-        if (x.allFinite()) return rep;
+        if (detail::allFinite(x)) return rep;
         break;
       }
       double last = std::numeric_limits<double>::infinity();
@@ -499,17 +589,23 @@ class KinematicSolver {
                     "): Phi_q is too ill-conditioned here");
   }
 
+  // How full Newton asks for Phi_q: into the policy's factors when it takes them there.
+  static constexpr unsigned kJacobianFlag =
+      detail::FactorsInPlace<Policy>::value ? unsigned(kEvalJacobianTargets) : unsigned(kEvalJacobian);
   static constexpr int kMaxRefinements = 6;
   static constexpr double kRefineTolerance = 1e-14;
 
   const Sys& sys_;
   SolverOptions opt_;
   Policy policy_;
-  typename Sys::Data data_;
+  mutable typename Sys::Data data_;  // mutable: data() evaluates a dense Phi_q when asked for it
   Eigen::VectorXd dq_, tmp_, rhs_;
   bool haveFactors_ = false;
   bool inverseStale_ = true;
   bool factorsFresh_ = false;  // the kept factors are those of the Phi_q now in data_
+  bool jacobianInTargets_ = false;           // the last Phi_q went into the policy's factor storage
+  mutable bool denseJacobianStale_ = false;  // ... and data_.J is not that Phi_q
+  double jacobianTime_ = 0.0;                // the time of that evaluation
 };
 
 }  // namespace mbkin

@@ -86,6 +86,13 @@ struct JacobianEntry {
   int col;  ///< column (coordinate)
 };
 
+/// \brief Where an evaluation with kEvalJacobianTargets writes \f$\Phi_q\f$: entry n of
+///        System::kJacobianEntries goes to values[index[n]].
+struct JacobianTargets {
+  double* values = nullptr;    ///< the storage written into
+  const int* index = nullptr;  ///< the position of each pattern entry in \p values
+};
+
 template <class Sys>
 struct SystemData;
 
@@ -192,6 +199,32 @@ class System {
   static constexpr int kJacobianNonZeros = (0 + ... + entriesOf<Cs>());
 
  private:
+  static constexpr std::array<int, sizeof...(Cs) + 1> computeEntryOffsets() {
+    std::array<int, sizeof...(Cs) + 1> a{};
+    const int m[] = {entriesOf<Cs>()...};
+    for (std::size_t k = 0; k < sizeof...(Cs); ++k) a[k + 1] = a[k] + m[k];
+    return a;
+  }
+  // the first entry of each constraint in kJacobianEntries
+  static constexpr std::array<int, sizeof...(Cs) + 1> kEntryOffsets = computeEntryOffsets();
+  // The place of entry (row k, column c, body i or j) among constraint C's entries in
+  // kJacobianEntries: the order of addEntries().
+  template <class C>
+  static constexpr int entryWithin(int k, int c, bool ofJ) {
+    int n = 0;
+    for (int kk = 0; kk < C::kEquations; ++kk)
+      for (int cc = 0; cc < 6; ++cc) {
+        if (kk == k && cc == c && !ofJ) return n;
+        if (!kIsGround<typename C::BodyI> && ((C::columnMaskI(kk) >> cc) & 1u)) ++n;
+        if (kk == k && cc == c && ofJ) return n;
+        if (!kIsGround<typename C::BodyJ> && ((C::columnMaskJ(kk) >> cc) & 1u)) ++n;
+      }
+    return n;
+  }
+
+ public:
+
+ private:
   template <class C>
   static constexpr void addEntries(std::array<JacobianEntry, kJacobianNonZeros>& a, int& n, int offset) {
     for (int k = 0; k < C::kEquations; ++k)
@@ -255,6 +288,14 @@ class System {
                 unsigned flags, Data& data) const {
     setBodies(q, &qd, data, std::make_index_sequence<kBodies>{});
     evaluateAll(t, flags, data, std::index_sequence_for<Cs...>{});
+  }
+
+  /// \brief evaluate() at a \p q close to the one \p data was last evaluated at (the next Newton
+  ///        iterate): the body states are updated from the sines and cosines they hold
+  ///        (BodyState::setPositionNear), to within about an ulp of a fresh evaluation.
+  void evaluateNear(const Eigen::Ref<const Eigen::VectorXd>& q, double t, unsigned flags, Data& data) const {
+    setBodiesNear(q, data, std::make_index_sequence<kBodies>{});
+    evaluateAll(t, flags & ~unsigned(kEvalGamma), data, std::index_sequence_for<Cs...>{});
   }
 
   /// \brief The index of the constraint that owns equation \p row.
@@ -334,6 +375,13 @@ class System {
   }
 
   template <std::size_t... Ids>
+  MBKIN_FLATTEN static void setBodiesNear(const Eigen::Ref<const Eigen::VectorXd>& q, Data& data, std::index_sequence<Ids...>) {
+    (data.bodies[Ids].template setPositionNear<SequenceOf<static_cast<int>(Ids)>>(q.template segment<3>(6 * Ids),
+                                                                                 q.template segment<3>(6 * Ids + 3)),
+     ...);
+  }
+
+  template <std::size_t... Ids>
   MBKIN_FLATTEN static void setBodyVelocities(const Eigen::Ref<const Eigen::VectorXd>& qd, Data& data, std::index_sequence<Ids...>) {
     (data.bodies[Ids].template setVelocity<SequenceOf<static_cast<int>(Ids)>>(qd.template segment<3>(6 * Ids),
                                                                              qd.template segment<3>(6 * Ids + 3)),
@@ -350,6 +398,7 @@ class System {
       case kEvalPhi: return evaluateFixed<kEvalPhi>(t, data, seq);
       case kEvalPhi | kEvalJacobian: return evaluateFixed<kEvalPhi | kEvalJacobian>(t, data, seq);
       case kEvalGamma: return evaluateFixed<kEvalGamma>(t, data, seq);
+      case kEvalPhi | kEvalJacobianTargets: return evaluateFixed<kEvalPhi | kEvalJacobianTargets>(t, data, seq);
       default: (evaluateOne<Ks>(t, flags, data), ...);
     }
   }
@@ -390,11 +439,17 @@ class System {
       flags &= ~unsigned(kEvalNu);
       if (flags == 0u) return;
     }
+    const bool targets = (flags & kEvalJacobianTargets) != 0u;
+    if (targets) flags = (flags & ~unsigned(kEvalJacobianTargets)) | kEvalJacobian;
     ConstraintRows<M> rows(flags);  // only what this evaluation asks for is cleared
     try {
       std::get<K>(constraints_).evaluate(stateOf<BI>(data), stateOf<BJ>(data), t, flags, rows);
     } catch (const std::exception& e) {
       rethrowWithLabel<K>(e, t);
+    }
+    if (targets) {
+      writeTargets<K>(rows, data.jacobianTargets, std::make_index_sequence<static_cast<std::size_t>(M) * 6>{});
+      flags &= ~unsigned(kEvalJacobian);
     }
     if (flags & kEvalPhi) data.phi.template segment<M>(off) = rows.phi;
     if (flags & kEvalNu) data.nu.template segment<M>(off) = rows.nu;
@@ -402,6 +457,26 @@ class System {
     if (flags & kEvalJacobian) {
       if constexpr (!kIsGround<BI>) data.J.template block<M, 6>(off, 6 * BI::kId) = rows.Ji;
       if constexpr (!kIsGround<BJ>) data.J.template block<M, 6>(off, 6 * BJ::kId) = rows.Jj;
+    }
+  }
+
+  // The pattern entries of constraint K's rows, each to its target: positions known to the compiler,
+  // one indexed store per entry.
+  template <std::size_t K, int M, std::size_t... Is>
+  static void writeTargets(const ConstraintRows<M>& rows, const JacobianTargets& jt, std::index_sequence<Is...>) {
+    (writeTarget<K, static_cast<int>(Is)>(rows, jt), ...);
+  }
+  template <std::size_t K, int I, int M>
+  static void writeTarget(const ConstraintRows<M>& rows, const JacobianTargets& jt) {
+    using C = std::tuple_element_t<K, std::tuple<Cs...>>;
+    constexpr int k = I / 6, c = I % 6;
+    if constexpr (!kIsGround<typename C::BodyI> && ((C::columnMaskI(k) >> c) & 1u)) {
+      constexpr int n = kEntryOffsets[K] + entryWithin<C>(k, c, false);
+      jt.values[jt.index[n]] = rows.Ji(k, c);
+    }
+    if constexpr (!kIsGround<typename C::BodyJ> && ((C::columnMaskJ(k) >> c) & 1u)) {
+      constexpr int n = kEntryOffsets[K] + entryWithin<C>(k, c, true);
+      jt.values[jt.index[n]] = rows.Jj(k, c);
     }
   }
 
@@ -417,6 +492,8 @@ struct SystemData {
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(Sys::kEquations, Sys::kCoordinates);  ///< \f$\Phi_q\f$
   Eigen::VectorXd nu = Eigen::VectorXd::Zero(Sys::kEquations);             ///< \f$\nu\f$
   Eigen::VectorXd gamma = Eigen::VectorXd::Zero(Sys::kEquations);          ///< \f$\gamma\f$
+  /// Where evaluations with kEvalJacobianTargets write \f$\Phi_q\f$ (set by the solver before each).
+  JacobianTargets jacobianTargets{};
 };
 
 /// \brief Composes joints and drivers into a System; their order is the row order of \f$\Phi\f$.
