@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <iostream>
 #include <limits>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -360,6 +361,73 @@ Envelope sweepEnvelope(const Options& opt) {
   return env;
 }
 
+// The pin tolerance study: how far the bucket tip strays when every pin of the linkage is off its
+// drawing position by up to +-0.5 mm (uniform, in both planar coordinates; the two link lengths
+// likewise), at one pose in mid-stroke. Each of the 2,000 Monte-Carlo layouts is its own system (a
+// geometry variant of one system type, mbkin::BatchVariants); the batch solves them on every core.
+struct Tolerance {
+  int tried = 0;
+  int failed = 0;
+  Vec3 nominal = Vec3::Zero();  // the tip with the drawing's pins
+  double stdX = 0.0, stdZ = 0.0, worst = 0.0;  // spread of the tip, m
+};
+
+template <class Policy>
+Tolerance toleranceStudy(const Options& opt) {
+  constexpr int kLayouts = 2000;
+  constexpr double kTol = 0.5e-3;
+  const double l1 = 0.5 * (geometry::kBoomStroke.min + geometry::kBoomStroke.max);
+  const double l2 = 0.5 * (geometry::kArmStroke.min + geometry::kArmStroke.max);
+  const double l3 = 0.5 * (geometry::kBucketWorkingMin + geometry::kBucketStroke.max);
+  std::mt19937 rng(2026u);
+  std::uniform_real_distribution<double> u(-kTol, kTol);
+  using Sys = BackhoeSystem<Input, Input, Input>;
+  std::vector<Sys> variants;
+  variants.reserve(kLayouts);
+  for (int k = 0; k < kLayouts; ++k) {
+    PinLayout p;
+    for (Planar* q : {&p.C, &p.D, &p.E, &p.F, &p.H, &p.G, &p.I, &p.K, &p.M, &p.L}) {
+      q->x += u(rng);
+      q->z += u(rng);
+    }
+    p.hLink += u(rng);
+    p.sideLink += u(rng);
+    variants.push_back(makeBackhoe(p, input(0, l1), input(1, l2), input(2, l3)));  // lengths fixed: input fallbacks
+  }
+  BatchInputs in;  // no times, no input slots: the variants are the poses
+  in.guess = initialGuess(l1, l2, l3);
+  BatchOptions bo;
+  bo.solver.step = opt.step;
+  const Sys nominal = makeBackhoe(input(0, l1), input(1, l2), input(2, l3));
+  BatchSolver<Sys, Policy> solver(nominal, bo);
+  const BatchResult res = solver.solve(in, variants);
+  Tolerance t;
+  t.tried = static_cast<int>(res.size());
+  KinematicSolver<Sys, Policy> alone(nominal, bo.solver);  // the drawing's pins
+  State s;
+  s.q = in.guess;
+  if (!alone.solve(s, 0.0)) return t;
+  t.nominal = tipPosition(s.q);
+  double sx = 0.0, sz = 0.0;
+  int n = 0;
+  for (Eigen::Index k = 0; k < res.size(); ++k) {
+    if (res.status[static_cast<std::size_t>(k)] != Status::Success) {
+      ++t.failed;
+      continue;
+    }
+    const Vec3 d = tipPosition(res.q.col(k)) - t.nominal;
+    sx += d.x() * d.x();
+    sz += d.z() * d.z();
+    t.worst = std::max(t.worst, d.norm());
+    ++n;
+  }
+  if (n > 0) {
+    t.stdX = std::sqrt(sx / n);
+    t.stdZ = std::sqrt(sz / n);
+  }
+  return t;
+}
+
 // ------------------------------------------------------------------------------------------------
 // Writing the results.
 // ------------------------------------------------------------------------------------------------
@@ -675,6 +743,7 @@ int runWith(const Options& opt) {
     return 1;
   }
   const Envelope env = sweepEnvelope<Policy>(opt);
+  const Tolerance tol = toleranceStudy<Policy>(opt);
 
   // Facts of the run.
   const std::size_t n = run.steps.size();
@@ -748,6 +817,9 @@ int runWith(const Options& opt) {
               " z %.2f .. %.2f m\n",
               env.tried, env.points.size(), env.failed, envMinX, envMaxX, envMinZ, envMaxZ);
   if (env.failed > 0) std::printf("                             first failure: %s\n", env.firstFailure.c_str());
+  std::printf("  pin tolerance +-0.5 mm      %d Monte-Carlo pin layouts at mid-stroke, %d failed; bucket tip\n"
+              "                             off its nominal position by x %.2f mm, z %.2f mm (rms), %.2f mm at worst\n",
+              tol.tried, tol.failed, 1e3 * tol.stdX, 1e3 * tol.stdZ, 1e3 * tol.worst);
   std::printf("  outputs\n");
   for (const fs::path& p : files) std::printf("    %s\n", p.string().c_str());
   if (!pictureNote.empty()) std::printf("  pictures: %s\n", pictureNote.c_str());
