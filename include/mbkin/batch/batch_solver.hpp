@@ -129,8 +129,10 @@ struct BatchResult {
 ///        variant k (other pin positions, link lengths, axes), with its own status.
 ///
 /// Either a list of systems built by the caller's factory (kept by reference: it must outlive the
-/// solve), or a callable `make(k)` returning pose k's system by value, called once per pose (on the
-/// worker threads, concurrently: it must be thread-safe). Every variant has the type of the batch
+/// solve), or a callable `make(k)` returning pose k's system by value, called on the worker threads,
+/// concurrently (it must be thread-safe) and at least once per pose: the device path calls it again
+/// for a pose it hands to the host, and once more for every pose when a new model number varies, so
+/// it must give the same system for the same k (seed a random layout by k, say). Every variant has the type of the batch
 /// solver's system; its drivers are evaluated as usual, from the pose's time and input slots. For a
 /// Monte-Carlo tolerance analysis of pin positions, say, build N systems with perturbed pins.
 ///
