@@ -339,23 +339,28 @@ class SparseLUPolicy {
         for (int e = ls[k], e1 = ls[k + 1]; e < e1; ++e) v[e] *= inv;
       }
       // L is stored first and contiguously: the largest multiplier, and the finiteness of every
-      // factor (a sum propagates NaN and inf where a max would skip NaN), in independent chains
-      double g0 = 0.0, g1 = 0.0, s0 = 0.0, s1 = 0.0;
+      // factor (a sum propagates NaN and inf where a max would skip NaN). Four independent chains
+      // each: with one, the 186 additions over the backhoe's U alone waited on each other for
+      // about 0.2 us a refactorization.
       const int nl = ls[n];
+      double g[4] = {0.0, 0.0, 0.0, 0.0}, sum[4] = {0.0, 0.0, 0.0, 0.0};
       int e = 0;
-      for (; e + 2 <= nl; e += 2) {
-        const double a0 = std::abs(v[e]), a1 = std::abs(v[e + 1]);
-        g0 = a0 > g0 ? a0 : g0;
-        g1 = a1 > g1 ? a1 : g1;
-        s0 += a0;
-        s1 += a1;
-      }
+      for (; e + 4 <= nl; e += 4)
+        for (int c = 0; c < 4; ++c) {
+          const double a0 = std::abs(v[e + c]);
+          g[c] = a0 > g[c] ? a0 : g[c];
+          sum[c] += a0;
+        }
       for (; e < nl; ++e) {
         const double a0 = std::abs(v[e]);
-        g0 = a0 > g0 ? a0 : g0;
-        s0 += a0;
+        g[0] = a0 > g[0] ? a0 : g[0];
+        sum[0] += a0;
       }
-      for (int u = nl; u < packed; ++u) s1 += v[u];
+      for (; e + 4 <= packed; e += 4)
+        for (int c = 0; c < 4; ++c) sum[c] += v[e + c];
+      for (; e < packed; ++e) sum[0] += v[e];
+      const double g0 = std::max(g[0], g[1]), g1 = std::max(g[2], g[3]);
+      const double s0 = sum[0] + sum[1], s1 = sum[2] + sum[3];
       return std::max(g0, g1) <= kGrowthLimit && std::isfinite(s0 + s1);
     }
 
@@ -604,26 +609,22 @@ class SparseLUPolicy {
   bool sinkNegligible() const {
     const double* v = numeric_.values.data();
     const int m = static_cast<int>(numeric_.values.size());
-    double s0 = 0.0, s1 = 0.0;
+    double sum[4] = {0.0, 0.0, 0.0, 0.0};
     int e = numeric_.packed;
-    for (; e + 2 <= m; e += 2) {
-      s0 += std::abs(v[e]);
-      s1 += std::abs(v[e + 1]);
-    }
-    if (e < m) s0 += std::abs(v[e]);
-    return s0 + s1 <= negligible_;
+    for (; e + 4 <= m; e += 4)
+      for (int c = 0; c < 4; ++c) sum[c] += std::abs(v[e + c]);
+    for (; e < m; ++e) sum[0] += std::abs(v[e]);
+    return (sum[0] + sum[1]) + (sum[2] + sum[3]) <= negligible_;
   }
   // The same for the left-out entries where the structural plan stores them.
   bool droppedNegligible(const double* v, const int* entries, const int* target) const {
-    double s0 = 0.0, s1 = 0.0;
+    double sum[4] = {0.0, 0.0, 0.0, 0.0};
     const std::size_t m = droppedEntries_.size();
     std::size_t e = 0;
-    for (; e + 2 <= m; e += 2) {
-      s0 += std::abs(v[target[entries[e]]]);
-      s1 += std::abs(v[target[entries[e + 1]]]);
-    }
-    if (e < m) s0 += std::abs(v[target[entries[e]]]);
-    return s0 + s1 <= negligible_;
+    for (; e + 4 <= m; e += 4)
+      for (int c = 0; c < 4; ++c) sum[c] += std::abs(v[target[entries[e + c]]]);
+    for (; e < m; ++e) sum[0] += std::abs(v[target[entries[e]]]);
+    return (sum[0] + sum[1]) + (sum[2] + sum[3]) <= negligible_;
   }
 
   // Pivot ratio min|u_kk| / max|u_kk| as a cheap indicator; when it is small, Hager's 1-norm

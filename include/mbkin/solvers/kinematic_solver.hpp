@@ -45,20 +45,18 @@ struct FactorsInPlace : std::false_type {};
 template <class P>
 struct FactorsInPlace<P, std::enable_if_t<P::kFactorsInPlace>> : std::true_type {};
 
-/// \brief True when every entry of \p v is finite: a sum in two chains, which NaN and inf
+/// \brief True when every entry of \p v is finite: a sum in four chains, which NaN and inf
 ///        propagate into. It can also overflow on finite entries near the largest double, so false
 ///        only means "look closer" (a caller that names the bad entry searches for it anyway).
 inline bool probablyAllFinite(const Eigen::VectorXd& v) {
   const double* x = v.data();
   const Eigen::Index n = v.size();
-  double s0 = 0.0, s1 = 0.0;
+  double s[4] = {0.0, 0.0, 0.0, 0.0};  // four chains: a single one waits on every addition
   Eigen::Index i = 0;
-  for (; i + 2 <= n; i += 2) {
-    s0 += x[i];
-    s1 += x[i + 1];
-  }
-  if (i < n) s0 += x[i];
-  return std::isfinite(s0 + s1);
+  for (; i + 4 <= n; i += 4)
+    for (int c = 0; c < 4; ++c) s[c] += x[i + c];
+  for (; i < n; ++i) s[0] += x[i];
+  return std::isfinite((s[0] + s[1]) + (s[2] + s[3]));
 }
 inline bool allFinite(const Eigen::VectorXd& v) { return probablyAllFinite(v) || v.allFinite(); }
 }  // namespace detail
