@@ -207,24 +207,7 @@ class System {
   }
   // the first entry of each constraint in kJacobianEntries
   static constexpr std::array<int, sizeof...(Cs) + 1> kEntryOffsets = computeEntryOffsets();
-  // The place of entry (row k, column c, body i or j) among constraint C's entries in
-  // kJacobianEntries: the order of addEntries().
-  template <class C>
-  static constexpr int entryWithin(int k, int c, bool ofJ) {
-    int n = 0;
-    for (int kk = 0; kk < C::kEquations; ++kk)
-      for (int cc = 0; cc < 6; ++cc) {
-        if (kk == k && cc == c && !ofJ) return n;
-        if (!kIsGround<typename C::BodyI> && ((C::columnMaskI(kk) >> cc) & 1u)) ++n;
-        if (kk == k && cc == c && ofJ) return n;
-        if (!kIsGround<typename C::BodyJ> && ((C::columnMaskJ(kk) >> cc) & 1u)) ++n;
-      }
-    return n;
-  }
 
- public:
-
- private:
   template <class C>
   static constexpr void addEntries(std::array<JacobianEntry, kJacobianNonZeros>& a, int& n, int offset) {
     for (int k = 0; k < C::kEquations; ++k)
@@ -471,13 +454,23 @@ class System {
     using C = std::tuple_element_t<K, std::tuple<Cs...>>;
     constexpr int k = I / 6, c = I % 6;
     if constexpr (!kIsGround<typename C::BodyI> && ((C::columnMaskI(k) >> c) & 1u)) {
-      constexpr int n = kEntryOffsets[K] + entryWithin<C>(k, c, false);
+      constexpr int n = entryIndex<K>(kRowOffsets[K] + k, 6 * C::BodyI::kId + c);
+      static_assert(n >= 0, "mbkin: a masked Jacobian entry is missing from kJacobianEntries");
       jt.values[jt.index[n]] = rows.Ji(k, c);
     }
     if constexpr (!kIsGround<typename C::BodyJ> && ((C::columnMaskJ(k) >> c) & 1u)) {
-      constexpr int n = kEntryOffsets[K] + entryWithin<C>(k, c, true);
+      constexpr int n = entryIndex<K>(kRowOffsets[K] + k, 6 * C::BodyJ::kId + c);
+      static_assert(n >= 0, "mbkin: a masked Jacobian entry is missing from kJacobianEntries");
       jt.values[jt.index[n]] = rows.Jj(k, c);
     }
+  }
+  // The place of entry (row, col) in kJacobianEntries, searched among constraint K's entries: the
+  // order is addEntries()'s alone.
+  template <std::size_t K>
+  static constexpr int entryIndex(int row, int col) {
+    for (int n = kEntryOffsets[K]; n < kEntryOffsets[K + 1]; ++n)
+      if (kJacobianEntries[n].row == row && kJacobianEntries[n].col == col) return n;
+    return -1;
   }
 
   std::tuple<Cs...> constraints_;
