@@ -159,6 +159,7 @@ opencl::DeviceSelector deviceSelector() {
   const char* d = std::getenv("MBKIN_BATCH_DEVICE");
   return d && std::string(d) == "cpu" ? opencl::DeviceSelector::cpu() : opencl::DeviceSelector::gpu();
 }
+#endif
 
 /// \brief N Monte-Carlo pin layouts of the backhoe (every pin and both links within +-1 mm).
 const std::vector<Sys>& pinVariants(long N) {
@@ -198,6 +199,7 @@ void cpuVariants(benchmark::State& st) {
   report(st, res, N);
 }
 
+#ifdef MBKIN_BENCH_OPENCL
 void deviceBatch(benchmark::State& st, Guess g, int mode = 0) {  // mode 0: pinned, 1: pageable, 2: pin variants
   const long N = st.range(0);
   const BatchInputs& in = inputs(N, g);

@@ -228,7 +228,6 @@ class SparseLUPolicy {
     std::vector<int> fill, scatterFrom, scatterTo, updTarget;
     std::vector<int> active;     // pivots whose L column has entries, in order
     std::vector<int> updating;   // ... and whose U row has entries too: they update later rows
-    std::vector<int> deferred;   // ... and whose U row is empty: their L column is scaled after the elimination
     std::vector<double> values;  // L, then U, then the diagonal (`packed` in all); then the sink of left-out entries
     std::vector<double> invDiag;
     std::vector<int> target;     // where pattern entry n lives in `values` (in the sink when left out)
@@ -238,14 +237,18 @@ class SparseLUPolicy {
     // Numeric LU along the fixed pivot sequence; false when it shows growth (a multiplier above
     // kGrowthLimit), a zero pivot or a non-finite factor.
     //
-    // Only pivots whose L column and U row are both non-empty update anything (`updating`). A U row
-    // holds one to three entries for most pivots of a mechanism's Jacobian, so those widths have
-    // their own loops with the row in registers: the update of one L entry is then a few
-    // multiply-adds at listed positions, with no inner loop. (No update of step k writes into row k
-    // of U or column k of L, so holding them in registers is exact.) The L columns of pivots with an
-    // empty U row (`deferred`) are final once the elimination is done and are scaled afterwards by
-    // the reciprocal pivots that the solves need anyway. Growth and finiteness are checked in one
-    // flat pass over the factors at the end, not entry by entry.
+    // L is kept unscaled: its packed entries are those of L D (D = diag(U)), the column of each
+    // pivot as elimination left it, and the solves divide by the pivot once per column instead of
+    // the factorization once per entry. Only pivots whose L column and U row are both non-empty
+    // update anything (`updating`); their multipliers l = a_ik / u_kk live in registers, with the
+    // largest |l| kept on the way for the growth check. The L columns of the other pivots (an empty
+    // U row) take part in no update, so their size is no growth: the solve's product with them is a
+    // triangular solve, backward stable for any size of its entries. A U row holds one to three
+    // entries for most pivots of a mechanism's Jacobian, so those widths have their own loops with
+    // the row in registers: the update of one L entry is then a few multiply-adds at listed
+    // positions, with no inner loop. (No update of step k writes into row k of U or column k of L,
+    // so holding them in registers is exact.) Finiteness is checked in one flat pass over the
+    // factors at the end (a sum, which NaN and inf propagate into).
     bool refactor(const double* a) {
       double* v = values.data();
       {
@@ -268,12 +271,23 @@ class SparseLUPolicy {
     // The same on the entries already in `values` (written there through `target`).
     bool refactorInPlace() {
       double* v = values.data();
-      const int* fl = fill.data();
-      for (std::size_t e = 0, m = fill.size(); e < m; ++e) v[fl[e]] = 0.0;
+      {
+        const int* fl = fill.data();
+        const std::size_t m = fill.size();
+        std::size_t e = 0;
+        for (; e + 4 <= m; e += 4) {
+          v[fl[e]] = 0.0;
+          v[fl[e + 1]] = 0.0;
+          v[fl[e + 2]] = 0.0;
+          v[fl[e + 3]] = 0.0;
+        }
+        for (; e < m; ++e) v[fl[e]] = 0.0;
+      }
       const int* t = updTarget.data();
       const int* ls = lStart.data();
       const int* us = uStart.data();
       const int* dg = diag.data();
+      double growth = 0.0;  // the largest |multiplier|; NaN is caught by the sum below
       for (const int k : updating) {
         const double piv = v[dg[k]];
         if (!(std::abs(piv) > 0.0)) return false;
@@ -286,7 +300,7 @@ class SparseLUPolicy {
             const double u0 = urow[0];
             for (int e = e0; e < e1; ++e, t += 1) {
               const double l = v[e] * inv;
-              v[e] = l;
+              growth = std::max(growth, std::abs(l));
               v[t[0]] -= l * u0;
             }
             break;
@@ -295,7 +309,7 @@ class SparseLUPolicy {
             const double u0 = urow[0], u1 = urow[1];
             for (int e = e0; e < e1; ++e, t += 2) {
               const double l = v[e] * inv;
-              v[e] = l;
+              growth = std::max(growth, std::abs(l));
               v[t[0]] -= l * u0;
               v[t[1]] -= l * u1;
             }
@@ -305,7 +319,7 @@ class SparseLUPolicy {
             const double u0 = urow[0], u1 = urow[1], u2 = urow[2];
             for (int e = e0; e < e1; ++e, t += 3) {
               const double l = v[e] * inv;
-              v[e] = l;
+              growth = std::max(growth, std::abs(l));
               v[t[0]] -= l * u0;
               v[t[1]] -= l * u1;
               v[t[2]] -= l * u2;
@@ -315,7 +329,7 @@ class SparseLUPolicy {
           default:
             for (int e = e0; e < e1; ++e, t += width) {
               const double l = v[e] * inv;
-              v[e] = l;
+              growth = std::max(growth, std::abs(l));
               for (int u = 0; u < width; ++u) v[t[u]] -= l * urow[u];
             }
         }
@@ -333,35 +347,15 @@ class SparseLUPolicy {
       }
       pivotMin = lo;
       pivotMax = hi;
-      if (!(lo > 0.0)) return false;
-      for (const int k : deferred) {
-        const double inv = idg[k];
-        for (int e = ls[k], e1 = ls[k + 1]; e < e1; ++e) v[e] *= inv;
-      }
-      // L is stored first and contiguously: the largest multiplier, and the finiteness of every
-      // factor (a sum propagates NaN and inf where a max would skip NaN). Four independent chains
-      // each: with one, the 186 additions over the backhoe's U alone waited on each other for
-      // about 0.2 us a refactorization.
-      const int nl = ls[n];
-      double g[4] = {0.0, 0.0, 0.0, 0.0}, sum[4] = {0.0, 0.0, 0.0, 0.0};
+      if (!(lo > 0.0) || !(growth <= kGrowthLimit)) return false;
+      // the finiteness of every factor: a sum, in four independent chains (with one, the additions
+      // waited on each other for about 0.2 us a refactorization)
+      double sum[4] = {0.0, 0.0, 0.0, 0.0};
       int e = 0;
-      for (; e + 4 <= nl; e += 4)
-        for (int c = 0; c < 4; ++c) {
-          const double a0 = std::abs(v[e + c]);
-          g[c] = a0 > g[c] ? a0 : g[c];
-          sum[c] += a0;
-        }
-      for (; e < nl; ++e) {
-        const double a0 = std::abs(v[e]);
-        g[0] = a0 > g[0] ? a0 : g[0];
-        sum[0] += a0;
-      }
       for (; e + 4 <= packed; e += 4)
         for (int c = 0; c < 4; ++c) sum[c] += v[e + c];
       for (; e < packed; ++e) sum[0] += v[e];
-      const double g0 = std::max(g[0], g[1]), g1 = std::max(g[2], g[3]);
-      const double s0 = sum[0] + sum[1], s1 = sum[2] + sum[3];
-      return std::max(g0, g1) <= kGrowthLimit && std::isfinite(s0 + s1);
+      return std::isfinite((sum[0] + sum[1]) + (sum[2] + sum[3]));
     }
 
     // x = J^{-1} b with the factors: y = L^{-1} P b, x = Q U^{-1} y, computed in the rows and
@@ -380,10 +374,10 @@ class SparseLUPolicy {
       const int* pr = prow.data();
       const int* pc = pcol.data();
       const double* idg = invDiag.data();
-      for (const int k : active) {
-        const double yk = ww[pr[k]];
+      for (const int k : active) {  // L = (L D) D^{-1}: the packed L D, and y_k / u_kk
+        const double zk = ww[pr[k]] * idg[k];
         const int e1 = ls[k + 1];
-        for (int e = ls[k]; e < e1; ++e) ww[lrow[e]] -= v[e] * yk;
+        for (int e = ls[k]; e < e1; ++e) ww[lrow[e]] -= v[e] * zk;
       }
       const int u00 = us[0];
       for (int k = n - 1; k >= 0; --k) {
@@ -402,8 +396,11 @@ class SparseLUPolicy {
         w[k] *= invDiag[k];
         for (int u = uStart[k]; u < uStart[k + 1]; ++u) w[uCol[static_cast<std::size_t>(u - uStart[0])]] -= v[u] * w[k];
       }
-      for (int k = n - 1; k >= 0; --k)  // L^T: backward
-        for (int e = lStart[k]; e < lStart[k + 1]; ++e) w[k] -= v[e] * w[lRow[static_cast<std::size_t>(e)]];
+      for (int k = n - 1; k >= 0; --k) {  // L^T = D^{-1} (L D)^T: backward
+        double s = 0.0;
+        for (int e = lStart[k]; e < lStart[k + 1]; ++e) s += v[e] * w[lRow[static_cast<std::size_t>(e)]];
+        w[k] -= s * invDiag[k];
+      }
       z.resize(n);
       for (int k = 0; k < n; ++k) z[prow[k]] = w[k];
     }
@@ -554,8 +551,8 @@ class SparseLUPolicy {
     }
     p.uStart[n] = next;
     p.updating.clear();
-    p.deferred.clear();
-    for (const int k : p.active) (p.uStart[k + 1] > p.uStart[k] ? p.updating : p.deferred).push_back(k);
+    for (const int k : p.active)
+      if (p.uStart[k + 1] > p.uStart[k]) p.updating.push_back(k);
     p.lRowJ.resize(p.lRow.size());
     for (std::size_t e = 0; e < p.lRow.size(); ++e) p.lRowJ[e] = p.prow[p.lRow[e]];
     p.uColJ.resize(p.uCol.size());
