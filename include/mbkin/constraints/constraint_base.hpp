@@ -73,11 +73,43 @@ class ModelError : public std::invalid_argument {
 
 namespace detail {
 
+/// \brief The Euler sequence of body type \p B, void for Ground (whose G is zero): what the term
+///        types below know at compile time of a body's G.
+template <class B, class = void>
+struct RateSequence {
+  using type = void;
+};
+template <class B>
+struct RateSequence<B, std::void_t<typename B::Sequence>> {
+  using type = typename B::Sequence;
+};
+/// \brief The Euler sequence of \p B (void for Ground).
+template <class B>
+using RateSequenceOf = typename RateSequence<B>::type;
+
 /// \brief \f$-\tilde a G\f$, column by column as \f$g_c \times a\f$ (cheaper than forming the skew matrix).
+///
+/// With the body's sequence \p S known (not void), the structure of G is used: its first column is
+/// the coordinate axis \f$e_I\f$ of the first rotation and its second, \f$R_I(\phi_1)e_J\f$, has a
+/// zero I component. The products with those zeros and ones are left out; they are exact, so the
+/// result is the same to the last bit.
+template <class S = void>
 inline void jacobianOf(const Vec3& a, const Mat3& G, Mat3& out) {
-  out.col(0) = G.col(0).cross(a);
-  out.col(1) = G.col(1).cross(a);
-  out.col(2) = G.col(2).cross(a);
+  if constexpr (std::is_void_v<S>) {
+    out.col(0) = G.col(0).cross(a);
+    out.col(1) = G.col(1).cross(a);
+    out.col(2) = G.col(2).cross(a);
+  } else {
+    constexpr int I = S::kFirst, a1 = (I + 1) % 3, a2 = (I + 2) % 3;
+    out(I, 0) = 0.0;  // e_I x a
+    out(a1, 0) = -a[a2];
+    out(a2, 0) = a[a1];
+    const double g1 = G(a1, 1), g2 = G(a2, 1);  // g_2 x a with g_2[I] = 0
+    out(I, 1) = g1 * a[a2] - g2 * a[a1];
+    out(a1, 1) = g2 * a[I];
+    out(a2, 1) = -(g1 * a[I]);
+    out.col(2) = G.col(2).cross(a);
+  }
 }
 
 /// \brief The angle part of a scalar condition's Jacobian row, \f$(G^T c)^T\f$.
@@ -85,15 +117,32 @@ inline void jacobianOf(const Vec3& a, const Mat3& G, Mat3& out) {
 /// A body-fixed vector a turns with the angles as \f$\partial a/\partial\phi_k = g_k \times a\f$, so
 /// the derivative of a scalar \f$b^T a\f$ is \f$b^T(g_k \times a) = g_k^T(a \times b)\f$: the row is
 /// \f$G^T(a \times b)\f$, one cross product and one 3x3 product instead of the matrix
-/// \f$-\tilde a G\f$ and a vector-matrix product (Haug 1989, eqs. 9.4.2-9.4.6 rearranged).
-inline Eigen::Matrix<double, 1, 3> angleRow(const Mat3& G, const Vec3& c) { return (G.transpose() * c).transpose(); }
+/// \f$-\tilde a G\f$ and a vector-matrix product (Haug 1989, eqs. 9.4.2-9.4.6 rearranged). With the
+/// body's sequence \p S known, the zeros and the one in the first two columns of G are left out
+/// (see jacobianOf()).
+template <class S = void>
+inline Eigen::Matrix<double, 1, 3> angleRow(const Mat3& G, const Vec3& c) {
+  if constexpr (std::is_void_v<S>) {
+    return (G.transpose() * c).transpose();
+  } else {
+    constexpr int I = S::kFirst, a1 = (I + 1) % 3, a2 = (I + 2) % 3;
+    Eigen::Matrix<double, 1, 3> r;
+    r[0] = c[I];
+    r[1] = G(a1, 1) * c[a1] + G(a2, 1) * c[a2];
+    r[2] = G.col(2).dot(c);
+    return r;
+  }
+}
 
 /// \brief A body-fixed vector a' seen globally: \f$a = A a'\f$, its rate, the velocity-quadratic part
 ///        of its second derivative, and the body's G (the angle derivatives are \f$g_k \times a\f$).
 ///
 /// Only what \p flags needs is computed: the velocity parts for kEvalGamma (the others stay
-/// uninitialised and must not be read).
+/// uninitialised and must not be read). \p S is the body's Euler sequence when the caller knows it
+/// (see RateSequenceOf), so that the Jacobian rows can use the structure of G; void otherwise.
+template <class S = void>
 struct VectorTerms {
+  using Sequence = S;  ///< the body's Euler sequence, or void
   Vec3 a, ad, b;
   const Mat3& G;
   VectorTerms(const BodyState& s, const Vec3& local, unsigned flags = kEvalAll) : a(s.A * local), G(s.G) {
@@ -107,8 +156,10 @@ struct VectorTerms {
 /// \brief A body-fixed point P = r + A s': the global offset s, the point, its velocity, the
 ///        velocity-quadratic part of its acceleration, and the body's G.
 ///
-/// Only what \p flags needs is computed, as for VectorTerms.
+/// Only what \p flags needs is computed, as for VectorTerms; \p S as there.
+template <class S = void>
 struct PointTerms {
+  using Sequence = S;  ///< the body's Euler sequence, or void
   Vec3 s, P, Pd, b;
   const Mat3& G;
   PointTerms(const BodyState& st, const Vec3& local, unsigned flags = kEvalAll) : s(st.A * local), P(st.r + s), G(st.G) {
@@ -120,19 +171,30 @@ struct PointTerms {
   }
 };
 
+/// \brief The terms of vector \p local fixed in body type \p B, with B's sequence known.
+template <class B>
+VectorTerms<RateSequenceOf<B>> vectorTerms(const BodyState& s, const Vec3& local, unsigned flags) {
+  return VectorTerms<RateSequenceOf<B>>(s, local, flags);
+}
+/// \brief The terms of point \p local fixed in body type \p B, with B's sequence known.
+template <class B>
+PointTerms<RateSequenceOf<B>> pointTerms(const BodyState& s, const Vec3& local, unsigned flags) {
+  return PointTerms<RateSequenceOf<B>>(s, local, flags);
+}
+
 /// \brief Writes row \p k of a dot-1 condition \f$a_i^T a_j = 0\f$ (Haug 1989, Sect. 9.4, eqs. 9.4.2-3).
 ///
 /// \f$\partial/\partial\phi_i = (G_i^T(a_i \times a_j))^T\f$, \f$\partial/\partial\phi_j = -(G_j^T(a_i \times a_j))^T\f$,
 /// \f$\gamma = -(b_i^T a_j + 2\dot a_i^T \dot a_j + a_i^T b_j)\f$.
-template <int M>
-void dot1Row(ConstraintRows<M>& out, int k, const VectorTerms& ai, const VectorTerms& aj, unsigned flags) {
+template <int M, class SI, class SJ>
+void dot1Row(ConstraintRows<M>& out, int k, const VectorTerms<SI>& ai, const VectorTerms<SJ>& aj, unsigned flags) {
   if (flags & kEvalPhi) out.phi[k] = ai.a.dot(aj.a);
   if (flags & kEvalJacobian) {
     const Vec3 c = ai.a.cross(aj.a);
     out.Ji.row(k).template head<3>().setZero();
-    out.Ji.row(k).template tail<3>() = angleRow(ai.G, c);
+    out.Ji.row(k).template tail<3>() = angleRow<SI>(ai.G, c);
     out.Jj.row(k).template head<3>().setZero();
-    out.Jj.row(k).template tail<3>() = -angleRow(aj.G, c);
+    out.Jj.row(k).template tail<3>() = -angleRow<SJ>(aj.G, c);
   }
   if (flags & kEvalNu) out.nu[k] = 0.0;
   if (flags & kEvalGamma) out.gamma[k] = -(ai.b.dot(aj.a) + 2.0 * ai.ad.dot(aj.ad) + ai.a.dot(aj.b));
@@ -142,16 +204,16 @@ void dot1Row(ConstraintRows<M>& out, int k, const VectorTerms& ai, const VectorT
 ///
 /// With \f$d = r_j + s_j - r_i - s_i\f$: \f$\partial/\partial\phi_i = (G_i^T(a_i \times (d + s_i)))^T\f$ and
 /// \f$\partial/\partial\phi_j = (G_j^T(s_j \times a_i))^T\f$.
-template <int M>
-void dot2Row(ConstraintRows<M>& out, int k, const VectorTerms& ai, const PointTerms& pi, const PointTerms& pj,
+template <int M, class SI, class SJ>
+void dot2Row(ConstraintRows<M>& out, int k, const VectorTerms<SI>& ai, const PointTerms<SI>& pi, const PointTerms<SJ>& pj,
              unsigned flags) {
   const Vec3 d = pj.P - pi.P;
   if (flags & kEvalPhi) out.phi[k] = ai.a.dot(d);
   if (flags & kEvalJacobian) {
     out.Ji.row(k).template head<3>() = -ai.a.transpose();
-    out.Ji.row(k).template tail<3>() = angleRow(ai.G, ai.a.cross(d + pi.s));
+    out.Ji.row(k).template tail<3>() = angleRow<SI>(ai.G, ai.a.cross(d + pi.s));
     out.Jj.row(k).template head<3>() = ai.a.transpose();
-    out.Jj.row(k).template tail<3>() = angleRow(pj.G, pj.s.cross(ai.a));
+    out.Jj.row(k).template tail<3>() = angleRow<SJ>(pj.G, pj.s.cross(ai.a));
   }
   if (flags & kEvalNu) out.nu[k] = 0.0;
   if (flags & kEvalGamma) {
@@ -161,13 +223,13 @@ void dot2Row(ConstraintRows<M>& out, int k, const VectorTerms& ai, const PointTe
 }
 
 /// \brief Writes rows k..k+2 of the spherical condition \f$d_{ij} = P_j - P_i = 0\f$ (Haug 1989, Sect. 9.4).
-template <int M>
-void sphericalRows(ConstraintRows<M>& out, int k, const PointTerms& pi, const PointTerms& pj, unsigned flags) {
+template <int M, class SI, class SJ>
+void sphericalRows(ConstraintRows<M>& out, int k, const PointTerms<SI>& pi, const PointTerms<SJ>& pj, unsigned flags) {
   if (flags & kEvalPhi) out.phi.template segment<3>(k) = pj.P - pi.P;
   if (flags & kEvalJacobian) {
     Mat3 ji, jj;
-    jacobianOf(pi.s, pi.G, ji);
-    jacobianOf(pj.s, pj.G, jj);
+    jacobianOf<SI>(pi.s, pi.G, ji);
+    jacobianOf<SJ>(pj.s, pj.G, jj);
     out.Ji.template block<3, 3>(k, 0) = -Mat3::Identity();
     out.Ji.template block<3, 3>(k, 3) = -ji;
     out.Jj.template block<3, 3>(k, 0) = Mat3::Identity();

@@ -39,10 +39,10 @@ class Revolute : public ConstraintBase<Revolute<BI, BJ>, BI, BJ> {
 
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<5>& out) const {
-    detail::sphericalRows(out, 0, detail::PointTerms(i, si_, flags), detail::PointTerms(j, sj_, flags), flags);
-    const detail::VectorTerms h(j, hj_, flags);
-    detail::dot1Row(out, 3, detail::VectorTerms(i, fi_, flags), h, flags);
-    detail::dot1Row(out, 4, detail::VectorTerms(i, gi_, flags), h, flags);
+    detail::sphericalRows(out, 0, detail::pointTerms<BI>(i, si_, flags), detail::pointTerms<BJ>(j, sj_, flags), flags);
+    const auto h = detail::vectorTerms<BJ>(j, hj_, flags);
+    detail::dot1Row(out, 3, detail::vectorTerms<BI>(i, fi_, flags), h, flags);
+    detail::dot1Row(out, 4, detail::vectorTerms<BI>(i, gi_, flags), h, flags);
   }
   /// \brief Names equation \p k of this joint.
   static const char* equationName(int k) {
@@ -80,8 +80,8 @@ class Universal : public ConstraintBase<Universal<BI, BJ>, BI, BJ> {
 
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<4>& out) const {
-    detail::sphericalRows(out, 0, detail::PointTerms(i, si_, flags), detail::PointTerms(j, sj_, flags), flags);
-    detail::dot1Row(out, 3, detail::VectorTerms(i, hi_, flags), detail::VectorTerms(j, hj_, flags), flags);
+    detail::sphericalRows(out, 0, detail::pointTerms<BI>(i, si_, flags), detail::pointTerms<BJ>(j, sj_, flags), flags);
+    detail::dot1Row(out, 3, detail::vectorTerms<BI>(i, hi_, flags), detail::vectorTerms<BJ>(j, hj_, flags), flags);
   }
   /// \brief Names equation \p k of this joint.
   static const char* equationName(int k) {
@@ -110,10 +110,12 @@ struct AxisLine {
     fi = perpendicular(h);
     gi = h.cross(fi);
   }
-  template <int M>
+  template <class BI, class BJ, int M>
   void evaluate(const BodyState& i, const BodyState& j, unsigned flags, ConstraintRows<M>& out) const {
-    const VectorTerms f(i, fi, flags), g(i, gi, flags), h(j, hj, flags);
-    const PointTerms pi(i, si, flags), pj(j, sj, flags);
+    const auto f = vectorTerms<BI>(i, fi, flags), g = vectorTerms<BI>(i, gi, flags);
+    const auto h = vectorTerms<BJ>(j, hj, flags);
+    const auto pi = pointTerms<BI>(i, si, flags);
+    const auto pj = pointTerms<BJ>(j, sj, flags);
     dot1Row(out, 0, f, h, flags);
     dot1Row(out, 1, g, h, flags);
     dot2Row(out, 2, f, pi, pj, flags);
@@ -146,7 +148,7 @@ class Cylindrical : public ConstraintBase<Cylindrical<BI, BJ>, BI, BJ> {
 
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<4>& out) const {
-    line_.evaluate(i, j, flags, out);
+    line_.template evaluate<BI, BJ>(i, j, flags, out);
   }
   /// \brief Names equation \p k of this joint.
   static const char* equationName(int k) { return detail::AxisLine::equationName(k); }
@@ -189,8 +191,8 @@ class Translational : public ConstraintBase<Translational<BI, BJ>, BI, BJ> {
 
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<5>& out) const {
-    line_.evaluate(i, j, flags, out);
-    detail::dot1Row(out, 4, detail::VectorTerms(i, gi_, flags), detail::VectorTerms(j, rj_, flags), flags);
+    line_.template evaluate<BI, BJ>(i, j, flags, out);
+    detail::dot1Row(out, 4, detail::vectorTerms<BI>(i, gi_, flags), detail::vectorTerms<BJ>(j, rj_, flags), flags);
   }
   /// \brief Names equation \p k of this joint.
   static const char* equationName(int k) { return k < 4 ? detail::AxisLine::equationName(k) : "dot-1 g_i.r_j"; }
@@ -229,10 +231,10 @@ class Fixed : public ConstraintBase<Fixed<BI, BJ>, BI, BJ> {
 
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<6>& out) const {
-    detail::sphericalRows(out, 0, detail::PointTerms(i, si_, flags), detail::PointTerms(j, sj_, flags), flags);
+    detail::sphericalRows(out, 0, detail::pointTerms<BI>(i, si_, flags), detail::pointTerms<BJ>(j, sj_, flags), flags);
     for (int k = 0; k < 3; ++k)
-      detail::dot1Row(out, 3 + k, detail::VectorTerms(i, Ci_.col(k), flags),
-                      detail::VectorTerms(j, Cj_.col((k + 1) % 3), flags), flags);
+      detail::dot1Row(out, 3 + k, detail::vectorTerms<BI>(i, Ci_.col(k), flags),
+                      detail::vectorTerms<BJ>(j, Cj_.col((k + 1) % 3), flags), flags);
   }
   /// \brief Names equation \p k of this joint.
   static const char* equationName(int k) {

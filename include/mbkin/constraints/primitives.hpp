@@ -34,7 +34,7 @@ class Dot1 : public ConstraintBase<Dot1<BI, BJ>, BI, BJ> {
 
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<1>& out) const {
-    detail::dot1Row(out, 0, detail::VectorTerms(i, ai_, flags), detail::VectorTerms(j, aj_, flags), flags);
+    detail::dot1Row(out, 0, detail::vectorTerms<BI>(i, ai_, flags), detail::vectorTerms<BJ>(j, aj_, flags), flags);
   }
   /// \brief Names equation \p k of this constraint.
   static const char* equationName(int /*k*/) { return "dot-1 a_i.a_j"; }
@@ -62,8 +62,8 @@ class Dot2 : public ConstraintBase<Dot2<BI, BJ>, BI, BJ> {
 
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<1>& out) const {
-    detail::dot2Row(out, 0, detail::VectorTerms(i, ai_, flags), detail::PointTerms(i, si_, flags),
-                    detail::PointTerms(j, sj_, flags), flags);
+    detail::dot2Row(out, 0, detail::vectorTerms<BI>(i, ai_, flags), detail::pointTerms<BI>(i, si_, flags),
+                    detail::pointTerms<BJ>(j, sj_, flags), flags);
   }
   /// \brief Names equation \p k of this constraint.
   static const char* equationName(int /*k*/) { return "dot-2 a_i.d_ij"; }
@@ -93,7 +93,7 @@ class Spherical : public ConstraintBase<Spherical<BI, BJ>, BI, BJ> {
 
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<3>& out) const {
-    detail::sphericalRows(out, 0, detail::PointTerms(i, si_, flags), detail::PointTerms(j, sj_, flags), flags);
+    detail::sphericalRows(out, 0, detail::pointTerms<BI>(i, si_, flags), detail::pointTerms<BJ>(j, sj_, flags), flags);
   }
   /// \brief Names equation \p k of this constraint.
   static const char* equationName(int k) {
@@ -143,7 +143,8 @@ class Distance : public ConstraintBase<Distance<BI, BJ, F_>, BI, BJ> {
   /// \f$\nu = 2 l \dot l\f$ and
   /// \f$\gamma = -2\dot d^T\dot d - 2 d^T(b_j - b_i) + 2(\dot l^2 + l\ddot l)\f$.
   void evaluate(const BodyState& i, const BodyState& j, double t, unsigned flags, ConstraintRows<1>& out) const {
-    const detail::PointTerms pi(i, si_, flags), pj(j, sj_, flags);
+    const auto pi = detail::pointTerms<BI>(i, si_, flags);
+    const auto pj = detail::pointTerms<BJ>(j, sj_, flags);
     const TimeValue l = length_(t);
     if (!(l.f >= min_ && l.f <= max_)) throw std::domain_error(rangeMessage(l.f));
     const Vec3 d = pj.P - pi.P;
@@ -153,9 +154,9 @@ class Distance : public ConstraintBase<Distance<BI, BJ, F_>, BI, BJ> {
     if (flags & kEvalPhi) out.phi[0] = d.dot(d) - l.f * l.f;
     if (flags & kEvalJacobian) {
       out.Ji.template head<3>() = -2.0 * d.transpose();
-      out.Ji.template tail<3>() = -2.0 * detail::angleRow(pi.G, pi.s.cross(d));
+      out.Ji.template tail<3>() = -2.0 * detail::angleRow<detail::RateSequenceOf<BI>>(pi.G, pi.s.cross(d));
       out.Jj.template head<3>() = 2.0 * d.transpose();
-      out.Jj.template tail<3>() = 2.0 * detail::angleRow(pj.G, pj.s.cross(d));
+      out.Jj.template tail<3>() = 2.0 * detail::angleRow<detail::RateSequenceOf<BJ>>(pj.G, pj.s.cross(d));
     }
     if (flags & kEvalNu) out.nu[0] = 2.0 * l.f * l.df;
     if (flags & kEvalGamma) {

@@ -55,7 +55,8 @@ class RotationDriver : public ConstraintBase<RotationDriver<BI, BJ, F_>, BI, BJ>
     // time derivatives of the weights c = cos(theta) and s = sin(theta)
     const double cd = -s * th.df, sd = c * th.df;
     const double cdd = -c * th.df * th.df - s * th.ddf, sdd = -s * th.df * th.df + c * th.ddf;
-    const detail::VectorTerms f(i, fi_, flags), g(i, gi_, flags), fj(j, fj_, flags);
+    const auto f = detail::vectorTerms<BI>(i, fi_, flags), g = detail::vectorTerms<BI>(i, gi_, flags);
+    const auto fj = detail::vectorTerms<BJ>(j, fj_, flags);
     ConstraintRows<2> d;  // row 0: g_i.f_j, row 1: f_i.f_j
     detail::dot1Row(d, 0, g, fj, flags | kEvalPhi);
     detail::dot1Row(d, 1, f, fj, flags | kEvalPhi);
