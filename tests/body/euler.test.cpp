@@ -177,7 +177,7 @@ TEMPLATE_TEST_CASE("BodyState: setPositionNear agrees with setPosition to an ulp
   const Vec3 r0(0.1, -0.2, 0.3);
   for (int n = 0; n < kSamples; ++n) {
     const Vec3 phi0 = rnd.vector(4.0);
-    for (const double size : {0.0, 1e-12, 1e-9, 1e-6, 1e-4}) {
+    for (const double size : {0.0, 1e-12, 1e-9, 1e-6, 1e-4, 1e-3, BodyState::kIncrementLimit}) {
       BodyState near, exact;
       near.setPosition<S>(r0, phi0);
       Vec3 phi = phi0;

@@ -59,6 +59,10 @@ struct BodyState {
   Vec3 rd = Vec3::Zero();     ///< velocity of the body frame
   Vec3 omega = Vec3::Zero();  ///< global angular velocity
   Vec3 bias = Vec3::Zero();   ///< \f$\dot G\dot\phi\f$
+  /// \brief \f$\tilde b + \tilde\omega\tilde\omega\f$ (b the bias): the velocity-quadratic part of the
+  ///        second derivative of any body-fixed vector a is W a (\f$b \times a + \omega \times (\omega
+  ///        \times a)\f$), one 3x3 product instead of two cross products per vector
+  Mat3 W = Mat3::Zero();
   Vec3 cosPhi = Vec3::Ones();  ///< cosines of the three angles
   Vec3 sinPhi = Vec3::Zero();  ///< sines of the three angles
   int increments = kMaxIncrements;  ///< setPositionNear() updates since the last exact trigonometry
@@ -66,8 +70,10 @@ struct BodyState {
   /// \brief setPositionNear() updates the sines and cosines by the angle-addition formulas for at most
   ///        this many consecutive calls before it evaluates them afresh.
   static constexpr int kMaxIncrements = 4;
-  /// \brief ... and only for angle changes of at most this (rad).
-  static constexpr double kIncrementLimit = 1e-4;
+  /// \brief ... and only for angle changes of at most this (rad): a Newton correction (about 1e-9)
+  ///        and the predictor of a simulation step (the angle rate times the step, 1e-3 for 1 rad/s
+  ///        at 1 ms) are far below it.
+  static constexpr double kIncrementLimit = 1e-2;
 
   /// \brief Position-level state of a body of sequence \p S at Euler angles \p angles, origin \p r0.
   template <class S>
@@ -82,16 +88,17 @@ struct BodyState {
     S::rotationAndRates(cosPhi, sinPhi, A, G);
   }
 
-  /// \brief The same as setPosition() for angles close to the present ones (a Newton iterate after a
-  ///        small correction), without the trigonometric functions.
+  /// \brief The same as setPosition() for angles close to the present ones (the next Newton iterate,
+  ///        the predicted pose of the next step), without the trigonometric functions.
   ///
   /// For a change \f$\delta\f$ of at most kIncrementLimit, \f$\sin(\phi + \delta) = \sin\phi +
-  /// (\cos\phi\,\sin\delta - \sin\phi\,(1 - \cos\delta))\f$ with \f$\sin\delta = \delta - \delta^3/6\f$ and
-  /// \f$1 - \cos\delta = \delta^2/2 - \delta^4/24\f$: the series' remainders are below
-  /// \f$\delta^5/120 < 10^{-22}\f$, and the correction is rounded at its own, far smaller scale, so
+  /// (\cos\phi\,\sin\delta - \sin\phi\,(1 - \cos\delta))\f$ with the series of \f$\sin\delta\f$ to
+  /// \f$\delta^7\f$ and of \f$1 - \cos\delta\f$ to \f$\delta^8\f$: their remainders are below
+  /// \f$\delta^9/9! < 3 \cdot 10^{-24}\f$, and the correction is rounded at its own, smaller scale, so
   /// the result is within about one unit in the last place of the correctly rounded value. The
-  /// difference of the angles is exact in floating point (Sterbenz). Chains of updates are cut after
-  /// kMaxIncrements, so that rounding cannot accumulate; larger changes take the exact path.
+  /// difference of the angles is exact in floating point (Sterbenz) when they are close, and rounded
+  /// at the scale of the correction otherwise. Chains of updates are cut after kMaxIncrements, so
+  /// that rounding cannot accumulate; larger changes take the exact path.
   template <class S>
   void setPositionNear(const Vec3& r0, const Vec3& angles) {
     const Vec3 d = angles - phi;
@@ -103,8 +110,8 @@ struct BodyState {
     phi = angles;
     for (int k = 0; k < 3; ++k) {
       const double d2 = d[k] * d[k];
-      const double sd = d[k] - d[k] * d2 * (1.0 / 6.0);
-      const double cm = d2 * (0.5 - d2 * (1.0 / 24.0));
+      const double sd = d[k] - d[k] * d2 * ((1.0 / 6.0) - d2 * ((1.0 / 120.0) - d2 * (1.0 / 5040.0)));
+      const double cm = d2 * (0.5 - d2 * ((1.0 / 24.0) - d2 * ((1.0 / 720.0) - d2 * (1.0 / 40320.0))));
       const double c = cosPhi[k], s = sinPhi[k];
       sinPhi[k] = s + (c * sd - s * cm);
       cosPhi[k] = c - (s * sd + c * cm);
@@ -118,6 +125,16 @@ struct BodyState {
     rd = r0dot;
     omega = G * phid;
     bias = S::rateBias(G, phid);
+    // W = b~ + w w^T - |w|^2 I
+    const double w2 = omega.squaredNorm();
+    W.noalias() = omega * omega.transpose();
+    W.diagonal().array() -= w2;
+    W(0, 1) -= bias[2];
+    W(1, 0) += bias[2];
+    W(0, 2) += bias[1];
+    W(2, 0) -= bias[1];
+    W(1, 2) -= bias[0];
+    W(2, 1) += bias[0];
   }
 };
 

@@ -148,7 +148,7 @@ struct VectorTerms {
   VectorTerms(const BodyState& s, const Vec3& local, unsigned flags = kEvalAll) : a(s.A * local), G(s.G) {
     if (flags & kEvalGamma) {
       ad = s.omega.cross(a);
-      b = s.bias.cross(a) + s.omega.cross(ad);
+      b.noalias() = s.W * a;  // bias x a + omega x (omega x a)
     }
   }
 };
@@ -164,9 +164,8 @@ struct PointTerms {
   const Mat3& G;
   PointTerms(const BodyState& st, const Vec3& local, unsigned flags = kEvalAll) : s(st.A * local), P(st.r + s), G(st.G) {
     if (flags & kEvalGamma) {
-      const Vec3 ws = st.omega.cross(s);
-      Pd = st.rd + ws;
-      b = st.bias.cross(s) + st.omega.cross(ws);
+      Pd = st.rd + st.omega.cross(s);
+      b.noalias() = st.W * s;  // bias x s + omega x (omega x s)
     }
   }
 };

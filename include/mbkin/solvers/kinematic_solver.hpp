@@ -186,12 +186,16 @@ class KinematicSolver {
     if (!checkVector(q, "the position guess q", rep)) return rep;
     double lastStep = 0.0, lastResidual = std::numeric_limits<double>::infinity();
     // Full Newton needs Phi_q at every iterate, and the velocity solve needs it at the last one:
-    // evaluating both together shares the point and vector terms.
-    const unsigned flags = opt_.step == NewtonStep::LUSolve ? (kEvalPhi | kJacobianFlag) : unsigned(kEvalPhi);
+    // evaluating both together shares the point and vector terms. nu comes along (the drivers' rows
+    // only, a few operations with the time functions' values at hand), so that the last iterate's
+    // evaluation also holds the velocity solve's right-hand side.
+    const unsigned flags =
+        opt_.step == NewtonStep::LUSolve ? (kEvalPhi | kJacobianFlag | kEvalNu) : unsigned(kEvalPhi);
     for (int k = 0;; ++k) {
-      // iterates after the first are a small correction away from the last: their trigonometry is
-      // an update of the last one's (System::evaluateNear)
-      if (!evaluate(q, nullptr, t, flags, rep, k > 0)) return rep;
+      // every iterate is close to the pose of the last evaluation (the previous step's, for the
+      // predicted pose of a simulation step; the last iterate's after that): its trigonometry is an
+      // update of the last one's where the angles moved little (System::evaluateNear)
+      if (!evaluate(q, nullptr, t, flags, rep, true)) return rep;
       rep.residual = maxAbs(data_.phi, rep.worstEquation);
       if (!std::isfinite(rep.residual)) return failNonFinite(rep, "residual");
       if (rep.residual <= opt_.residualTolerance && lastStep <= opt_.stepTolerance) return rep;
@@ -238,11 +242,10 @@ class KinematicSolver {
     s.iterations = rep.iterations;
     s.residual = rep.residual;
     if (!rep) return rep;
-    // The body states in data_ are those of the converged q: add Phi_q (unless the last Newton
-    // evaluation made it) and nu without redoing the trigonometry.
+    // The body states in data_ are those of the converged q, and with full Newton the last
+    // evaluation there made Phi_q and nu; otherwise they are added without redoing the trigonometry.
     SolveReport v = begin(Analysis::Velocity, t);
-    const unsigned vflags = opt_.step == NewtonStep::LUSolve ? unsigned(kEvalNu) : (kEvalJacobian | kEvalNu);
-    if (!evaluateAt(t, vflags, v)) return v;
+    if (opt_.step != NewtonStep::LUSolve && !evaluateAt(t, kEvalJacobian | kEvalNu, v)) return v;
     // Cheap factorizations are redone at the converged q: one refactorization instead of a refinement
     // step (a solve and a product) in each of the velocity and acceleration solves.
     if constexpr (detail::CheapFactorization<Policy>::value)

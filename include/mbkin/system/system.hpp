@@ -381,7 +381,9 @@ class System {
       case kEvalPhi: return evaluateFixed<kEvalPhi>(t, data, seq);
       case kEvalPhi | kEvalJacobian: return evaluateFixed<kEvalPhi | kEvalJacobian>(t, data, seq);
       case kEvalGamma: return evaluateFixed<kEvalGamma>(t, data, seq);
-      case kEvalPhi | kEvalJacobianTargets: return evaluateFixed<kEvalPhi | kEvalJacobianTargets>(t, data, seq);
+      case kEvalPhi | kEvalJacobian | kEvalNu: return evaluateFixed<kEvalPhi | kEvalJacobian | kEvalNu>(t, data, seq);
+      case kEvalPhi | kEvalJacobianTargets | kEvalNu:
+        return evaluateFixed<kEvalPhi | kEvalJacobianTargets | kEvalNu>(t, data, seq);
       default: (evaluateOne<Ks>(t, flags, data), ...);
     }
   }
