@@ -123,7 +123,7 @@ struct BodyState {
   template <class S>
   void setVelocity(const Vec3& r0dot, const Vec3& phid) {
     rd = r0dot;
-    omega = G * phid;
+    omega = S::angularVelocity(G, phid);
     bias = S::rateBias(G, phid);
     // W = b~ + w w^T - |w|^2 I
     const double w2 = omega.squaredNorm();

@@ -101,9 +101,31 @@ struct EulerSequence {
   ///
   /// \f$\dot g_2 = (g_1\dot\phi_1)\times g_2\f$ and \f$\dot g_3 = (g_1\dot\phi_1 + g_2\dot\phi_2)\times g_3\f$,
   /// since each axis is carried by the rotations before it.
+  ///
+  /// \p g must be this sequence's G: its first column is \f$e_I\f$ and its second has no I
+  /// component, and the products with those zeros and ones are left out (exact: the same bits as
+  /// the full products).
   static Vec3 rateBias(const Mat3& g, const Vec3& phid) {
-    const Vec3 w12 = g.col(0) * phid[0] + g.col(1) * phid[1];
-    return phid[1] * phid[0] * g.col(0).cross(g.col(1)) + phid[2] * w12.cross(g.col(2));
+    constexpr int a1 = (I_ + 1) % 3, a2 = (I_ + 2) % 3;
+    Vec3 w12, g12;  // g_1 phid_1 + g_2 phid_2, and g_1 x g_2 = e_I x g_2
+    w12[I_] = phid[0];
+    w12[a1] = g(a1, 1) * phid[1];
+    w12[a2] = g(a2, 1) * phid[1];
+    g12[I_] = 0.0;
+    g12[a1] = -g(a2, 1);
+    g12[a2] = g(a1, 1);
+    return phid[1] * phid[0] * g12 + phid[2] * w12.cross(g.col(2));
+  }
+
+  /// \brief \f$\omega = G\dot\phi\f$ for this sequence's G, without the products with the zeros and
+  ///        the one of its first two columns (the same bits as the full product).
+  static Vec3 angularVelocity(const Mat3& g, const Vec3& phid) {
+    constexpr int a1 = (I_ + 1) % 3, a2 = (I_ + 2) % 3;
+    Vec3 w;
+    w[I_] = phid[0] + g(I_, 2) * phid[2];
+    w[a1] = g(a1, 1) * phid[1] + g(a1, 2) * phid[2];
+    w[a2] = g(a2, 1) * phid[1] + g(a2, 2) * phid[2];
+    return w;
   }
 
   /// \brief \f$|\det G|\f$, equal to \f$|\sin\phi_2|\f$ (proper) or \f$|\cos\phi_2|\f$ (Cardan):

@@ -161,7 +161,7 @@ class SparseLUPolicy {
       x.setConstant(n_, std::numeric_limits<double>::quiet_NaN());
       return;
     }
-    active().solve(b, y_, x);  // y_ is private: never b or x, which may be one vector
+    active().solve(b, y_, z_, x);  // y_, z_ are private: never b or x, which may be one vector
   }
 
   /// \brief Computes and keeps the dense J^{-1} (n sparse solves), for applyInverse().
@@ -223,10 +223,10 @@ class SparseLUPolicy {
   struct Plan {
     int n = 0;
     std::vector<int> prow, pcol;                        // pivot k is J(prow[k], pcol[k])
-    std::vector<int> diag, lStart, lRow, uStart, uCol;  // the packed factors' layout
-    std::vector<int> lRowJ, uColJ;  // the same rows and columns as rows and columns of J (the solves' permutations folded in)
+    std::vector<int> diag, lRowStart, lCol, uStart, uCol;  // the packed factors' layout: L and U row by row
+    std::vector<int> lStart, lColPos, lRow;  // L column by column: the packed positions and rows of its entries
+    std::vector<int> uColJ;  // the columns of U as columns of J (the solve's column permutation folded in)
     std::vector<int> fill, scatterFrom, scatterTo, updTarget;
-    std::vector<int> active;     // pivots whose L column has entries, in order
     std::vector<int> updating;   // ... and whose U row has entries too: they update later rows
     std::vector<double> values;  // L, then U, then the diagonal (`packed` in all); then the sink of left-out entries
     std::vector<double> invDiag;
@@ -285,6 +285,7 @@ class SparseLUPolicy {
       }
       const int* t = updTarget.data();
       const int* ls = lStart.data();
+      const int* cp = lColPos.data();
       const int* us = uStart.data();
       const int* dg = diag.data();
       double growth = 0.0;  // the largest |multiplier|; NaN is caught by the sum below
@@ -294,12 +295,12 @@ class SparseLUPolicy {
         const double inv = 1.0 / piv;
         const double* __restrict__ urow = v + us[k];
         const int width = us[k + 1] - us[k];
-        const int e0 = ls[k], e1 = ls[k + 1];
+        const int e0 = ls[k], e1 = ls[k + 1];  // column k of L: positions cp[e0..e1)
         switch (width) {
           case 1: {
             const double u0 = urow[0];
             for (int e = e0; e < e1; ++e, t += 1) {
-              const double l = v[e] * inv;
+              const double l = v[cp[e]] * inv;
               growth = std::max(growth, std::abs(l));
               v[t[0]] -= l * u0;
             }
@@ -308,7 +309,7 @@ class SparseLUPolicy {
           case 2: {
             const double u0 = urow[0], u1 = urow[1];
             for (int e = e0; e < e1; ++e, t += 2) {
-              const double l = v[e] * inv;
+              const double l = v[cp[e]] * inv;
               growth = std::max(growth, std::abs(l));
               v[t[0]] -= l * u0;
               v[t[1]] -= l * u1;
@@ -318,7 +319,7 @@ class SparseLUPolicy {
           case 3: {
             const double u0 = urow[0], u1 = urow[1], u2 = urow[2];
             for (int e = e0; e < e1; ++e, t += 3) {
-              const double l = v[e] * inv;
+              const double l = v[cp[e]] * inv;
               growth = std::max(growth, std::abs(l));
               v[t[0]] -= l * u0;
               v[t[1]] -= l * u1;
@@ -328,60 +329,54 @@ class SparseLUPolicy {
           }
           default:
             for (int e = e0; e < e1; ++e, t += width) {
-              const double l = v[e] * inv;
+              const double l = v[cp[e]] * inv;
               growth = std::max(growth, std::abs(l));
               for (int u = 0; u < width; ++u) v[t[u]] -= l * urow[u];
             }
         }
       }
       // the diagonal is stored last and contiguously: its reciprocals, and the extreme pivots for
-      // the condition estimate, in one pass
-      const double* d = v + dg[0];
-      double* idg = invDiag.data();
-      double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
-      for (int k = 0; k < n; ++k) {
-        const double ad = std::abs(d[k]);
-        lo = std::min(lo, ad);
-        hi = std::max(hi, ad);
-        idg[k] = 1.0 / d[k];
-      }
-      pivotMin = lo;
-      pivotMax = hi;
-      if (!(lo > 0.0) || !(growth <= kGrowthLimit)) return false;
-      // the finiteness of every factor: a sum, in four independent chains (with one, the additions
-      // waited on each other for about 0.2 us a refactorization)
-      double sum[4] = {0.0, 0.0, 0.0, 0.0};
-      int e = 0;
-      for (; e + 4 <= packed; e += 4)
-        for (int c = 0; c < 4; ++c) sum[c] += v[e + c];
-      for (; e < packed; ++e) sum[0] += v[e];
-      return std::isfinite((sum[0] + sum[1]) + (sum[2] + sum[3]));
+      // the condition estimate, as vectorized array operations (Eigen's packets)
+      const Eigen::Map<const Eigen::ArrayXd> d(v + dg[0], n);
+      Eigen::Map<Eigen::ArrayXd>(invDiag.data(), n) = d.inverse();
+      pivotMin = d.abs().minCoeff();
+      pivotMax = d.abs().maxCoeff();
+      if (!(pivotMin > 0.0) || !(growth <= kGrowthLimit)) return false;
+      // the finiteness of every factor: a sum (vectorized, in independent chains), which NaN and
+      // inf propagate into; a NaN pivot, which the extremes above may skip, is caught here too
+      return std::isfinite(Eigen::Map<const Eigen::ArrayXd>(v, packed).sum());
     }
 
-    // x = J^{-1} b with the factors: y = L^{-1} P b, x = Q U^{-1} y, computed in the rows and
-    // columns of J (lRowJ, uColJ) so that neither permutation costs a pass. \p w is a work vector
-    // in the rows of J; \p x must not be \p w.
-    void solve(const Eigen::VectorXd& b, Eigen::VectorXd& w, Eigen::VectorXd& x) const {
-      w = b;
-      x.resize(n);
+    // x = J^{-1} b with the factors: y = L^{-1} P b, x = Q U^{-1} y. Both sweeps go row by row
+    // with the sum in a register; the row permutation is read where b is read and the column
+    // permutation folded into U's column list (uColJ), so that neither costs a pass. \p y and \p z
+    // are work vectors (y and y_k / u_kk, in pivot order); \p x may be \p b.
+    void solve(const Eigen::VectorXd& b, Eigen::VectorXd& y, Eigen::VectorXd& z, Eigen::VectorXd& x) const {
+      y.resize(n);
+      z.resize(n);
       const double* v = values.data();
-      double* ww = w.data();
-      double* xx = x.data();
-      const int* lrow = lRowJ.data();
-      const int* ucol = uColJ.data();
-      const int* ls = lStart.data();
-      const int* us = uStart.data();
+      const double* bb = b.data();
+      double* yy = y.data();
+      double* zz = z.data();
+      const int* lrs = lRowStart.data();
+      const int* lc = lCol.data();
       const int* pr = prow.data();
-      const int* pc = pcol.data();
       const double* idg = invDiag.data();
-      for (const int k : active) {  // L = (L D) D^{-1}: the packed L D, and y_k / u_kk
-        const double zk = ww[pr[k]] * idg[k];
-        const int e1 = ls[k + 1];
-        for (int e = ls[k]; e < e1; ++e) ww[lrow[e]] -= v[e] * zk;
+      for (int i = 0; i < n; ++i) {  // L = (L D) D^{-1}: the packed L D, times z_j = y_j / u_jj
+        double sum = bb[pr[i]];
+        const int e1 = lrs[i + 1];
+        for (int e = lrs[i]; e < e1; ++e) sum -= v[e] * zz[lc[e]];
+        yy[i] = sum;
+        zz[i] = sum * idg[i];
       }
+      x.resize(n);
+      double* xx = x.data();
+      const int* ucol = uColJ.data();
+      const int* us = uStart.data();
+      const int* pc = pcol.data();
       const int u00 = us[0];
       for (int k = n - 1; k >= 0; --k) {
-        double sum = ww[pr[k]];
+        double sum = yy[k];
         const int u1 = us[k + 1];
         for (int u = us[k]; u < u1; ++u) sum -= v[u] * xx[ucol[u - u00]];
         xx[pc[k]] = sum * idg[k];
@@ -398,7 +393,8 @@ class SparseLUPolicy {
       }
       for (int k = n - 1; k >= 0; --k) {  // L^T = D^{-1} (L D)^T: backward
         double s = 0.0;
-        for (int e = lStart[k]; e < lStart[k + 1]; ++e) s += v[e] * w[lRow[static_cast<std::size_t>(e)]];
+        for (int e = lStart[k]; e < lStart[k + 1]; ++e)
+          s += v[lColPos[static_cast<std::size_t>(e)]] * w[lRow[static_cast<std::size_t>(e)]];
         w[k] -= s * invDiag[k];
       }
       z.resize(n);
@@ -432,6 +428,7 @@ class SparseLUPolicy {
     for (std::size_t e = 0; e < rc.size(); ++e) stagingIndex_[e] = static_cast<int>(e);
     handedOut_ = Handed::None;
     y_.resize(n);
+    z_.resize(n);
     hx_.resize(n);
     hy_.resize(n);
     hz_.resize(n);
@@ -514,7 +511,7 @@ class SparseLUPolicy {
     return true;
   }
 
-  // Lays out the factors in pivot positions (L column by column, U row by row, diagonal apart) and
+  // Lays out the factors in pivot positions (L row by row, U row by row, diagonal apart) and
   // records every position the refactorization and the solves touch. s: the pattern with fill;
   // pattern: the entries read from J.
   void compile(const std::vector<char>& s, const std::vector<char>& pattern, Plan& p) const {
@@ -525,22 +522,31 @@ class SparseLUPolicy {
     auto filled = [&](int i, int j) { return s[dense(p.prow[i], p.pcol[j])] != 0; };
     int next = 0;
     p.diag.assign(n, 0);
-    p.lStart.assign(n + 1, 0);
+    p.lRowStart.assign(n + 1, 0);
     p.uStart.assign(n + 1, 0);
-    p.lRow.clear();
+    p.lCol.clear();
     p.uCol.clear();
-    for (int k = 0; k < n; ++k) {  // L, column k below the diagonal
-      p.lStart[k] = next;
+    for (int i = 0; i < n; ++i) {  // L, row i left of the diagonal
+      p.lRowStart[i] = next;
+      for (int j = 0; j < i; ++j)
+        if (filled(i, j)) {
+          at(i, j) = next++;
+          p.lCol.push_back(j);
+        }
+    }
+    p.lRowStart[n] = next;
+    p.lStart.assign(n + 1, 0);  // the same entries column by column, for the elimination
+    p.lColPos.clear();
+    p.lRow.clear();
+    for (int k = 0; k < n; ++k) {
+      p.lStart[k] = static_cast<int>(p.lColPos.size());
       for (int i = k + 1; i < n; ++i)
         if (filled(i, k)) {
-          at(i, k) = next++;
+          p.lColPos.push_back(at(i, k));
           p.lRow.push_back(i);
         }
     }
-    p.lStart[n] = next;
-    p.active.clear();
-    for (int k = 0; k < n; ++k)
-      if (p.lStart[k + 1] > p.lStart[k]) p.active.push_back(k);
+    p.lStart[n] = static_cast<int>(p.lColPos.size());
     for (int k = 0; k < n; ++k) {  // U, row k right of the diagonal
       p.uStart[k] = next;
       for (int j = k + 1; j < n; ++j)
@@ -551,10 +557,8 @@ class SparseLUPolicy {
     }
     p.uStart[n] = next;
     p.updating.clear();
-    for (const int k : p.active)
-      if (p.uStart[k + 1] > p.uStart[k]) p.updating.push_back(k);
-    p.lRowJ.resize(p.lRow.size());
-    for (std::size_t e = 0; e < p.lRow.size(); ++e) p.lRowJ[e] = p.prow[p.lRow[e]];
+    for (int k = 0; k < n; ++k)
+      if (p.lStart[k + 1] > p.lStart[k] && p.uStart[k + 1] > p.uStart[k]) p.updating.push_back(k);
     p.uColJ.resize(p.uCol.size());
     for (std::size_t u = 0; u < p.uCol.size(); ++u) p.uColJ[u] = p.pcol[p.uCol[u]];
     for (int k = 0; k < n; ++k) at(k, k) = p.diag[k] = next++;
@@ -593,7 +597,7 @@ class SparseLUPolicy {
     p.updTarget.clear();
     for (int k = 0; k < n; ++k)
       for (int e = p.lStart[k]; e < p.lStart[k + 1]; ++e) {
-        const int i = p.lRow[static_cast<std::size_t>(e - p.lStart[0])];
+        const int i = p.lRow[static_cast<std::size_t>(e)];
         for (int u = p.uStart[k]; u < p.uStart[k + 1]; ++u) {
           const int j = p.uCol[static_cast<std::size_t>(u - p.uStart[0])];
           p.updTarget.push_back(at(i, j));
@@ -602,16 +606,10 @@ class SparseLUPolicy {
   }
 
   // The sink of the sparser plan (the left-out entries, contiguous after its factors) still
-  // negligible: the sum of magnitudes in two chains; NaN and inf fail.
+  // negligible: the sum of magnitudes (vectorized); NaN and inf fail.
   bool sinkNegligible() const {
-    const double* v = numeric_.values.data();
-    const int m = static_cast<int>(numeric_.values.size());
-    double sum[4] = {0.0, 0.0, 0.0, 0.0};
-    int e = numeric_.packed;
-    for (; e + 4 <= m; e += 4)
-      for (int c = 0; c < 4; ++c) sum[c] += std::abs(v[e + c]);
-    for (; e < m; ++e) sum[0] += std::abs(v[e]);
-    return (sum[0] + sum[1]) + (sum[2] + sum[3]) <= negligible_;
+    const int m = static_cast<int>(numeric_.values.size()) - numeric_.packed;
+    return Eigen::Map<const Eigen::ArrayXd>(numeric_.values.data() + numeric_.packed, m).abs().sum() <= negligible_;
   }
   // The same for the left-out entries where the structural plan stores them.
   bool droppedNegligible(const double* v, const int* entries, const int* target) const {
@@ -668,7 +666,7 @@ class SparseLUPolicy {
   double negligible_ = 0.0;                        // what still counts as zero: kNegligibleDrift max|J|
   Plan structural_, numeric_;
   bool numericActive_ = false;                     // the kept factors are the sparser plan's
-  mutable Eigen::VectorXd y_, hx_, hy_, hz_, hw_;  // work vectors: no allocation after setPattern
+  mutable Eigen::VectorXd y_, z_, hx_, hy_, hz_, hw_;  // work vectors: no allocation after setPattern
   Eigen::MatrixXd inverse_;
 };
 

@@ -45,19 +45,10 @@ struct FactorsInPlace : std::false_type {};
 template <class P>
 struct FactorsInPlace<P, std::enable_if_t<P::kFactorsInPlace>> : std::true_type {};
 
-/// \brief True when every entry of \p v is finite: a sum in four chains, which NaN and inf
-///        propagate into. It can also overflow on finite entries near the largest double, so false
+/// \brief True when every entry of \p v is finite: a sum (Eigen's, vectorized in independent
+///        chains), which NaN and inf propagate into. It can also overflow on finite entries near the largest double, so false
 ///        only means "look closer" (a caller that names the bad entry searches for it anyway).
-inline bool probablyAllFinite(const Eigen::VectorXd& v) {
-  const double* x = v.data();
-  const Eigen::Index n = v.size();
-  double s[4] = {0.0, 0.0, 0.0, 0.0};  // four chains: a single one waits on every addition
-  Eigen::Index i = 0;
-  for (; i + 4 <= n; i += 4)
-    for (int c = 0; c < 4; ++c) s[c] += x[i + c];
-  for (; i < n; ++i) s[0] += x[i];
-  return std::isfinite((s[0] + s[1]) + (s[2] + s[3]));
-}
+inline bool probablyAllFinite(const Eigen::VectorXd& v) { return std::isfinite(v.sum()); }
 inline bool allFinite(const Eigen::VectorXd& v) { return probablyAllFinite(v) || v.allFinite(); }
 }  // namespace detail
 
@@ -253,8 +244,7 @@ class KinematicSolver {
     v = linearSolve(data_.nu, s.qd, "nu", v);
     if (!v) return v;
     SolveReport a = begin(Analysis::Acceleration, t);
-    if (!checkVector(s.qd, "the velocity qd", a)) return a;
-    Sys::setVelocities(s.qd, data_);
+    Sys::setVelocities(s.qd, data_);  // qd is the velocity solve's, checked finite there
     if (!evaluateAt(t, kEvalGamma, a)) return a;  // Phi_q is the one the velocity solve used
     a = linearSolve(data_.gamma, s.qdd, "gamma", a);
     if (!a) return a;
@@ -483,6 +473,7 @@ class KinematicSolver {
     }
     return m;
   }
+
 
   // Factorizes (or inverts) the Jacobian in data_.J; reports a singular one.
   bool refresh(SolveReport& rep) {
