@@ -108,10 +108,15 @@ struct BodyState {
     }
     r = r0;
     phi = angles;
+    // a Newton correction (|delta| <= 1e-4) needs the series only to delta^3 and delta^4 (remainder
+    // below delta^5/5! < 1e-22); a predictor's change the longer ones
+    const bool small = d.cwiseAbs().maxCoeff() <= 1e-4;
     for (int k = 0; k < 3; ++k) {
       const double d2 = d[k] * d[k];
-      const double sd = d[k] - d[k] * d2 * ((1.0 / 6.0) - d2 * ((1.0 / 120.0) - d2 * (1.0 / 5040.0)));
-      const double cm = d2 * (0.5 - d2 * ((1.0 / 24.0) - d2 * ((1.0 / 720.0) - d2 * (1.0 / 40320.0))));
+      const double sd = small ? d[k] - d[k] * d2 * (1.0 / 6.0)
+                              : d[k] - d[k] * d2 * ((1.0 / 6.0) - d2 * ((1.0 / 120.0) - d2 * (1.0 / 5040.0)));
+      const double cm = small ? d2 * (0.5 - d2 * (1.0 / 24.0))
+                              : d2 * (0.5 - d2 * ((1.0 / 24.0) - d2 * ((1.0 / 720.0) - d2 * (1.0 / 40320.0))));
       const double c = cosPhi[k], s = sinPhi[k];
       sinPhi[k] = s + (c * sd - s * cm);
       cosPhi[k] = c - (s * sd + c * cm);

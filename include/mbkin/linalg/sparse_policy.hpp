@@ -227,7 +227,11 @@ class SparseLUPolicy {
     std::vector<int> lStart, lColPos, lRow;  // L column by column: the packed positions and rows of its entries
     std::vector<int> uColJ;  // the columns of U as columns of J (the solve's column permutation folded in)
     std::vector<int> fill, scatterFrom, scatterTo, updTarget;
-    std::vector<int> updating;   // ... and whose U row has entries too: they update later rows
+    std::vector<int> updating;   // pivots whose L column and U row both have entries: they update later rows
+    struct Update {              // what the refactorization reads of an updating pivot, in one place
+      int diag, urow, width, l0, l1;  // its packed diagonal, U row (start, width), L column (lColPos range)
+    };
+    std::vector<Update> updates;  // the updating pivots in order
     std::vector<double> values;  // L, then U, then the diagonal (`packed` in all); then the sink of left-out entries
     std::vector<double> invDiag;
     std::vector<int> target;     // where pattern entry n lives in `values` (in the sink when left out)
@@ -284,18 +288,16 @@ class SparseLUPolicy {
         for (; e < m; ++e) v[fl[e]] = 0.0;
       }
       const int* t = updTarget.data();
-      const int* ls = lStart.data();
       const int* cp = lColPos.data();
-      const int* us = uStart.data();
       const int* dg = diag.data();
       double growth = 0.0;  // the largest |multiplier|; NaN is caught by the sum below
-      for (const int k : updating) {
-        const double piv = v[dg[k]];
+      for (const Update& st : updates) {
+        const double piv = v[st.diag];
         if (!(std::abs(piv) > 0.0)) return false;
         const double inv = 1.0 / piv;
-        const double* __restrict__ urow = v + us[k];
-        const int width = us[k + 1] - us[k];
-        const int e0 = ls[k], e1 = ls[k + 1];  // column k of L: positions cp[e0..e1)
+        const double* __restrict__ urow = v + st.urow;
+        const int width = st.width;
+        const int e0 = st.l0, e1 = st.l1;  // the pivot's column of L: positions cp[e0..e1)
         switch (width) {
           case 1: {
             const double u0 = urow[0];
@@ -562,6 +564,9 @@ class SparseLUPolicy {
     p.uColJ.resize(p.uCol.size());
     for (std::size_t u = 0; u < p.uCol.size(); ++u) p.uColJ[u] = p.pcol[p.uCol[u]];
     for (int k = 0; k < n; ++k) at(k, k) = p.diag[k] = next++;
+    p.updates.clear();
+    for (const int k : p.updating)
+      p.updates.push_back({p.diag[k], p.uStart[k], p.uStart[k + 1] - p.uStart[k], p.lStart[k], p.lStart[k + 1]});
     p.packed = next;
     p.invDiag.assign(static_cast<std::size_t>(n), 0.0);
     // where each entry of J goes, and which positions are fill (zeroed before the scatter)

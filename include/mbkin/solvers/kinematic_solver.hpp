@@ -545,7 +545,7 @@ class KinematicSolver {
       return fail(rep, Status::InvalidInput,
                   std::string("non-finite ") + what + " in " + sys_.describeEquation(row));
     }
-    const double target = kRefineTolerance * b.template lpNorm<Eigen::Infinity>();
+    double target = -1.0;  // the refinement's goal, kRefineTolerance |b|: needed only with stale factors
     for (int attempt = 0; attempt < 2; ++attempt) {
       bool fresh = factorsFresh_;
       if (!haveFactors_ || attempt > 0) {
@@ -559,6 +559,7 @@ class KinematicSolver {
         if (detail::allFinite(x)) return rep;
         break;
       }
+      if (target < 0.0) target = kRefineTolerance * b.template lpNorm<Eigen::Infinity>();
       double last = std::numeric_limits<double>::infinity();
       for (int m = 0; m <= kMaxRefinements; ++m) {
         policy_.multiply(data_.J, x, tmp_);
