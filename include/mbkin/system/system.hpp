@@ -274,8 +274,9 @@ class System {
   }
 
   /// \brief evaluate() at a \p q close to the one \p data was last evaluated at (the next Newton
-  ///        iterate): the body states are updated from the sines and cosines they hold
-  ///        (BodyState::setPositionNear), to within about an ulp of a fresh evaluation.
+  ///        iterate, the predicted pose of the next step): the body states are updated from the
+  ///        sines and cosines they hold where the angles moved little (BodyState::setPositionNear),
+  ///        to within about an ulp of a fresh evaluation.
   void evaluateNear(const Eigen::Ref<const Eigen::VectorXd>& q, double t, unsigned flags, Data& data) const {
     setBodiesNear(q, data, std::make_index_sequence<kBodies>{});
     evaluateAll(t, flags & ~unsigned(kEvalGamma), data, std::index_sequence_for<Cs...>{});
