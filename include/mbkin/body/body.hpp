@@ -102,7 +102,8 @@ struct BodyState {
   template <class S>
   void setPositionNear(const Vec3& r0, const Vec3& angles) {
     const Vec3 d = angles - phi;
-    if (increments >= kMaxIncrements || !(d.cwiseAbs().maxCoeff() <= kIncrementLimit)) {
+    const double largest = d.cwiseAbs().maxCoeff();
+    if (increments >= kMaxIncrements || !(largest <= kIncrementLimit)) {
       setPosition<S>(r0, angles);
       return;
     }
@@ -110,7 +111,7 @@ struct BodyState {
     phi = angles;
     // a Newton correction (|delta| <= 1e-4) needs the series only to delta^3 and delta^4 (remainder
     // below delta^5/5! < 1e-22); a predictor's change the longer ones
-    const bool small = d.cwiseAbs().maxCoeff() <= 1e-4;
+    const bool small = largest <= 1e-4;
     for (int k = 0; k < 3; ++k) {
       const double d2 = d[k] * d[k];
       const double sd = small ? d[k] - d[k] * d2 * (1.0 / 6.0)

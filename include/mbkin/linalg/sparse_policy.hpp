@@ -227,11 +227,10 @@ class SparseLUPolicy {
     std::vector<int> lStart, lColPos, lRow;  // L column by column: the packed positions and rows of its entries
     std::vector<int> uColJ;  // the columns of U as columns of J (the solve's column permutation folded in)
     std::vector<int> fill, scatterFrom, scatterTo, updTarget;
-    std::vector<int> updating;   // pivots whose L column and U row both have entries: they update later rows
-    struct Update {              // what the refactorization reads of an updating pivot, in one place
+    struct Update {  // what the refactorization reads of a pivot that updates later rows, in one place
       int diag, urow, width, l0, l1;  // its packed diagonal, U row (start, width), L column (lColPos range)
     };
-    std::vector<Update> updates;  // the updating pivots in order
+    std::vector<Update> updates;  // the pivots whose L column and U row both have entries, in order
     std::vector<double> values;  // L, then U, then the diagonal (`packed` in all); then the sink of left-out entries
     std::vector<double> invDiag;
     std::vector<int> target;     // where pattern entry n lives in `values` (in the sink when left out)
@@ -244,7 +243,7 @@ class SparseLUPolicy {
     // L is kept unscaled: its packed entries are those of L D (D = diag(U)), the column of each
     // pivot as elimination left it, and the solves divide by the pivot once per column instead of
     // the factorization once per entry. Only pivots whose L column and U row are both non-empty
-    // update anything (`updating`); their multipliers l = a_ik / u_kk live in registers, with the
+    // update anything (`updates`); their multipliers l = a_ik / u_kk live in registers, with the
     // largest |l| kept on the way for the growth check. The L columns of the other pivots (an empty
     // U row) take part in no update, so their size is no growth: the solve's product with them is a
     // triangular solve, backward stable for any size of its entries. A U row holds one to three
@@ -558,15 +557,13 @@ class SparseLUPolicy {
         }
     }
     p.uStart[n] = next;
-    p.updating.clear();
-    for (int k = 0; k < n; ++k)
-      if (p.lStart[k + 1] > p.lStart[k] && p.uStart[k + 1] > p.uStart[k]) p.updating.push_back(k);
     p.uColJ.resize(p.uCol.size());
     for (std::size_t u = 0; u < p.uCol.size(); ++u) p.uColJ[u] = p.pcol[p.uCol[u]];
     for (int k = 0; k < n; ++k) at(k, k) = p.diag[k] = next++;
     p.updates.clear();
-    for (const int k : p.updating)
-      p.updates.push_back({p.diag[k], p.uStart[k], p.uStart[k + 1] - p.uStart[k], p.lStart[k], p.lStart[k + 1]});
+    for (int k = 0; k < n; ++k)
+      if (p.lStart[k + 1] > p.lStart[k] && p.uStart[k + 1] > p.uStart[k])
+        p.updates.push_back({p.diag[k], p.uStart[k], p.uStart[k + 1] - p.uStart[k], p.lStart[k], p.lStart[k + 1]});
     p.packed = next;
     p.invDiag.assign(static_cast<std::size_t>(n), 0.0);
     // where each entry of J goes, and which positions are fill (zeroed before the scatter)

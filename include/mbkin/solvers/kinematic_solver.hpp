@@ -46,8 +46,9 @@ template <class P>
 struct FactorsInPlace<P, std::enable_if_t<P::kFactorsInPlace>> : std::true_type {};
 
 /// \brief True when every entry of \p v is finite: a sum (Eigen's, vectorized in independent
-///        chains), which NaN and inf propagate into. It can also overflow on finite entries near the largest double, so false
-///        only means "look closer" (a caller that names the bad entry searches for it anyway).
+///        chains), which NaN and inf propagate into. It can also overflow on finite entries near the
+///        largest double, so false only means "look closer" (a caller that names the bad entry
+///        searches for it anyway).
 inline bool probablyAllFinite(const Eigen::VectorXd& v) { return std::isfinite(v.sum()); }
 inline bool allFinite(const Eigen::VectorXd& v) { return probablyAllFinite(v) || v.allFinite(); }
 }  // namespace detail
@@ -473,7 +474,6 @@ class KinematicSolver {
     }
     return m;
   }
-
 
   // Factorizes (or inverts) the Jacobian in data_.J; reports a singular one.
   bool refresh(SolveReport& rep) {
