@@ -185,6 +185,12 @@ ConstraintRows<C::kEquations> evaluateAt(const C& c, const Motion& mi, const Mot
   return out;
 }
 
+/// \brief True when constraint type \p C names a canonical twin (every built-in type does).
+template <class C, class = void>
+struct HasTwin : std::false_type {};
+template <class C>
+struct HasTwin<C, std::void_t<typename C::Canonical>> : std::true_type {};
+
 /// \brief Checks every analytic quantity of constraint \p c at one random motion of its bodies:
 ///
 ///  - the Jacobian blocks of each moving body against differences of Phi in each of its 6 coordinates;
@@ -192,6 +198,7 @@ ConstraintRows<C::kEquations> evaluateAt(const C& c, const Motion& mi, const Mot
 ///  - along q(tau) = q0 + tau v + tau^2/2 w, t = t0 + tau:
 ///    dPhi/dtau = Phi_q v - nu and gamma = Phi_q w - d2Phi/dtau2 (Phi_q qdd = gamma is our definition);
 ///  - that each flag alone gives the same numbers as kEvalAll;
+///  - that the canonical twin (what System evaluates through) gives the same numbers exactly;
 ///  - that every equation has a non-empty name.
 template <class C>
 void checkConstraint(const C& c, Random& rnd) {
@@ -227,6 +234,31 @@ void checkConstraint(const C& c, Random& rnd) {
     CHECK(jac.Jj == full.Jj);
     CHECK(n.nu == full.nu);
     CHECK(g.gamma == full.gamma);
+  }
+
+  // The twin between canonical bodies, through which System evaluates the constraint (see
+  // detail::CanonicalBodyOf), computes the same numbers: the same operations, so exactly.
+  if constexpr (HasTwin<C>::value) {
+    using T = typename C::Canonical;
+    STATIC_REQUIRE(std::is_same_v<typename T::Canonical, T>);
+    STATIC_REQUIRE(kIsGround<typename T::BodyI> == kIsGround<BI>);
+    STATIC_REQUIRE(kIsGround<typename T::BodyJ> == kIsGround<BJ>);
+    STATIC_REQUIRE(T::kEquations == M);
+    STATIC_REQUIRE(T::kIsDriver == C::kIsDriver);
+    const T twin(c);
+    Rows tw;
+    twin.evaluate(stateOf<BI>(mi, 0.0), stateOf<BJ>(mj, 0.0), t0, kEvalAll, tw);
+    CHECK(tw.phi == full.phi);
+    CHECK(tw.Ji == full.Ji);
+    CHECK(tw.Jj == full.Jj);
+    CHECK(tw.nu == full.nu);
+    CHECK(tw.gamma == full.gamma);
+    for (int k = 0; k < M; ++k) {
+      CHECK(T::columnMaskI(k) == C::columnMaskI(k));
+      CHECK(T::columnMaskJ(k) == C::columnMaskJ(k));
+    }
+  } else {
+    FAIL("a built-in constraint type without a canonical twin");
   }
 
   // Jacobian blocks, column by column, of the moving bodies (Ground's block is dropped by the system).

@@ -236,3 +236,68 @@ TEST_CASE("describeEquation, describeCoordinate and label name constraints and c
     CHECK(sd.constraint<4>().coordinate() == 0);
   }
 }
+
+namespace {
+
+// A joint written the way a user would write one: a spherical joint from the public interface
+// (ConstraintBase, ConstraintRows, BodyState), with no canonical twin. System evaluates such a type
+// through itself (the general path of its kernels) rather than through a twin.
+template <class BI, class BJ>
+class UserBall : public ConstraintBase<UserBall<BI, BJ>, BI, BJ> {
+ public:
+  static constexpr int kEquations = 3;
+  static constexpr const char* kKind = "UserBall";
+  UserBall(BI, BJ, const Vec3& si, const Vec3& sj) : si_(si), sj_(sj) {}
+  void evaluate(const BodyState& i, const BodyState& j, double, unsigned flags, ConstraintRows<3>& out) const {
+    const Vec3 ai = i.A * si_, aj = j.A * sj_;
+    if (flags & kEvalPhi) out.phi = (j.r + aj) - (i.r + ai);
+    if (flags & kEvalJacobian) {  // d(A s')/dphi_k = g_k x (A s'); the rows start zeroed
+      out.Ji.template leftCols<3>() = -Mat3::Identity();
+      out.Jj.template leftCols<3>() = Mat3::Identity();
+      for (int k = 0; k < 3; ++k) {
+        out.Ji.col(3 + k) = -i.G.col(k).cross(ai);
+        out.Jj.col(3 + k) = j.G.col(k).cross(aj);
+      }
+    }
+    if (flags & kEvalGamma) out.gamma = i.W * ai - j.W * aj;  // nu stays zero: no time dependence
+  }
+  static const char* equationName(int) { return "user ball"; }
+
+ private:
+  Vec3 si_, sj_;
+};
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("a user-written constraint type (no canonical twin) solves like the built-in one", "[system]",
+                   EigenPolicy, SparseLUPolicy) {
+  using namespace slider_crank;
+  const SliderCrankGeometry g{0.05, 0.2, 0.01};
+  const auto theta = linear(0.3, 2.0);
+  const auto builtIn = makeSliderCrank(g, theta);
+  const auto user = makeSystem(
+      Revolute(ground, crank, {0, 0, 0}, {0, 0, 0}, axisZ, axisZ).named("crank pin"),
+      UserBall(crank, rod, {g.r, 0, 0}, {0, 0, 0}).named("crank ball"),
+      Universal(rod, slider, {g.l, 0, 0}, {0, 0, 0}, axisY, axisZ).named("rod cross"),
+      Translational(ground, slider, {0, -g.e, 0}, {0, 0, 0}, axisX, axisX).named("slider guide"),
+      RotationDriver(ground, crank, axisZ, theta).named("crank drive"));
+  using UserSys = std::decay_t<decltype(user)>;
+  STATIC_REQUIRE(detail::TwinOf<UserBall<Body<0, Cardan123>, Body<1, Cardan123>>>::kOwn);
+  STATIC_REQUIRE(!detail::TwinOf<Revolute<Ground, Body<0, Cardan123>>>::kOwn);
+  CHECK(user.describeEquation(5) == "UserBall 'crank ball' (body 0 - body 1), equation 1 of 3 (user ball)");
+
+  KinematicSolver<std::decay_t<decltype(builtIn)>, TestType> a(builtIn);
+  KinematicSolver<UserSys, TestType> b(user);
+  const TimeGrid grid{0.0, 0.5, 0.01};
+  const SimulationResult ra = a.simulate(sliderCrankGuess(g, 0.3), grid);
+  const SimulationResult rb = b.simulate(sliderCrankGuess(g, 0.3), grid);
+  REQUIRE(ra);
+  REQUIRE(rb);
+  REQUIRE(ra.steps.size() == rb.steps.size());
+  for (std::size_t k = 0; k < ra.steps.size(); ++k) {
+    INFO("step " << k);
+    CHECK((ra.steps[k].q - rb.steps[k].q).lpNorm<Eigen::Infinity>() <= 1e-12);
+    CHECK((ra.steps[k].qd - rb.steps[k].qd).lpNorm<Eigen::Infinity>() <= 1e-11);
+    CHECK((ra.steps[k].qdd - rb.steps[k].qdd).lpNorm<Eigen::Infinity>() <= 1e-10);
+  }
+}

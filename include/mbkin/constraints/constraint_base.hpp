@@ -87,6 +87,25 @@ struct RateSequence<B, std::void_t<typename B::Sequence>> {
 template <class B>
 using RateSequenceOf = typename RateSequence<B>::type;
 
+/// \brief The body that stands for \p B in a constraint's canonical twin: Ground stays Ground, a
+///        moving body becomes body \p N of the same Euler sequence.
+///
+/// A built-in constraint type names its twin between these bodies `Canonical` and converts to it:
+/// the twin evaluates exactly as the original (nothing in an evaluation depends on the body
+/// numbers), and System evaluates every constraint through its twin's code, so that all joints of
+/// one kind and pair of sequences share one function (docs/design.md, fifth session).
+template <class B, int N>
+struct CanonicalBodyOf {
+  using type = Body<N, typename B::Sequence>;
+};
+template <int N>
+struct CanonicalBodyOf<Ground, N> {
+  using type = Ground;
+};
+/// \brief See CanonicalBodyOf.
+template <class B, int N>
+using CanonicalBody = typename CanonicalBodyOf<B, N>::type;
+
 /// \brief \f$-\tilde a G\f$, column by column as \f$g_c \times a\f$ (cheaper than forming the skew matrix).
 ///
 /// With the body's sequence \p S known (not void), the structure of G is used: its first column is

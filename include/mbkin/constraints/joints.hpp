@@ -37,6 +37,12 @@ class Revolute : public ConstraintBase<Revolute<BI, BJ>, BI, BJ> {
     gi_ = h.cross(fi_);
   }
 
+  /// \brief This joint's twin between canonical bodies (see detail::CanonicalBody).
+  using Canonical = Revolute<detail::CanonicalBody<BI, 0>, detail::CanonicalBody<BJ, 1>>;
+  /// \brief The same joint between other bodies of the same kinds (how System makes the twin).
+  template <class OI, class OJ>
+  explicit Revolute(const Revolute<OI, OJ>& o) : si_(o.si_), sj_(o.sj_), hj_(o.hj_), fi_(o.fi_), gi_(o.gi_) {}
+
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<5>& out) const {
     detail::sphericalRows(out, 0, detail::pointTerms<BI>(i, si_, flags), detail::pointTerms<BJ>(j, sj_, flags), flags);
@@ -54,6 +60,8 @@ class Revolute : public ConstraintBase<Revolute<BI, BJ>, BI, BJ> {
   auto geometry() const { return std::tie(si_, sj_, hj_, fi_, gi_); }
 
  private:
+  template <class, class>
+  friend class Revolute;
   Vec3 si_, sj_, hj_, fi_, gi_;
 };
 
@@ -78,6 +86,12 @@ class Universal : public ConstraintBase<Universal<BI, BJ>, BI, BJ> {
     detail::requireFinite(sj, "point s_j", kKind);
   }
 
+  /// \brief This joint's twin between canonical bodies (see detail::CanonicalBody).
+  using Canonical = Universal<detail::CanonicalBody<BI, 0>, detail::CanonicalBody<BJ, 1>>;
+  /// \brief The same joint between other bodies of the same kinds (how System makes the twin).
+  template <class OI, class OJ>
+  explicit Universal(const Universal<OI, OJ>& o) : si_(o.si_), sj_(o.sj_), hi_(o.hi_), hj_(o.hj_) {}
+
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<4>& out) const {
     detail::sphericalRows(out, 0, detail::pointTerms<BI>(i, si_, flags), detail::pointTerms<BJ>(j, sj_, flags), flags);
@@ -92,6 +106,8 @@ class Universal : public ConstraintBase<Universal<BI, BJ>, BI, BJ> {
   auto geometry() const { return std::tie(si_, sj_, hi_, hj_); }
 
  private:
+  template <class, class>
+  friend class Universal;
   Vec3 si_, sj_, hi_, hj_;
 };
 
@@ -146,6 +162,12 @@ class Cylindrical : public ConstraintBase<Cylindrical<BI, BJ>, BI, BJ> {
   Cylindrical(BI, BJ, const Vec3& si, const Vec3& sj, const Vec3& hi, const Vec3& hj)
       : line_(si, sj, hi, hj, kKind) {}
 
+  /// \brief This joint's twin between canonical bodies (see detail::CanonicalBody).
+  using Canonical = Cylindrical<detail::CanonicalBody<BI, 0>, detail::CanonicalBody<BJ, 1>>;
+  /// \brief The same joint between other bodies of the same kinds (how System makes the twin).
+  template <class OI, class OJ>
+  explicit Cylindrical(const Cylindrical<OI, OJ>& o) : line_(o.line_) {}
+
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<4>& out) const {
     line_.template evaluate<BI, BJ>(i, j, flags, out);
@@ -156,6 +178,8 @@ class Cylindrical : public ConstraintBase<Cylindrical<BI, BJ>, BI, BJ> {
   auto geometry() const { return std::tie(line_.si, line_.sj, line_.hj, line_.fi, line_.gi); }
 
  private:
+  template <class, class>
+  friend class Cylindrical;
   detail::AxisLine line_;
 };
 
@@ -189,6 +213,12 @@ class Translational : public ConstraintBase<Translational<BI, BJ>, BI, BJ> {
     gi_ = g.normalized();
   }
 
+  /// \brief This joint's twin between canonical bodies (see detail::CanonicalBody).
+  using Canonical = Translational<detail::CanonicalBody<BI, 0>, detail::CanonicalBody<BJ, 1>>;
+  /// \brief The same joint between other bodies of the same kinds (how System makes the twin).
+  template <class OI, class OJ>
+  explicit Translational(const Translational<OI, OJ>& o) : line_(o.line_), gi_(o.gi_), rj_(o.rj_) {}
+
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<5>& out) const {
     line_.template evaluate<BI, BJ>(i, j, flags, out);
@@ -200,6 +230,8 @@ class Translational : public ConstraintBase<Translational<BI, BJ>, BI, BJ> {
   auto geometry() const { return std::tie(line_.si, line_.sj, line_.hj, line_.fi, line_.gi, gi_, rj_); }
 
  private:
+  template <class, class>
+  friend class Translational;
   detail::AxisLine line_;
   Vec3 gi_, rj_;
 };
@@ -229,6 +261,12 @@ class Fixed : public ConstraintBase<Fixed<BI, BJ>, BI, BJ> {
       throw ModelError("mbkin::Fixed: the joint triads must be finite orthonormal matrices");
   }
 
+  /// \brief This joint's twin between canonical bodies (see detail::CanonicalBody).
+  using Canonical = Fixed<detail::CanonicalBody<BI, 0>, detail::CanonicalBody<BJ, 1>>;
+  /// \brief The same joint between other bodies of the same kinds (how System makes the twin).
+  template <class OI, class OJ>
+  explicit Fixed(const Fixed<OI, OJ>& o) : si_(o.si_), sj_(o.sj_), Ci_(o.Ci_), Cj_(o.Cj_) {}
+
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<6>& out) const {
     detail::sphericalRows(out, 0, detail::pointTerms<BI>(i, si_, flags), detail::pointTerms<BJ>(j, sj_, flags), flags);
@@ -246,6 +284,8 @@ class Fixed : public ConstraintBase<Fixed<BI, BJ>, BI, BJ> {
   auto geometry() const { return std::tie(si_, sj_, Ci_, Cj_); }
 
  private:
+  template <class, class>
+  friend class Fixed;
   Vec3 si_, sj_;
   Mat3 Ci_, Cj_;
 };

@@ -32,6 +32,12 @@ class Dot1 : public ConstraintBase<Dot1<BI, BJ>, BI, BJ> {
     detail::unitAxis(aj, "vector a_j", kKind);
   }
 
+  /// \brief This constraint's twin between canonical bodies (see detail::CanonicalBody).
+  using Canonical = Dot1<detail::CanonicalBody<BI, 0>, detail::CanonicalBody<BJ, 1>>;
+  /// \brief The same constraint between other bodies of the same kinds (how System makes the twin).
+  template <class OI, class OJ>
+  explicit Dot1(const Dot1<OI, OJ>& o) : ai_(o.ai_), aj_(o.aj_) {}
+
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<1>& out) const {
     detail::dot1Row(out, 0, detail::vectorTerms<BI>(i, ai_, flags), detail::vectorTerms<BJ>(j, aj_, flags), flags);
@@ -42,6 +48,8 @@ class Dot1 : public ConstraintBase<Dot1<BI, BJ>, BI, BJ> {
   auto geometry() const { return std::tie(ai_, aj_); }
 
  private:
+  template <class, class>
+  friend class Dot1;
   Vec3 ai_, aj_;
 };
 
@@ -60,6 +68,12 @@ class Dot2 : public ConstraintBase<Dot2<BI, BJ>, BI, BJ> {
     detail::requireFinite(sj, "point s_j", kKind);
   }
 
+  /// \brief This constraint's twin between canonical bodies (see detail::CanonicalBody).
+  using Canonical = Dot2<detail::CanonicalBody<BI, 0>, detail::CanonicalBody<BJ, 1>>;
+  /// \brief The same constraint between other bodies of the same kinds (how System makes the twin).
+  template <class OI, class OJ>
+  explicit Dot2(const Dot2<OI, OJ>& o) : ai_(o.ai_), si_(o.si_), sj_(o.sj_) {}
+
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<1>& out) const {
     detail::dot2Row(out, 0, detail::vectorTerms<BI>(i, ai_, flags), detail::pointTerms<BI>(i, si_, flags),
@@ -71,6 +85,8 @@ class Dot2 : public ConstraintBase<Dot2<BI, BJ>, BI, BJ> {
   auto geometry() const { return std::tie(ai_, si_, sj_); }
 
  private:
+  template <class, class>
+  friend class Dot2;
   Vec3 ai_, si_, sj_;
 };
 
@@ -91,6 +107,12 @@ class Spherical : public ConstraintBase<Spherical<BI, BJ>, BI, BJ> {
     detail::requireFinite(sj, "point s_j", kKind);
   }
 
+  /// \brief This joint's twin between canonical bodies (see detail::CanonicalBody).
+  using Canonical = Spherical<detail::CanonicalBody<BI, 0>, detail::CanonicalBody<BJ, 1>>;
+  /// \brief The same joint between other bodies of the same kinds (how System makes the twin).
+  template <class OI, class OJ>
+  explicit Spherical(const Spherical<OI, OJ>& o) : si_(o.si_), sj_(o.sj_) {}
+
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<3>& out) const {
     detail::sphericalRows(out, 0, detail::pointTerms<BI>(i, si_, flags), detail::pointTerms<BJ>(j, sj_, flags), flags);
@@ -104,6 +126,8 @@ class Spherical : public ConstraintBase<Spherical<BI, BJ>, BI, BJ> {
   auto geometry() const { return std::tie(si_, sj_); }
 
  private:
+  template <class, class>
+  friend class Spherical;
   Vec3 si_, sj_;
 };
 
@@ -137,6 +161,13 @@ class Distance : public ConstraintBase<Distance<BI, BJ, F_>, BI, BJ> {
                  constant(length > 0.0 && std::isfinite(length)
                               ? length
                               : throw ModelError("mbkin::Distance: the length must be positive and finite"))) {}
+
+  /// \brief This constraint's twin between canonical bodies (see detail::CanonicalBody).
+  using Canonical = Distance<detail::CanonicalBody<BI, 0>, detail::CanonicalBody<BJ, 1>, F_>;
+  /// \brief The same constraint between other bodies of the same kinds (how System makes the twin).
+  template <class OI, class OJ>
+  explicit Distance(const Distance<OI, OJ, F_>& o)
+      : si_(o.si_), sj_(o.sj_), length_(o.length_), min_(o.min_), max_(o.max_) {}
 
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   ///
@@ -194,6 +225,8 @@ class Distance : public ConstraintBase<Distance<BI, BJ, F_>, BI, BJ> {
     s << "length " << l << " m is outside the admissible range [" << min_ << ", " << max_ << "] m";
     return s.str();
   }
+  template <class, class, class>
+  friend class Distance;
   Vec3 si_, sj_;
   F_ length_;
   double min_ = 0.0, max_ = std::numeric_limits<double>::infinity();

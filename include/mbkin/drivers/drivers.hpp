@@ -48,6 +48,12 @@ class RotationDriver : public ConstraintBase<RotationDriver<BI, BJ, F_>, BI, BJ>
     fj_ = detail::unitAxis(fj, "reference f_j", kKind);
   }
 
+  /// \brief This driver's twin between canonical bodies (see detail::CanonicalBody).
+  using Canonical = RotationDriver<detail::CanonicalBody<BI, 0>, detail::CanonicalBody<BJ, 1>, F_>;
+  /// \brief The same driver between other bodies of the same kinds (how System makes the twin).
+  template <class OI, class OJ>
+  explicit RotationDriver(const RotationDriver<OI, OJ, F_>& o) : theta_(o.theta_), fi_(o.fi_), gi_(o.gi_), fj_(o.fj_) {}
+
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   void evaluate(const BodyState& i, const BodyState& j, double t, unsigned flags, ConstraintRows<1>& out) const {
     const TimeValue th = theta_(t);
@@ -85,6 +91,8 @@ class RotationDriver : public ConstraintBase<RotationDriver<BI, BJ, F_>, BI, BJ>
   static Vec3 perpendicularChecked(const Vec3& h, const char* what) {
     return perpendicular(detail::unitAxis(h, what, kKind));
   }
+  template <class, class, class>
+  friend class RotationDriver;
   F_ theta_;
   Vec3 fi_, gi_, fj_;
 };
@@ -109,6 +117,12 @@ class CoordinateDriver : public ConstraintBase<CoordinateDriver<B, F_>, Ground, 
     if (k_ < 0 || k_ > 5) throw ModelError("mbkin::CoordinateDriver: the coordinate index must be 0..5");
   }
 
+  /// \brief This driver's twin on the canonical body (see detail::CanonicalBody).
+  using Canonical = CoordinateDriver<detail::CanonicalBody<B, 1>, F_>;
+  /// \brief The same driver on another body of the same sequence (how System makes the twin).
+  template <class O>
+  explicit CoordinateDriver(const CoordinateDriver<O, F_>& o) : k_(o.k_), value_(o.value_) {}
+
   /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
   ///
   /// Body i of this constraint is Ground; body j is the driven body.
@@ -130,6 +144,8 @@ class CoordinateDriver : public ConstraintBase<CoordinateDriver<B, F_>, Ground, 
   static const char* equationName(int /*k*/) { return "coordinate q_k - f(t)"; }
 
  private:
+  template <class, class>
+  friend class CoordinateDriver;
   int k_;
   F_ value_;
 };

@@ -71,6 +71,19 @@ struct FindSequence<Id, B, Bs...> {
   using type = typename std::conditional_t<(B::kId == Id), SequenceOfBody<B>, FindSequence<Id, Bs...>>::type;
 };
 
+/// \brief A constraint type's twin between canonical bodies (its `Canonical`, see
+///        CanonicalBodyOf): what System evaluates it through. Types without one are their own.
+template <class C, class = void>
+struct TwinOf {
+  static constexpr bool kOwn = true;  ///< no twin: evaluated through the constraint itself
+  struct type {};                     ///< nothing stored
+};
+template <class C>
+struct TwinOf<C, std::void_t<typename C::Canonical>> {
+  static constexpr bool kOwn = false;
+  using type = typename C::Canonical;
+};
+
 }  // namespace detail
 
 /// \brief One structural block of \f$\Phi_q\f$: rows [row, row + rows) times the six columns of \p body.
@@ -244,13 +257,15 @@ class System {
   static constexpr bool kDetermined = (kEquations == kCoordinates);
 
   /// \brief Builds the system from its constraints, in row order; it must be kinematically determined.
-  explicit System(Cs... constraints) : constraints_(std::move(constraints)...) {
+  explicit System(Cs... constraints)
+      : constraints_(std::move(constraints)...), twins_(makeTwins(std::index_sequence_for<Cs...>{})) {
     static_assert(detail::KinematicallyDetermined<Coordinates<kCoordinates>,
                                                   JointEquations<kEquations - kDriverEquations>,
                                                   DriverEquations<kDriverEquations>>::value);
   }
   /// \brief Builds a system that may have more (or fewer) equations than coordinates (see makeRedundantSystem).
-  System(AllowRedundant, Cs... constraints) : constraints_(std::move(constraints)...) {}
+  System(AllowRedundant, Cs... constraints)
+      : constraints_(std::move(constraints)...), twins_(makeTwins(std::index_sequence_for<Cs...>{})) {}
 
   /// \brief Constraint number \p K.
   template <std::size_t K>
@@ -344,32 +359,37 @@ class System {
     ((static_cast<int>(Ks) == k ? (f(std::get<Ks>(constraints_), kRowOffsets[Ks]), 0) : 0), ...);
   }
 
+  // The body states: one out-of-line function per Euler sequence and kind of update, called for
+  // each body with its coordinates (bodies of one sequence share the code; see evaluateFixedOne).
   template <std::size_t... Ids>
-  MBKIN_FLATTEN static void setBodies(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>* qd,
+  static void setBodies(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>* qd,
                         Data& data, std::index_sequence<Ids...>) {
-    (setBody<static_cast<int>(Ids)>(q, qd, data), ...);
-  }
-  template <int Id>
-  static void setBody(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>* qd,
-                      Data& data) {
-    using S = SequenceOf<Id>;
-    BodyState& b = data.bodies[Id];
-    b.template setPosition<S>(q.template segment<3>(6 * Id), q.template segment<3>(6 * Id + 3));
-    if (qd) b.template setVelocity<S>(qd->template segment<3>(6 * Id), qd->template segment<3>(6 * Id + 3));
+    (positionOf<SequenceOf<static_cast<int>(Ids)>>(data.bodies[Ids], q.template segment<6>(6 * Ids).data()), ...);
+    if (qd) setBodyVelocities(*qd, data, std::index_sequence<Ids...>{});
   }
 
   template <std::size_t... Ids>
-  MBKIN_FLATTEN static void setBodiesNear(const Eigen::Ref<const Eigen::VectorXd>& q, Data& data, std::index_sequence<Ids...>) {
-    (data.bodies[Ids].template setPositionNear<SequenceOf<static_cast<int>(Ids)>>(q.template segment<3>(6 * Ids),
-                                                                                 q.template segment<3>(6 * Ids + 3)),
-     ...);
+  static void setBodiesNear(const Eigen::Ref<const Eigen::VectorXd>& q, Data& data, std::index_sequence<Ids...>) {
+    (positionNear<SequenceOf<static_cast<int>(Ids)>>(data.bodies[Ids], q.template segment<6>(6 * Ids).data()), ...);
   }
 
   template <std::size_t... Ids>
-  MBKIN_FLATTEN static void setBodyVelocities(const Eigen::Ref<const Eigen::VectorXd>& qd, Data& data, std::index_sequence<Ids...>) {
-    (data.bodies[Ids].template setVelocity<SequenceOf<static_cast<int>(Ids)>>(qd.template segment<3>(6 * Ids),
-                                                                             qd.template segment<3>(6 * Ids + 3)),
-     ...);
+  static void setBodyVelocities(const Eigen::Ref<const Eigen::VectorXd>& qd, Data& data, std::index_sequence<Ids...>) {
+    (velocityOf<SequenceOf<static_cast<int>(Ids)>>(data.bodies[Ids], qd.template segment<6>(6 * Ids).data()), ...);
+  }
+
+  // q, qd: the body's six coordinates (contiguous: Eigen::Ref<const VectorXd> has unit inner stride)
+  template <class S>
+  MBKIN_NOINLINE static void positionOf(BodyState& b, const double* q) {
+    b.template setPosition<S>(Vec3(q[0], q[1], q[2]), Vec3(q[3], q[4], q[5]));
+  }
+  template <class S>
+  MBKIN_NOINLINE static void positionNear(BodyState& b, const double* q) {
+    b.template setPositionNear<S>(Vec3(q[0], q[1], q[2]), Vec3(q[3], q[4], q[5]));
+  }
+  template <class S>
+  MBKIN_NOINLINE static void velocityOf(BodyState& b, const double* qd) {
+    b.template setVelocity<S>(Vec3(qd[0], qd[1], qd[2]), Vec3(qd[3], qd[4], qd[5]));
   }
 
   // The flag sets the solvers use get their own instantiation, flattened: every constraint's
@@ -389,8 +409,79 @@ class System {
     }
   }
   template <unsigned F, std::size_t... Ks>
-  MBKIN_FLATTEN void evaluateFixed(double t, Data& data, std::index_sequence<Ks...>) const {
-    (evaluateOne<Ks>(t, F, data), ...);
+  void evaluateFixed(double t, Data& data, std::index_sequence<Ks...>) const {
+    (evaluateFixedOne<F, Ks>(t, data), ...);
+  }
+  // The twins of the constraints that have one (see detail::TwinOf), in constraint order.
+  template <std::size_t... Ks>
+  std::tuple<typename detail::TwinOf<Cs>::type...> makeTwins(std::index_sequence<Ks...>) const {
+    return {makeTwin<Ks>()...};
+  }
+  template <std::size_t K>
+  auto makeTwin() const {
+    using C = std::tuple_element_t<K, std::tuple<Cs...>>;
+    using T = typename detail::TwinOf<C>::type;
+    if constexpr (detail::TwinOf<C>::kOwn)
+      return T{};
+    else
+      return T(std::get<K>(constraints_));
+  }
+  // What constraint K is evaluated through: its twin, or itself.
+  template <std::size_t K>
+  const auto& kernelOf() const {
+    using C = std::tuple_element_t<K, std::tuple<Cs...>>;
+    if constexpr (detail::TwinOf<C>::kOwn)
+      return std::get<K>(constraints_);
+    else
+      return std::get<K>(twins_);
+  }
+
+  // Constraint K with the flags F: its kernel out of line, the labelled error in line.
+  template <unsigned F, std::size_t K>
+  void evaluateFixedOne(double t, Data& data) const {
+    using C = std::tuple_element_t<K, std::tuple<Cs...>>;
+    using BI = typename C::BodyI;
+    using BJ = typename C::BodyJ;
+    constexpr int colI = kIsGround<BI> ? 0 : 6 * BI::kId, colJ = kIsGround<BJ> ? 0 : 6 * BJ::kId;
+    try {
+      evaluateKernel<F>(kernelOf<K>(), stateOf<BI>(data), stateOf<BJ>(data), t, data, kRowOffsets[K],
+                        kEntryOffsets[K], colI, colJ);
+    } catch (const std::exception& e) {
+      rethrowWithLabel<K>(e, t);
+    }
+  }
+  // One constraint's evaluation and its writes into \p data with the flags a constant, out of line:
+  // a function for each twin type and flag set, shared by all constraints of one kind and pair of
+  // Euler sequences (their row, entry and column offsets are arguments). Against one flattened
+  // function for the whole system this cuts the backhoe step's time by a fifth, with 1 % more
+  // instructions: the flattened code (about 40 kB an evaluation) did not fit the instruction
+  // cache (docs/design.md, fifth session).
+  template <unsigned F, class C>
+  MBKIN_NOINLINE MBKIN_FLATTEN static void evaluateKernel(const C& c, const BodyState& bi, const BodyState& bj, double t,
+                                                           Data& data, int off, int entryOff, int colI, int colJ) {
+    constexpr int M = C::kEquations;
+    constexpr bool targets = (F & kEvalJacobianTargets) != 0u;
+    // A joint does not depend on time (Haug's Phi^K(q)): its nu = -Phi_t is zero, known without
+    // evaluating it.
+    constexpr unsigned nuOff = C::kIsDriver ? ~0u : ~unsigned(kEvalNu);
+    constexpr unsigned G = (targets ? ((F & ~unsigned(kEvalJacobianTargets)) | kEvalJacobian) : F) & nuOff;
+    if constexpr (!C::kIsDriver && (F & kEvalNu) != 0u) data.nu.template segment<M>(off).setZero();
+    if constexpr (G != 0u) {
+      ConstraintRows<M> rows(G);  // only what this evaluation asks for is cleared
+      c.evaluate(bi, bj, t, G, rows);
+      if constexpr (targets)
+        writeTargets<C>(rows, data.jacobianTargets, entryOff, std::make_index_sequence<static_cast<std::size_t>(M) * 6>{});
+      if constexpr ((G & kEvalPhi) != 0u) data.phi.template segment<M>(off) = rows.phi;
+      if constexpr ((G & kEvalNu) != 0u) data.nu.template segment<M>(off) = rows.nu;
+      if constexpr ((G & kEvalGamma) != 0u) data.gamma.template segment<M>(off) = rows.gamma;
+      if constexpr (!targets && (G & kEvalJacobian) != 0u) {
+        if constexpr (!kIsGround<typename C::BodyI>) data.J.template block<M, 6>(off, colI) = rows.Ji;
+        if constexpr (!kIsGround<typename C::BodyJ>) data.J.template block<M, 6>(off, colJ) = rows.Jj;
+      }
+    }
+    (void)colI;
+    (void)colJ;
+    (void)entryOff;
   }
 
   template <class B>
@@ -434,7 +525,7 @@ class System {
       rethrowWithLabel<K>(e, t);
     }
     if (targets) {
-      writeTargets<K>(rows, data.jacobianTargets, std::make_index_sequence<static_cast<std::size_t>(M) * 6>{});
+      writeTargets<C>(rows, data.jacobianTargets, kEntryOffsets[K], std::make_index_sequence<static_cast<std::size_t>(M) * 6>{});
       flags &= ~unsigned(kEvalJacobian);
     }
     if (flags & kEvalPhi) data.phi.template segment<M>(off) = rows.phi;
@@ -446,37 +537,47 @@ class System {
     }
   }
 
-  // The pattern entries of constraint K's rows, each to its target: positions known to the compiler,
-  // one indexed store per entry.
-  template <std::size_t K, int M, std::size_t... Is>
-  static void writeTargets(const ConstraintRows<M>& rows, const JacobianTargets& jt, std::index_sequence<Is...>) {
-    (writeTarget<K, static_cast<int>(Is)>(rows, jt), ...);
+  // The pattern entries of a constraint's rows, each to its target: entry n of the constraint (in
+  // addEntries()'s order, known to the compiler) is entry base + n of kJacobianEntries.
+  template <class C, int M, std::size_t... Is>
+  static void writeTargets(const ConstraintRows<M>& rows, const JacobianTargets& jt, int base, std::index_sequence<Is...>) {
+    (writeTarget<C, static_cast<int>(Is)>(rows, jt, base), ...);
   }
-  template <std::size_t K, int I, int M>
-  static void writeTarget(const ConstraintRows<M>& rows, const JacobianTargets& jt) {
-    using C = std::tuple_element_t<K, std::tuple<Cs...>>;
+  template <class C, int I, int M>
+  static void writeTarget(const ConstraintRows<M>& rows, const JacobianTargets& jt, int base) {
     constexpr int k = I / 6, c = I % 6;
     if constexpr (!kIsGround<typename C::BodyI> && ((C::columnMaskI(k) >> c) & 1u)) {
-      constexpr int n = entryIndex<K>(kRowOffsets[K] + k, 6 * C::BodyI::kId + c);
+      constexpr int n = entryOf<C>(k, c, false);
       static_assert(n >= 0, "mbkin: a masked Jacobian entry is missing from kJacobianEntries");
-      jt.values[jt.index[n]] = rows.Ji(k, c);
+      jt.values[jt.index[base + n]] = rows.Ji(k, c);
     }
     if constexpr (!kIsGround<typename C::BodyJ> && ((C::columnMaskJ(k) >> c) & 1u)) {
-      constexpr int n = entryIndex<K>(kRowOffsets[K] + k, 6 * C::BodyJ::kId + c);
+      constexpr int n = entryOf<C>(k, c, true);
       static_assert(n >= 0, "mbkin: a masked Jacobian entry is missing from kJacobianEntries");
-      jt.values[jt.index[n]] = rows.Jj(k, c);
+      jt.values[jt.index[base + n]] = rows.Jj(k, c);
     }
   }
-  // The place of entry (row, col) in kJacobianEntries, searched among constraint K's entries: the
-  // order is addEntries()'s alone.
-  template <std::size_t K>
-  static constexpr int entryIndex(int row, int col) {
-    for (int n = kEntryOffsets[K]; n < kEntryOffsets[K + 1]; ++n)
-      if (kJacobianEntries[n].row == row && kJacobianEntries[n].col == col) return n;
+  // The place of entry (row k, column c of body i or j) among constraint type C's entries, counted
+  // as addEntries() lays them out.
+  template <class C>
+  static constexpr int entryOf(int k, int c, bool ofJ) {
+    int n = 0;
+    for (int kk = 0; kk < C::kEquations; ++kk)
+      for (int cc = 0; cc < 6; ++cc) {
+        if (!kIsGround<typename C::BodyI> && (C::columnMaskI(kk) & (1u << cc))) {
+          if (kk == k && cc == c && !ofJ) return n;
+          ++n;
+        }
+        if (!kIsGround<typename C::BodyJ> && (C::columnMaskJ(kk) & (1u << cc))) {
+          if (kk == k && cc == c && ofJ) return n;
+          ++n;
+        }
+      }
     return -1;
   }
 
   std::tuple<Cs...> constraints_;
+  std::tuple<typename detail::TwinOf<Cs>::type...> twins_;  // declared after constraints_: made from them
 };
 
 /// \brief The buffers one evaluation of a System writes: body states, \f$\Phi\f$, \f$\Phi_q\f$
