@@ -68,6 +68,18 @@ if(benchmark_FOUND)
   add_executable(backhoe_step backhoe_step.cpp)
   target_link_libraries(backhoe_step PRIVATE mbkin::mbkin benchmark::benchmark)
   target_include_directories(backhoe_step PRIVATE "${PROJECT_SOURCE_DIR}/examples/backhoe")
+  # SuiteSparse KLU is an optional peer (Debian: libsuitesparse-dev): without it the step/klu
+  # benchmarks are simply not registered
+  find_path(MBKIN_KLU_INCLUDE_DIR klu.h PATH_SUFFIXES suitesparse)
+  find_library(MBKIN_KLU_LIBRARY klu)
+  if(MBKIN_KLU_INCLUDE_DIR AND MBKIN_KLU_LIBRARY)
+    target_include_directories(backhoe_step PRIVATE "${MBKIN_KLU_INCLUDE_DIR}")
+    target_link_libraries(backhoe_step PRIVATE "${MBKIN_KLU_LIBRARY}")
+    target_compile_definitions(backhoe_step PRIVATE MBKIN_HAVE_KLU=1)
+    message(STATUS "mbkin: backhoe_step compares with SuiteSparse KLU (${MBKIN_KLU_LIBRARY})")
+  else()
+    message(STATUS "mbkin: SuiteSparse KLU not found: backhoe_step runs without the KLU peer")
+  endif()
 endif()
 
 # Batched kinematics of the backhoe (issue #8): poses per second against N on every CPU core and,

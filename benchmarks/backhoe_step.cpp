@@ -7,7 +7,9 @@
 // Names: step/<policy>/<lu|inverse>. Each benchmark iteration advances the digging cycle by 1 ms from
 // the last solved state (wrapping round at the end of the cycle), exactly as a simulation does.
 // step/sparse-structural/lu is the sparse policy held to the compile-time pattern (useNumericZeros
-// off): what a model without numeric zeros (a truly spatial one) would get.
+// off): what a model without numeric zeros (a truly spatial one) would get. step/klu/lu and
+// step/klu-structural/lu (built when SuiteSparse KLU is found) are the same steps with KLU behind the
+// policy interface (klu_policy.hpp), the numeric zeros left out or not.
 //
 // iteration/<policy>/<lu|inverse>: one Newton iteration in context, at the predicted pose of a step
 // in the reach-out phase: evaluate Phi and Phi_q, factorize, solve (lu), or evaluate Phi and apply
@@ -17,6 +19,9 @@
 #include <mbkin/mbkin.hpp>
 
 #include "backhoe_model.hpp"
+#ifdef MBKIN_HAVE_KLU
+#include "klu_policy.hpp"
+#endif
 
 namespace {
 
@@ -117,6 +122,15 @@ void registerAll() {
     structural.useNumericZeros(false);
     fullStep<SparseLUPolicy>(st, NewtonStep::LUSolve, structural);
   })->Unit(benchmark::kMicrosecond);
+#ifdef MBKIN_HAVE_KLU
+  // the peer: SuiteSparse KLU behind the same policy interface (klu_policy.hpp)
+  benchmark::RegisterBenchmark("step/klu/lu", [](benchmark::State& st) {
+    fullStep<KluPolicy>(st, NewtonStep::LUSolve);
+  })->Unit(benchmark::kMicrosecond);
+  benchmark::RegisterBenchmark("step/klu-structural/lu", [](benchmark::State& st) {
+    fullStep<KluPolicy>(st, NewtonStep::LUSolve, KluPolicy(false));
+  })->Unit(benchmark::kMicrosecond);
+#endif
   for (const auto& [name, kind] : kinds) {
     const NewtonStep k = kind;
     benchmark::RegisterBenchmark((std::string("iteration/eigen/") + name).c_str(),
@@ -129,6 +143,11 @@ void registerAll() {
                                  [k](benchmark::State& st) { newtonIteration<SparseLUPolicy>(st, k); })
         ->Unit(benchmark::kMicrosecond);
   }
+#ifdef MBKIN_HAVE_KLU
+  benchmark::RegisterBenchmark("iteration/klu/lu", [](benchmark::State& st) {
+    newtonIteration<KluPolicy>(st, NewtonStep::LUSolve);
+  })->Unit(benchmark::kMicrosecond);
+#endif
 }
 
 }  // namespace

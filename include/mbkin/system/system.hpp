@@ -392,10 +392,10 @@ class System {
     b.template setVelocity<S>(Vec3(qd[0], qd[1], qd[2]), Vec3(qd[3], qd[4], qd[5]));
   }
 
-  // The flag sets the solvers use get their own instantiation, flattened: every constraint's
-  // evaluation is inlined with the flags a constant, and their branches fold away (Phi and Phi_q
-  // together take about a third fewer instructions, Phi alone half; docs/design.md). Any other set
-  // takes the general path.
+  // The flag sets the solvers use get kernels of their own (evaluateKernel): each constraint's
+  // evaluation with the flags a constant, so that its branches fold away (Phi and Phi_q together
+  // take about a third fewer instructions, Phi alone half; docs/design.md). Any other set takes the
+  // general path.
   template <std::size_t... Ks>
   void evaluateAll(double t, unsigned flags, Data& data, std::index_sequence<Ks...> seq) const {
     switch (flags) {
@@ -494,7 +494,7 @@ class System {
     }
   }
 
-  // The cold path of evaluateOne, kept out of the flattened evaluations.
+  // The cold path of the evaluations, kept out of line.
   template <std::size_t K>
   [[noreturn]] MBKIN_NOINLINE void rethrowWithLabel(const std::exception& e, double t) const {
     std::ostringstream msg;
