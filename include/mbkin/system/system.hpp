@@ -453,7 +453,7 @@ class System {
   // One constraint's evaluation and its writes into \p data with the flags a constant, out of line:
   // a function for each twin type and flag set, shared by all constraints of one kind and pair of
   // Euler sequences (their row, entry and column offsets are arguments). Against one flattened
-  // function for the whole system this cuts the backhoe step's time by a fifth, with 1 % more
+  // function for the whole system this cuts the backhoe step's time by a fifth, with 2 % more
   // instructions: the flattened code (about 40 kB an evaluation) did not fit the instruction
   // cache (docs/design.md, fifth session).
   template <unsigned F, class C>
