@@ -63,7 +63,8 @@ if(benchmark_FOUND)
   endif()
 endif()
 
-# The full backhoe kinematic step per policy (CPU only; needs the example's model header).
+# The full backhoe kinematic step per policy (the OpenCL ones with mbkin::opencl; needs the
+# example's model header).
 if(benchmark_FOUND)
   add_executable(backhoe_step backhoe_step.cpp)
   target_link_libraries(backhoe_step PRIVATE mbkin::mbkin benchmark::benchmark)
@@ -79,6 +80,10 @@ if(benchmark_FOUND)
     message(STATUS "mbkin: backhoe_step compares with SuiteSparse KLU (${MBKIN_KLU_LIBRARY})")
   else()
     message(STATUS "mbkin: SuiteSparse KLU not found: backhoe_step runs without the KLU peer")
+  endif()
+  if(TARGET mbkin::opencl)
+    target_link_libraries(backhoe_step PRIVATE mbkin::opencl)
+    target_compile_definitions(backhoe_step PRIVATE MBKIN_BENCH_OPENCL=1)
   endif()
 endif()
 

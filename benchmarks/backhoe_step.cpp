@@ -9,7 +9,9 @@
 // step/sparse-structural/lu is the sparse policy held to the compile-time pattern (useNumericZeros
 // off): what a model without numeric zeros (a truly spatial one) would get. step/klu/lu and
 // step/klu-structural/lu (built when SuiteSparse KLU is found) are the same steps with KLU behind the
-// policy interface (klu_policy.hpp), the numeric zeros left out or not.
+// policy interface (klu_policy.hpp), the numeric zeros left out or not. step/opencl-cpu/* and
+// step/opencl-gpu/* (built with mbkin::opencl) are the OpenCL policies: the products of the Newton
+// step (the kept inverse's, and the refinement's) on the device, the LU on the host.
 //
 // iteration/<policy>/<lu|inverse>: one Newton iteration in context, at the predicted pose of a step
 // in the reach-out phase: evaluate Phi and Phi_q, factorize, solve (lu), or evaluate Phi and apply
@@ -21,6 +23,9 @@
 #include "backhoe_model.hpp"
 #ifdef MBKIN_HAVE_KLU
 #include "klu_policy.hpp"
+#endif
+#ifdef MBKIN_BENCH_OPENCL
+#include <mbkin/opencl/opencl.hpp>
 #endif
 
 namespace {
@@ -103,6 +108,20 @@ void newtonIteration(benchmark::State& st, NewtonStep stepKind) {
   }
 }
 
+#ifdef MBKIN_BENCH_OPENCL
+// The OpenCL policies (products on the device, factorizations on the host): skipped, with the
+// reason, where there is no device of the kind.
+template <class Policy>
+void openclStep(benchmark::State& st, NewtonStep stepKind) {
+  try {
+    Policy policy;
+    fullStep<Policy>(st, stepKind, std::move(policy));
+  } catch (const opencl::Error& e) {
+    st.SkipWithError(e.what());
+  }
+}
+#endif
+
 void registerAll() {
   const std::pair<const char*, NewtonStep> kinds[] = {{"lu", NewtonStep::LUSolve}, {"inverse", NewtonStep::InverseJacobian}};
   for (const auto& [name, kind] : kinds) {
@@ -122,6 +141,20 @@ void registerAll() {
     structural.useNumericZeros(false);
     fullStep<SparseLUPolicy>(st, NewtonStep::LUSolve, structural);
   })->Unit(benchmark::kMicrosecond);
+#ifdef MBKIN_BENCH_OPENCL
+  for (const auto& [name, kind] : kinds) {
+    const NewtonStep k = kind;
+    // wall time: the device's work (and PoCL's threads) is not the calling thread's CPU time
+    benchmark::RegisterBenchmark((std::string("step/opencl-cpu/") + name).c_str(),
+                                 [k](benchmark::State& st) { openclStep<OpenCLCpu>(st, k); })
+        ->Unit(benchmark::kMicrosecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark((std::string("step/opencl-gpu/") + name).c_str(),
+                                 [k](benchmark::State& st) { openclStep<OpenCLGpu>(st, k); })
+        ->Unit(benchmark::kMicrosecond)
+        ->UseRealTime();
+  }
+#endif
 #ifdef MBKIN_HAVE_KLU
   // the peer: SuiteSparse KLU behind the same policy interface (klu_policy.hpp)
   benchmark::RegisterBenchmark("step/klu/lu", [](benchmark::State& st) {
