@@ -10,6 +10,7 @@
 #include <type_traits>
 
 #include "../body/body.hpp"
+#include "../core/error.hpp"
 
 namespace mbkin {
 
@@ -64,12 +65,6 @@ inline constexpr unsigned kAllColumns = 0x3Fu;
 inline constexpr unsigned kAngleColumns = 0x38u;
 /// \brief Row k (0, 1, 2) of a spherical condition: position column k and the angle columns.
 constexpr unsigned sphericalColumns(int k) { return (1u << k) | kAngleColumns; }
-
-/// \brief Thrown by constructors of constraints given unusable data (zero-length axis, NaN point ...).
-class ModelError : public std::invalid_argument {
- public:
-  using std::invalid_argument::invalid_argument;
-};
 
 namespace detail {
 

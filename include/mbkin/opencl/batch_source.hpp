@@ -58,7 +58,12 @@ class BatchEmitter {
   /// per-pose geometry array geo[] of the kernel, or -1 for a literal; null: every number a literal.
   BatchEmitter(std::ostringstream& out, EmitMode mode, const EliminationPlan& plan,
                const std::vector<int>* geoSlots = nullptr)
-      : o_(out), mode_(mode), plan_(plan), written_(static_cast<std::size_t>(plan.values), 0), geo_(geoSlots) {}
+      : o_(out), mode_(mode), plan_(&plan), values_(plan.values), written_(static_cast<std::size_t>(plan.values), 0),
+        geo_(geoSlots) {}
+  /// Writes \f$\Phi_q\f$ densely instead, row-major with \p cols columns: entry (r, c) to v[r cols + c]
+  /// (the conformance tests compare it entry by entry with the C++ form).
+  BatchEmitter(std::ostringstream& out, EmitMode mode, int rows, int cols)
+      : o_(out), mode_(mode), values_(rows * cols), cols_(cols), written_(static_cast<std::size_t>(rows * cols), 0) {}
 
   /// \brief A double literal that OpenCL C reads as double.
   static std::string lit(double x) {
@@ -171,7 +176,7 @@ class BatchEmitter {
   /// \brief Writes the Jacobian entry (row, column \p c of body \p body) into its packed position.
   void jac(int r, int body, int c, const std::string& expr) {
     if (body < 0 || mode_ != EmitMode::PhiJacobian) return;
-    const int pos = plan_.ofEntry(r, 6 * body + c);
+    const int pos = plan_ ? plan_->ofEntry(r, 6 * body + c) : r * cols_ + 6 * body + c;
     if (pos < 0)
       throw std::logic_error("mbkin::opencl: the generated Jacobian entry (" + std::to_string(r) + ", " +
                              std::to_string(6 * body + c) + ") is outside the system's pattern");
@@ -183,7 +188,7 @@ class BatchEmitter {
   ///        structurally zero in this constraint type's formulas).
   void zeroTheRest() {
     if (mode_ != EmitMode::PhiJacobian) return;
-    for (int p = 0; p < plan_.values; ++p)
+    for (int p = 0; p < values_; ++p)
       if (!written_[static_cast<std::size_t>(p)]) o_ << "  v[" << p << "] = 0.0;\n";
   }
 
@@ -292,7 +297,8 @@ class BatchEmitter {
  private:
   std::ostringstream& o_;
   EmitMode mode_;
-  const EliminationPlan& plan_;
+  const EliminationPlan* plan_ = nullptr;  // null: the dense layout
+  int values_ = 0, cols_ = 0;
   std::vector<char> written_;
   int next_ = 0;
   const std::vector<int>* geo_ = nullptr;
@@ -529,7 +535,7 @@ void emitConstraints(const Sys& sys, BatchEmitter& e, std::index_sequence<Ks...>
 }
 
 template <class Sys>
-void emitEvaluation(const Sys& sys, const EliminationPlan& plan, EmitMode mode, std::ostringstream& o,
+void emitEvaluation(const Sys& sys, const EliminationPlan* plan, EmitMode mode, std::ostringstream& o,
                     const std::vector<int>* geoSlots) {
   switch (mode) {
     case EmitMode::PhiJacobian:
@@ -544,7 +550,7 @@ void emitEvaluation(const Sys& sys, const EliminationPlan& plan, EmitMode mode, 
       break;
   }
   emitBodies<Sys>(o, mode, std::make_index_sequence<Sys::kBodies>{});
-  BatchEmitter e(o, mode, plan, geoSlots);
+  BatchEmitter e = plan ? BatchEmitter(o, mode, *plan, geoSlots) : BatchEmitter(o, mode, Sys::kEquations, Sys::kCoordinates);
   emitConstraints(sys, e, std::make_index_sequence<Sys::kConstraintCount>{});
   if (geoSlots && e.visited() != static_cast<int>(geoSlots->size()))
     throw std::logic_error("mbkin::opencl: the geometry layout does not match the system's model numbers");
@@ -641,11 +647,28 @@ std::string batchSystemSource(const Sys& sys, const EliminationPlan& plan, doubl
     << plan.updates() << " multiply-adds a factorization\n";
   o << "#define MBKIN_NQ " << Sys::kCoordinates << "\n#define MBKIN_NV " << plan.values << "\n#define MBKIN_ND "
     << 3 * Sys::kDriverEquations << "\n#define MBKIN_NG " << slots << "\n\n";
-  detail::emitEvaluation(sys, plan, detail::EmitMode::PhiJacobian, o, geoSlots);
-  detail::emitEvaluation(sys, plan, detail::EmitMode::Nu, o, geoSlots);
-  detail::emitEvaluation(sys, plan, detail::EmitMode::Gamma, o, geoSlots);
+  detail::emitEvaluation(sys, &plan, detail::EmitMode::PhiJacobian, o, geoSlots);
+  detail::emitEvaluation(sys, &plan, detail::EmitMode::Nu, o, geoSlots);
+  detail::emitEvaluation(sys, &plan, detail::EmitMode::Gamma, o, geoSlots);
   detail::emitElimination(plan, growthLimit, o);
   detail::emitResidualCheck<Sys>(plan, o);
+  return o.str();
+}
+
+/// \brief The three evaluation functions of \p sys as OpenCL C, every model number a literal, with
+///        \f$\Phi_q\f$ written densely: mbkin_eval_pj(q, drv, geo, out, v) writes \f$\Phi\f$ into out[]
+///        and \f$\Phi_q\f$ row-major (kEquations x kCoordinates) into v[], mbkin_eval_nu(q, drv, geo, out)
+///        and mbkin_eval_gamma(q, qd, drv, geo, out) write \f$\nu\f$ and \f$\gamma\f$. drv holds value,
+///        rate and second rate of each driver equation in row order; geo is not read. The text needs
+///        kernels/batch_common.cl before it. What the conformance tests compare with the C++ form.
+template <class Sys>
+std::string denseEvaluationSource(const Sys& sys) {
+  std::ostringstream o;
+  o << "#define MBKIN_NQ " << Sys::kCoordinates << "\n#define MBKIN_NE " << Sys::kEquations << "\n#define MBKIN_ND "
+    << 3 * Sys::kDriverEquations << "\n\n";
+  detail::emitEvaluation(sys, nullptr, detail::EmitMode::PhiJacobian, o, nullptr);
+  detail::emitEvaluation(sys, nullptr, detail::EmitMode::Nu, o, nullptr);
+  detail::emitEvaluation(sys, nullptr, detail::EmitMode::Gamma, o, nullptr);
   return o.str();
 }
 
