@@ -19,7 +19,7 @@
 #include "constraints/joints.hpp"
 #include "constraints/primitives.hpp"
 #include "drivers/drivers.hpp"
-#include "drivers/time_functions.hpp"
+#include "time/time_functions.hpp"
 #include "linalg/classical_policy.hpp"
 #include "linalg/condition.hpp"
 #include "linalg/eigen_policy.hpp"

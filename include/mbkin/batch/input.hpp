@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "../drivers/time_functions.hpp"
+#include "../time/time_functions.hpp"
 
 namespace mbkin {
 

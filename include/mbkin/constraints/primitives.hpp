@@ -11,7 +11,7 @@
 #include <utility>
 
 #include "constraint_base.hpp"
-#include "../drivers/time_functions.hpp"
+#include "../time/time_functions.hpp"
 
 namespace mbkin {
 

@@ -7,7 +7,7 @@
 #include <cmath>
 
 #include "../constraints/constraint_base.hpp"
-#include "time_functions.hpp"
+#include "../time/time_functions.hpp"
 
 namespace mbkin {
 

@@ -1,5 +1,5 @@
 #include <catch2/catch.hpp>
-#include <mbkin/drivers/time_functions.hpp>
+#include <mbkin/time/time_functions.hpp>
 
 #include <algorithm>
 #include <array>
