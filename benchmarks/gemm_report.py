@@ -1,14 +1,16 @@
 #!/usr/bin/env python3
 """Charts and tables from the JSON that benchmarks/run writes (standard library only; draws with gnuplot).
 
-    gemm_report.py --in DIR [--out DIR] [--tag TAG]
+    gemm_report.py --in DIR [--out DIR] [--charts DIR] [--tag TAG]
 
 For every machine tag found in DIR (files gemm-cpu-<tag>.json, gemm-opencl-<tag>.json,
-gemm-backhoe_step-<tag>.json; or only --tag) it writes into --out (default: --in):
+gemm-backhoe_step-<tag>.json; or only --tag) it writes into --charts (default: --out)
     gemm-speedup-<tag>.png   speed-up over the classical loop for the paper's shapes (Fig. 6 style)
     gemm-gflops-<tag>.png    GFLOP/s against n for every backend, log axes
     gemm-variants-<tag>.png  GFLOP/s against n for every mbkin kernel variant and CLBlast, both modes
-    gemm-tables-<tag>.md     the figures as Markdown tables, with the crossover sizes
+and into --out (default: --in)
+    gemm-tables-<tag>.md     the figures as Markdown tables, with the crossover sizes; it shows the
+                             charts through paths relative to its own folder
 """
 import argparse
 import glob
@@ -273,7 +275,7 @@ plot %s
     return png
 
 
-def tables(r, charts):
+def tables(r, charts, folder):
     L = ["# GEMM benchmarks, machine tag `%s`" % r.tag, ""]
     if r.machine:
         L += ["```", r.machine, "```", ""]
@@ -289,7 +291,7 @@ def tables(r, charts):
     L.append("")
     for c in charts:
         if c:
-            L += ["![%s](%s)" % (os.path.basename(c), os.path.basename(c)), ""]
+            L += ["![%s](%s)" % (os.path.basename(c), os.path.relpath(c, folder)), ""]
 
     # the paper's shapes
     L += ["## The paper's shapes: time per product and speed-up over the classical loop", ""]
@@ -385,10 +387,13 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--in", dest="inp", required=True)
     ap.add_argument("--out")
+    ap.add_argument("--charts")
     ap.add_argument("--tag")
     a = ap.parse_args()
     out = a.out or a.inp
+    charts_dir = a.charts or out
     os.makedirs(out, exist_ok=True)
+    os.makedirs(charts_dir, exist_ok=True)
     tags = [a.tag] if a.tag else sorted({re.sub(r"^gemm-(cpu|opencl)-(.*)\.json$", r"\2", os.path.basename(p))
                                          for p in glob.glob(os.path.join(a.inp, "gemm-cpu-*.json")) +
                                          glob.glob(os.path.join(a.inp, "gemm-opencl-*.json"))})
@@ -400,10 +405,10 @@ def main():
             sys.stderr.write("gemm_report: no results for tag %s\n" % tag)
             continue
         with tempfile.TemporaryDirectory() as tmp:
-            charts = [chart_speedup(r, out, tmp), chart_gflops(r, out, tmp), chart_variants(r, out, tmp)]
+            charts = [chart_speedup(r, charts_dir, tmp), chart_gflops(r, charts_dir, tmp), chart_variants(r, charts_dir, tmp)]
         md = os.path.join(out, "gemm-tables-%s.md" % tag)
         with open(md, "w") as f:
-            f.write(tables(r, charts))
+            f.write(tables(r, charts, out))
         print("gemm_report: " + ", ".join(os.path.basename(p) for p in charts + [md] if p))
 
 
