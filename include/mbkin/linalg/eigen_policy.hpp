@@ -11,7 +11,7 @@ namespace mbkin {
 
 /// \brief Runs the linear algebra of the Newton iteration through Eigen (vectorized, cache-blocked).
 ///
-/// Every linear-algebra policy offers the same members (see docs/design.md, "Linear-algebra
+/// Every linear-algebra policy offers the same members (see docs/design.md, "The linear-algebra
 /// policy"): resize, factorize + solve (the LU step), invert + applyInverse (the paper's step,
 /// inverse Jacobian times constraint vector), and the two products multiply(A, x) and multiply(A, B).
 /// The solvers use nothing else, so another policy (OpenCL on a CPU or GPU) drops in unchanged.
