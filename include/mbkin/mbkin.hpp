@@ -10,7 +10,7 @@
 #include "analysis/monitor.hpp"
 #include "analysis/redundancy.hpp"
 #include "batch/batch_solver.hpp"
-#include "batch/elimination.hpp"
+#include "linalg/elimination.hpp"
 #include "batch/input.hpp"
 #include "body/body.hpp"
 #include "body/euler.hpp"

@@ -7,9 +7,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include "condition.hpp"
+#include "elimination.hpp"
 #include "markowitz.hpp"
 
 namespace mbkin {
@@ -512,54 +514,26 @@ class SparseLUPolicy {
     return true;
   }
 
-  // Lays out the factors in pivot positions (L row by row, U row by row, diagonal apart) and
-  // records every position the refactorization and the solves touch. s: the pattern with fill;
-  // pattern: the entries read from J.
+  // Lays out the factors in pivot positions (detail::layOutFactors: L row by row, U row by row,
+  // diagonal apart, the layout EliminationPlan has too) and records every position the
+  // refactorization and the solves touch. s: the pattern with fill; pattern: the entries read from J.
   void compile(const std::vector<char>& s, const std::vector<char>& pattern, Plan& p) const {
     const int n = n_;
     p.n = n;
-    std::vector<int> pos(static_cast<std::size_t>(n) * static_cast<std::size_t>(n), -1);  // pivot (i, j) -> packed
-    auto at = [&](int i, int j) -> int& { return pos[static_cast<std::size_t>(j) * n + static_cast<std::size_t>(i)]; };
-    auto filled = [&](int i, int j) { return s[dense(p.prow[i], p.pcol[j])] != 0; };
-    int next = 0;
-    p.diag.assign(n, 0);
-    p.lRowStart.assign(n + 1, 0);
-    p.uStart.assign(n + 1, 0);
-    p.lCol.clear();
-    p.uCol.clear();
-    for (int i = 0; i < n; ++i) {  // L, row i left of the diagonal
-      p.lRowStart[i] = next;
-      for (int j = 0; j < i; ++j)
-        if (filled(i, j)) {
-          at(i, j) = next++;
-          p.lCol.push_back(j);
-        }
-    }
-    p.lRowStart[n] = next;
-    p.lStart.assign(n + 1, 0);  // the same entries column by column, for the elimination
-    p.lColPos.clear();
-    p.lRow.clear();
-    for (int k = 0; k < n; ++k) {
-      p.lStart[k] = static_cast<int>(p.lColPos.size());
-      for (int i = k + 1; i < n; ++i)
-        if (filled(i, k)) {
-          p.lColPos.push_back(at(i, k));
-          p.lRow.push_back(i);
-        }
-    }
-    p.lStart[n] = static_cast<int>(p.lColPos.size());
-    for (int k = 0; k < n; ++k) {  // U, row k right of the diagonal
-      p.uStart[k] = next;
-      for (int j = k + 1; j < n; ++j)
-        if (filled(k, j)) {
-          at(k, j) = next++;
-          p.uCol.push_back(j);
-        }
-    }
-    p.uStart[n] = next;
+    detail::PackedLayout lay;
+    detail::layOutFactors(n, s, p.prow, p.pcol, lay);
+    const auto at = [&lay](int i, int j) { return lay.at(i, j); };
+    const int next = lay.packed;
+    p.diag = std::move(lay.diag);
+    p.lRowStart = std::move(lay.lRowStart);
+    p.lCol = std::move(lay.lCol);
+    p.lStart = std::move(lay.lStart);
+    p.lColPos = std::move(lay.lColPos);
+    p.lRow = std::move(lay.lRow);
+    p.uStart = std::move(lay.uStart);
+    p.uCol = std::move(lay.uCol);
     p.uColJ.resize(p.uCol.size());
     for (std::size_t u = 0; u < p.uCol.size(); ++u) p.uColJ[u] = p.pcol[p.uCol[u]];
-    for (int k = 0; k < n; ++k) at(k, k) = p.diag[k] = next++;
     p.updates.clear();
     for (int k = 0; k < n; ++k)
       if (p.lStart[k + 1] > p.lStart[k] && p.uStart[k + 1] > p.uStart[k])
@@ -567,11 +541,8 @@ class SparseLUPolicy {
     p.packed = next;
     p.invDiag.assign(static_cast<std::size_t>(n), 0.0);
     // where each entry of J goes, and which positions are fill (zeroed before the scatter)
-    std::vector<int> rpos(n), cpos(n);
-    for (int k = 0; k < n; ++k) {
-      rpos[p.prow[k]] = k;
-      cpos[p.pcol[k]] = k;
-    }
+    const std::vector<int>& rpos = lay.rowPivot;
+    const std::vector<int>& cpos = lay.colPivot;
     p.scatterFrom.clear();
     p.scatterTo.clear();
     p.fill.clear();

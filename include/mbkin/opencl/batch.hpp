@@ -25,7 +25,7 @@
 #include <vector>
 
 #include "../batch/batch_solver.hpp"
-#include "../batch/elimination.hpp"
+#include "../linalg/elimination.hpp"
 #include "../linalg/sparse_policy.hpp"
 #include "batch_source.hpp"
 #include "clhpp.hpp"

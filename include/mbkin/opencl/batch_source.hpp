@@ -22,7 +22,7 @@
 #include <utility>
 #include <vector>
 
-#include "../batch/elimination.hpp"
+#include "../linalg/elimination.hpp"
 #include "../constraints/joints.hpp"
 #include "../drivers/drivers.hpp"
 #include "../system/system.hpp"
