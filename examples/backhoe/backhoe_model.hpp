@@ -239,7 +239,7 @@ struct DiggingCycle {
 };
 
 /// \brief The cylinder-length splines through \p waypoints (times strictly increasing, at least two).
-/// \throws std::invalid_argument for unusable waypoints (see cubicSpline)
+/// \throws ModelError for unusable waypoints (see cubicSpline)
 inline DiggingCycle cycleThrough(const std::vector<Waypoint>& waypoints) {
   std::vector<double> t, l1, l2, l3;
   for (const Waypoint& w : waypoints) {

@@ -178,10 +178,14 @@ TEST_CASE("input(k): the fallback outside a batch, and a missing slot named", "[
   {
     const InputScope scope(v, 2);
     CHECK_THROWS_WITH(in(0.0), Catch::Contains("input slot 2 is not given"));
+    CHECK_THROWS_AS(in(0.0), InputError);
+    CHECK_THROWS_AS(in(0.0), mbkin::Error);
     CHECK(input(1)(3.0).f == 2.0);
     CHECK(input(1)(3.0).df == 0.0);
   }
   CHECK(in(0.0).f == 1.5);
+  CHECK_THROWS_AS(input(-1), ModelError);
+  CHECK_THROWS_WITH(input(-1), Catch::Contains("the slot must be 0 or more"));
 }
 
 TEST_CASE("batch: a chained schedule of times is a simulation, carried forward by q + h qd + h^2/2 qdd", "[batch]") {

@@ -3,10 +3,10 @@
 // every solver over them. Built only with clang and -DMBKIN_BUILD_FUZZERS=ON (tests/CMakeLists.txt).
 //
 // Properties, checked on every input (a violation aborts, which libFuzzer reports with the input):
-//   - nothing escapes but the documented construction errors (ModelError, std::invalid_argument);
+//   - nothing escapes but the documented construction error, ModelError;
 //   - no Success is ever reported with a residual above the tolerance (recomputed independently);
 //   - under -fsanitize=address,undefined: no memory error and no undefined behaviour.
-#include <mbkin/mbkin.hpp>
+#include <mbkin/analysis.hpp>
 
 #include <cmath>
 #include <cstdint>
@@ -221,9 +221,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       default: fuzzBoom(in, smoothStep(in.number(), in.number(), in.number(), in.number())); break;
     }
   } catch (const ModelError&) {
-    // the model was refused at construction, by name: the intended outcome for hostile parameters
-  } catch (const std::invalid_argument&) {
-    // a time function or spline refused its parameters
+    // the model (a joint, a driver, a time function or spline) was refused at construction, by
+    // name: the intended outcome for hostile parameters
   }
   return 0;
 }

@@ -11,6 +11,7 @@
 #include <cctype>
 #include <cstdlib>
 #include <string>
+#include <type_traits>
 
 using namespace mbkin::opencl;
 
@@ -202,6 +203,21 @@ TEST_CASE("a buffer larger than the device can hold is an out-of-memory error wi
   Eigen::VectorXd y;
   p.multiply(Eigen::MatrixXd::Identity(4, 4), Eigen::VectorXd::Ones(4), y);
   CHECK(y == Eigen::VectorXd::Ones(4));
+}
+
+TEST_CASE("device errors are mbkin::Errors: one handler catches them with the rest of mbkin's", "[opencl]") {
+  static_assert(std::is_base_of_v<mbkin::Error, Error>);
+  DeviceSelector byName = DeviceSelector::cpu();
+  byName.nameContains = "no-such-device-xyz";
+  try {
+    selectDevice(byName);
+    FAIL("a name that matches nothing selected a device");
+  } catch (const mbkin::Error& e) {
+    CHECK_THAT(e.what(), Catch::StartsWith("mbkin::opencl: "));
+    const auto* device = dynamic_cast<const Error*>(&e);
+    REQUIRE(device != nullptr);
+    CHECK((device->kind() == ErrorKind::NoDevice || device->kind() == ErrorKind::NoPlatform));
+  }
 }
 
 TEST_CASE("error kinds and OpenCL codes have names", "[opencl]") {

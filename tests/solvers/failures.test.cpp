@@ -293,7 +293,8 @@ TEMPLATE_TEST_CASE("wrong-size vectors and bad time grids are InvalidInput", "[s
                                    TimeGrid{0.0, 1.0, kNaN}, TimeGrid{kNaN, 1.0, 0.01},
                                    TimeGrid{0.0, std::numeric_limits<double>::infinity(), 0.01});
     INFO("grid " << grid.t0 << " .. " << grid.t1 << " step " << grid.dt);
-    CHECK_THROWS_AS(grid.size(), std::invalid_argument);
+    CHECK_THROWS_AS(grid.size(), ModelError);
+    CHECK_THROWS_AS(grid.size(), mbkin::Error);
     int calls = 0;
     const SolveReport rep = solver.simulate(sliderCrankGuess(g, 0.3), grid, [&](const State&) { ++calls; });
     CHECK(rep.status == Status::InvalidInput);

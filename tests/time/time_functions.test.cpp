@@ -195,7 +195,11 @@ static_assert(!mbkin::kIsTimeFunction<TupleCallable>);
 static_assert(!mbkin::kIsTimeFunction<double (*)(double)>);
 static_assert(mbkin::kIsTimeFunction<mbkin::TimeValue (*)(double)>);
 static_assert(std::is_same_v<TupleUser, mbkin::UserFunction<TupleCallable>>);
-static_assert(std::is_base_of_v<std::domain_error, mbkin::TimeRangeError>);
+// Every error of a time function is an mbkin::Error: a bad parameter a ModelError, a bad time a
+// TimeRangeError (the function is well built; the time asked for is at fault).
+static_assert(std::is_base_of_v<mbkin::Error, mbkin::TimeRangeError>);
+static_assert(!std::is_base_of_v<mbkin::ModelError, mbkin::TimeRangeError>);
+static_assert(std::is_base_of_v<mbkin::Error, mbkin::ModelError>);
 static_assert(std::is_copy_constructible_v<mbkin::CubicSpline> &&
               std::is_copy_constructible_v<mbkin::Polynomial> &&
               std::is_copy_constructible_v<mbkin::SmoothStep> &&
@@ -688,7 +692,7 @@ TEST_CASE("spline range tolerance at the ends", "[time_functions]") {
   REQUIRE(s(s.tEnd() + inside).f == Approx(2.0).margin(1e-10));
   REQUIRE_THROWS_AS(s(s.tBegin() - outside), mbkin::TimeRangeError);
   REQUIRE_THROWS_AS(s(s.tEnd() + outside), mbkin::TimeRangeError);
-  REQUIRE_THROWS_AS(s(5.0), std::domain_error);
+  REQUIRE_THROWS_AS(s(5.0), mbkin::Error);
   REQUIRE_THROWS_WITH(s(5.0), Contains("t = 5") && Contains("outside the spline range [0, 4]"));
   REQUIRE_THROWS_WITH(s(-0.25), Contains("t = -0.25") && Contains("[0, 4]"));
 }
@@ -760,57 +764,57 @@ TEST_CASE("user functions with each return kind", "[time_functions]") {
 // ---------------------------------------------------------------------------
 
 TEST_CASE("non-finite construction parameters are rejected", "[time_functions][errors]") {
-  REQUIRE_THROWS_AS(mbkin::constant(kNaN), std::invalid_argument);
+  REQUIRE_THROWS_AS(mbkin::constant(kNaN), mbkin::ModelError);
   REQUIRE_THROWS_WITH(mbkin::constant(kNaN), Contains("mbkin::constant") && Contains("'c'") &&
                                                  Contains("must be finite") && Contains("nan"));
 
-  REQUIRE_THROWS_AS(mbkin::linear(kInf, 1.0), std::invalid_argument);
+  REQUIRE_THROWS_AS(mbkin::linear(kInf, 1.0), mbkin::ModelError);
   REQUIRE_THROWS_WITH(mbkin::linear(kInf, 1.0), Contains("'f0'") && Contains("inf"));
   REQUIRE_THROWS_WITH(mbkin::linear(0.0, -kInf), Contains("'rate'") && Contains("-inf"));
 
-  REQUIRE_THROWS_AS(mbkin::polynomial({1.0, kNaN}), std::invalid_argument);
+  REQUIRE_THROWS_AS(mbkin::polynomial({1.0, kNaN}), mbkin::ModelError);
   REQUIRE_THROWS_WITH(mbkin::polynomial({1.0, 2.0, kNaN}), Contains("'coefficients[2]'") && Contains("nan"));
 
-  REQUIRE_THROWS_AS(mbkin::smoothStep(kNaN, 0.0, 1.0, 1.0), std::invalid_argument);
+  REQUIRE_THROWS_AS(mbkin::smoothStep(kNaN, 0.0, 1.0, 1.0), mbkin::ModelError);
   REQUIRE_THROWS_WITH(mbkin::smoothStep(kNaN, 0.0, 1.0, 1.0), Contains("mbkin::smoothStep") && Contains("'t0'"));
   REQUIRE_THROWS_WITH(mbkin::smoothStep(0.0, kInf, 1.0, 1.0), Contains("'f0'"));
   REQUIRE_THROWS_WITH(mbkin::smoothStep(0.0, 0.0, kNaN, 1.0), Contains("'t1'"));
   REQUIRE_THROWS_WITH(mbkin::smoothStep(0.0, 0.0, 1.0, -kInf), Contains("'f1'"));
 
-  REQUIRE_THROWS_AS(mbkin::harmonic(kNaN, 1.0), std::invalid_argument);
+  REQUIRE_THROWS_AS(mbkin::harmonic(kNaN, 1.0), mbkin::ModelError);
   REQUIRE_THROWS_WITH(mbkin::harmonic(kNaN, 1.0), Contains("mbkin::harmonic") && Contains("'amplitude'"));
   REQUIRE_THROWS_WITH(mbkin::harmonic(1.0, kInf), Contains("'omega'"));
   REQUIRE_THROWS_WITH(mbkin::harmonic(1.0, 1.0, kNaN), Contains("'phase'"));
   REQUIRE_THROWS_WITH(mbkin::harmonic(1.0, 1.0, 0.0, kNaN), Contains("'offset'"));
 
-  REQUIRE_THROWS_AS(mbkin::SplineEnd::clamped(kNaN, 0.0), std::invalid_argument);
+  REQUIRE_THROWS_AS(mbkin::SplineEnd::clamped(kNaN, 0.0), mbkin::ModelError);
   REQUIRE_THROWS_WITH(mbkin::SplineEnd::clamped(kNaN, 0.0), Contains("'slope0'"));
   REQUIRE_THROWS_WITH(mbkin::SplineEnd::clamped(0.0, kInf), Contains("'slope1'"));
 }
 
 TEST_CASE("invalid polynomial and smooth step are rejected", "[time_functions][errors]") {
-  REQUIRE_THROWS_AS(mbkin::polynomial({}), std::invalid_argument);
+  REQUIRE_THROWS_AS(mbkin::polynomial({}), mbkin::ModelError);
   REQUIRE_THROWS_WITH(mbkin::polynomial({}), Contains("at least one coefficient"));
 
-  REQUIRE_THROWS_AS(mbkin::smoothStep(2.0, 0.0, 1.0, 1.0), std::invalid_argument);
+  REQUIRE_THROWS_AS(mbkin::smoothStep(2.0, 0.0, 1.0, 1.0), mbkin::ModelError);
   REQUIRE_THROWS_WITH(mbkin::smoothStep(2.0, 0.0, 1.0, 1.0),
                       Contains("t1 must be greater than t0") && Contains("t0 = 2") && Contains("t1 = 1"));
-  REQUIRE_THROWS_AS(mbkin::smoothStep(1.5, 0.0, 1.5, 1.0), std::invalid_argument);
+  REQUIRE_THROWS_AS(mbkin::smoothStep(1.5, 0.0, 1.5, 1.0), mbkin::ModelError);
   REQUIRE_THROWS_WITH(mbkin::smoothStep(1.5, 0.0, 1.5, 1.0), Contains("t0 = 1.5 and t1 = 1.5"));
   REQUIRE_THROWS_WITH(mbkin::smoothStep(-1e308, 0.0, 1e308, 1.0), Contains("overflows"));
 }
 
 TEST_CASE("invalid spline data are rejected", "[time_functions][errors]") {
   using V = std::vector<double>;
-  REQUIRE_THROWS_AS(mbkin::cubicSpline(V{1.0}, V{2.0}), std::invalid_argument);
+  REQUIRE_THROWS_AS(mbkin::cubicSpline(V{1.0}, V{2.0}), mbkin::ModelError);
   REQUIRE_THROWS_WITH(mbkin::cubicSpline(V{1.0}, V{2.0}), Contains("at least 2 knots, but got 1"));
   REQUIRE_THROWS_WITH(mbkin::cubicSpline(V{}, V{}), Contains("at least 2 knots, but got 0"));
 
-  REQUIRE_THROWS_AS(mbkin::cubicSpline(V{0, 1, 2, 3}, V{0, 1, 2}), std::invalid_argument);
+  REQUIRE_THROWS_AS(mbkin::cubicSpline(V{0, 1, 2, 3}, V{0, 1, 2}), mbkin::ModelError);
   REQUIRE_THROWS_WITH(mbkin::cubicSpline(V{0, 1, 2, 3}, V{0, 1, 2}),
                       Contains("same size") && Contains("4 times and 3 values"));
 
-  REQUIRE_THROWS_AS(mbkin::cubicSpline(V{0, 1, 2, 2}, V{0, 1, 2, 3}), std::invalid_argument);
+  REQUIRE_THROWS_AS(mbkin::cubicSpline(V{0, 1, 2, 2}, V{0, 1, 2, 3}), mbkin::ModelError);
   REQUIRE_THROWS_WITH(mbkin::cubicSpline(V{0, 1, 2, 2}, V{0, 1, 2, 3}),
                       Contains("mbkin::cubicSpline: knot times must be strictly increasing, but t[3] = 2 "
                                "follows t[2] = 2"));
@@ -819,11 +823,11 @@ TEST_CASE("invalid spline data are rejected", "[time_functions][errors]") {
   REQUIRE_THROWS_WITH(mbkin::cubicSpline(V{0, 0.1 + 0.2, 0.3}, V{0, 1, 2}),
                       Contains("t[2] = 0.3 follows t[1] = 0.30000000000000004"));
 
-  REQUIRE_THROWS_AS(mbkin::cubicSpline(V{0, kNaN, 2}, V{0, 1, 2}), std::invalid_argument);
+  REQUIRE_THROWS_AS(mbkin::cubicSpline(V{0, kNaN, 2}, V{0, 1, 2}), mbkin::ModelError);
   REQUIRE_THROWS_WITH(mbkin::cubicSpline(V{0, kNaN, 2}, V{0, 1, 2}),
                       Contains("knot time t[1] must be finite, but is nan"));
   REQUIRE_THROWS_WITH(mbkin::cubicSpline(V{0, 1, kInf}, V{0, 1, 2}), Contains("t[2]") && Contains("inf"));
-  REQUIRE_THROWS_AS(mbkin::cubicSpline(V{0, 1, 2}, V{0, -kInf, 2}), std::invalid_argument);
+  REQUIRE_THROWS_AS(mbkin::cubicSpline(V{0, 1, 2}, V{0, -kInf, 2}), mbkin::ModelError);
   REQUIRE_THROWS_WITH(mbkin::cubicSpline(V{0, 1, 2}, V{0, -kInf, 2}),
                       Contains("knot value y[1] must be finite, but is -inf"));
 }

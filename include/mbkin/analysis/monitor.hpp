@@ -234,7 +234,7 @@ MonitoredRun simulateMonitored(Solver& solver, const Eigen::VectorXd& guess, con
   int n = 0;
   try {
     n = grid.size();
-  } catch (const std::invalid_argument& e) {
+  } catch (const ModelError& e) {
     run.report.status = Status::InvalidInput;
     run.report.message = e.what();
     return run;

@@ -23,6 +23,7 @@
 #include <utility>
 #include <vector>
 
+#include "../core/error.hpp"
 #include "../linalg/sparse_policy.hpp"
 #include "../solvers/kinematic_solver.hpp"
 #include "input.hpp"
@@ -155,18 +156,18 @@ class BatchVariants {
   /// \brief The number of variants.
   Eigen::Index size() const { return count_; }
   /// \brief Variant \p k: a reference into the list, or made by the callable into \p scratch.
-  /// \throws std::logic_error when the variant must be made but Sys is not assignable
+  /// \throws ModelError when the variant must be made but Sys is not assignable
   const Sys& get(Eigen::Index k, Sys& scratch) const {
     if (list_) return (*list_)[static_cast<std::size_t>(k)];
     if constexpr (std::is_move_assignable_v<Sys>) {
       scratch = make_(k);
       return scratch;
     } else {
-      throw std::logic_error(kNotAssignable);
+      throw ModelError(kNotAssignable);
     }
   }
   /// \brief Copies variant \p k into \p slot.
-  /// \throws std::logic_error when Sys is not copy-assignable
+  /// \throws ModelError when Sys is not copy-assignable
   void assignTo(Eigen::Index k, Sys& slot) const {
     if constexpr (std::is_copy_assignable_v<Sys>) {
       if (list_)
@@ -174,7 +175,7 @@ class BatchVariants {
       else
         slot = make_(k);
     } else {
-      throw std::logic_error(kNotAssignable);
+      throw ModelError(kNotAssignable);
     }
   }
 
@@ -303,6 +304,7 @@ class BatchSolver {
   ///        `std::vector<Sys>` of N systems, or `BatchVariants<Sys>(N, make)`. N is the length of the
   ///        times, else the columns of the inputs, else the number of variants; a count that differs is
   ///        a malformed batch.
+  /// \throws ModelError when Sys is not copy-assignable (every other failure is a status)
   BatchResult solve(const BatchInputs& in, const BatchVariants<Sys>& variants) {
     BatchResult out;
     solve(in, out, variants);
@@ -388,7 +390,7 @@ class BatchSolver {
 
   void ensureWorkers(int threads, bool variants) {
     if constexpr (!std::is_copy_assignable_v<Sys>) {
-      if (variants) throw std::logic_error(BatchVariants<Sys>::kNotAssignable);
+      if (variants) throw ModelError(BatchVariants<Sys>::kNotAssignable);
     }
     while (static_cast<int>(workers_.size()) < threads) {
       Worker w;

@@ -8,12 +8,22 @@
 /// grid, say), not times. A system built with `input(k)` as the time function of a driver takes
 /// slot k of the pose's inputs as the driver's value (and its rates, when given); time plays no part.
 
-#include <stdexcept>
 #include <string>
 
+#include "../core/error.hpp"
 #include "../time/time_functions.hpp"
 
 namespace mbkin {
+
+/// \brief Thrown when an Input is evaluated for a pose whose inputs have no value for its slot
+///        (the system reads more slots than the batch gives). An mbkin::Error, not a ModelError:
+///        the system is well built, the inputs handed to the solve do not fit it. Inside a system
+///        evaluation it arrives wrapped in an EvaluationError that names the driver; the batch
+///        solvers report that pose as Status::InvalidInput.
+class InputError : public Error {
+ public:
+  using Error::Error;
+};
 
 namespace detail {
 
@@ -27,6 +37,14 @@ struct InputFrame {
 };
 
 /// \brief This thread's current frame (null outside any batch solve or InputScope).
+///
+/// Ambient state, on purpose: an Input is reached only as a time function, called f(t) by its
+/// driver from inside the constraint evaluation (System::evaluate -> constraint.evaluate(bi, bj, t,
+/// ...) -> f(t)), and nothing but t travels down that path. One system (and so one Input) serves
+/// all the worker threads of a batch, so the frame cannot live in the Input either. Passing the
+/// values as an argument needs that evaluation path to carry them: an evaluation point (t and the
+/// pose's input frame) in place of t in System::evaluate, the constraints' evaluate() and the
+/// drivers' call of their time function, with f(t) kept for time functions that ignore inputs.
 inline const InputFrame*& currentInputFrame() {
   thread_local const InputFrame* frame = nullptr;
   return frame;
@@ -65,18 +83,19 @@ class InputScope {
 class Input {
  public:
   /// \param slot the input slot (0-based), \param fallback the value outside any batch
+  /// \throws ModelError when \p slot is negative
   explicit Input(int slot, TimeValue fallback = {}) : slot_(slot), fallback_(fallback) {
-    if (slot < 0) throw std::invalid_argument("mbkin::input: the slot must be 0 or more");
+    if (slot < 0) throw ModelError("mbkin::input: the slot must be 0 or more, but is " + std::to_string(slot));
   }
 
   /// \brief The slot's value, rate and second rate for the pose being solved; \p t plays no part.
-  /// \throws std::out_of_range when the pose's inputs have no slot of this number
+  /// \throws InputError when the pose's inputs have no slot of this number
   TimeValue operator()(double /*t*/) const {
     const detail::InputFrame* f = detail::currentInputFrame();
     if (!f) return fallback_;
     if (slot_ >= f->count)
-      throw std::out_of_range("input slot " + std::to_string(slot_) + " is not given: the pose has " +
-                              std::to_string(f->count) + " input values");
+      throw InputError("mbkin::Input: input slot " + std::to_string(slot_) + " is not given: the pose has " +
+                       std::to_string(f->count) + " input values");
     return TimeValue{f->values[slot_], f->rates ? f->rates[slot_] : 0.0,
                      f->accelerations ? f->accelerations[slot_] : 0.0};
   }

@@ -2,10 +2,10 @@
 /// \file
 /// \brief The one exception type of mbkin's OpenCL layer, and the names of OpenCL error codes.
 
-#include <stdexcept>
 #include <string>
 #include <utility>
 
+#include "../core/error.hpp"
 #include "clhpp.hpp"
 
 namespace mbkin::opencl {
@@ -80,15 +80,15 @@ inline const char* errorName(cl_int code) {
 }
 
 /// \brief Thrown by mbkin's OpenCL layer: the cause (kind()), the OpenCL code where there is one,
-///        and a message that names the device and the operation.
-class Error : public std::runtime_error {
+///        and a message that names the device and the operation. An mbkin::Error, so that
+///        `catch (const mbkin::Error&)` sees device failures too.
+class Error : public mbkin::Error {
  public:
   /// \brief An error of kind \p kind with message \p what and OpenCL code \p code (CL_SUCCESS if none).
   Error(ErrorKind kind, const std::string& what, cl_int code = CL_SUCCESS, std::string buildLog = {})
-      : std::runtime_error("mbkin::opencl: " + what +
-                           (code != CL_SUCCESS ? std::string(" (") + errorName(code) + ", " +
-                                                     std::to_string(code) + ")"
-                                               : std::string())),
+      : mbkin::Error("mbkin::opencl: " + what +
+                     (code != CL_SUCCESS ? std::string(" (") + errorName(code) + ", " + std::to_string(code) + ")"
+                                         : std::string())),
         kind_(kind),
         code_(code),
         buildLog_(std::move(buildLog)) {}

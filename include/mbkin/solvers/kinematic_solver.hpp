@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "../body/kinematics.hpp"
+#include "../core/error.hpp"
 #include "../linalg/eigen_policy.hpp"
 #include "../system/system.hpp"
 #include "result.hpp"
@@ -86,14 +87,16 @@ struct TimeGrid {
   double t1 = 0.0;   ///< last time, s
   double dt = 1e-3;  ///< step, s
 
-  /// \brief Number of points; throws std::invalid_argument for a non-finite or non-positive step or t1 < t0.
+  /// \brief Number of points.
+  /// \throws ModelError for a non-finite or non-positive step, t1 < t0, or more points than an int
+  ///         counts (simulate() and simulateMonitored() catch it and return Status::InvalidInput)
   int size() const {
     if (!(std::isfinite(t0) && std::isfinite(t1) && std::isfinite(dt)) || !(dt > 0.0) || t1 < t0)
-      throw std::invalid_argument("mbkin::TimeGrid: needs finite t0 <= t1 and dt > 0");
+      throw ModelError("mbkin::TimeGrid: needs finite t0 <= t1 and dt > 0");
     const double points = std::floor((t1 - t0) / dt + 1e-9);
     // converting a count beyond int to int would be undefined behaviour (found by the fuzzer)
     if (!(points < static_cast<double>(std::numeric_limits<int>::max())))
-      throw std::invalid_argument("mbkin::TimeGrid: (t1 - t0) / dt gives more points than an int can count");
+      throw ModelError("mbkin::TimeGrid: (t1 - t0) / dt gives more points than an int can count");
     return static_cast<int>(points) + 1;
   }
   /// \brief Time of point \p k.
@@ -270,7 +273,7 @@ class KinematicSolver {
     SolveReport rep = begin(Analysis::Position, grid.t0);
     try {
       n = grid.size();
-    } catch (const std::invalid_argument& e) {
+    } catch (const ModelError& e) {
       return fail(rep, Status::InvalidInput, e.what());
     }
     State s;

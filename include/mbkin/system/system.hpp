@@ -13,15 +13,16 @@
 #include <utility>
 
 #include "../constraints/constraint_base.hpp"
+#include "../core/error.hpp"
 
 namespace mbkin {
 
 /// \brief Thrown while evaluating a system when a constraint cannot be evaluated (for example a
 ///        spline driver asked for a time outside its knots). The message names the constraint and time.
-class EvaluationError : public std::runtime_error {
+class EvaluationError : public Error {
  public:
   /// \param constraint index of the constraint in the system, \param message what went wrong
-  EvaluationError(int constraint, const std::string& message) : std::runtime_error(message), constraint_(constraint) {}
+  EvaluationError(int constraint, const std::string& message) : Error(message), constraint_(constraint) {}
   /// \brief The index of the failing constraint within the system.
   int constraint() const { return constraint_; }
 

@@ -17,7 +17,6 @@
 #include <limits>
 #include <locale>
 #include <sstream>
-#include <stdexcept>
 #include <string>
 #include <tuple>
 #include <type_traits>
@@ -25,6 +24,7 @@
 #include <vector>
 
 #include "../core/config.hpp"
+#include "../core/error.hpp"
 
 namespace mbkin {
 
@@ -38,13 +38,14 @@ struct TimeValue {
 /// \brief Thrown when a time function is evaluated at a time where it is not
 /// defined: a non-finite time, or a time outside a spline's knot range.
 ///
-/// Derives from std::domain_error because the argument, not the function, is
-/// at fault; callers that catch std::domain_error or std::logic_error see it.
-class TimeRangeError : public std::domain_error {
+/// An mbkin::Error, not a ModelError: the function is well built, the time it
+/// was asked for is at fault. Inside a system evaluation it arrives wrapped in
+/// an EvaluationError that names the driver; the solvers report that as a status.
+class TimeRangeError : public Error {
  public:
   /// \brief Creates the error.
   /// \param message Text that names the offending time and the valid range.
-  explicit TimeRangeError(const std::string& message) : std::domain_error(message) {}
+  explicit TimeRangeError(const std::string& message) : Error(message) {}
 };
 
 namespace detail {
@@ -84,11 +85,11 @@ MBKIN_NOINLINE inline std::string formatNumber(double x) {
 /// \param where Name of the user-facing factory, e.g. "mbkin::harmonic".
 /// \param name Name of the parameter as it appears in the factory signature.
 /// \param value Value to check.
-/// \throws std::invalid_argument if value is NaN or infinite.
+/// \throws ModelError if value is NaN or infinite.
 inline void requireFiniteParameter(const char* where, const char* name, double value) {
   if (!std::isfinite(value)) {
-    throw std::invalid_argument(std::string(where) + ": parameter '" + name +
-                                "' must be finite, but is " + formatNumber(value));
+    throw ModelError(std::string(where) + ": parameter '" + name +
+                     "' must be finite, but is " + formatNumber(value));
   }
 }
 
@@ -153,7 +154,7 @@ class Constant {
  public:
   /// \brief Creates f(t) = c.
   /// \param c Constant value.
-  /// \throws std::invalid_argument if c is not finite.
+  /// \throws ModelError if c is not finite.
   explicit Constant(double c) : c_(c) { detail::requireFiniteParameter("mbkin::constant", "c", c); }
 
   /// \brief Evaluates the function.
@@ -176,7 +177,7 @@ class Linear {
   /// \brief Creates f(t) = f0 + rate * t.
   /// \param f0 Value at t = 0.
   /// \param rate Constant slope df/dt.
-  /// \throws std::invalid_argument if a parameter is not finite.
+  /// \throws ModelError if a parameter is not finite.
   Linear(double f0, double rate) : f0_(f0), rate_(rate) {
     detail::requireFiniteParameter("mbkin::linear", "f0", f0);
     detail::requireFiniteParameter("mbkin::linear", "rate", rate);
@@ -201,18 +202,18 @@ class Polynomial {
  public:
   /// \brief Creates the polynomial.
   /// \param coefficients c_0, c_1, ..., lowest degree first; at least one.
-  /// \throws std::invalid_argument if coefficients is empty or has a
+  /// \throws ModelError if coefficients is empty or has a
   ///         non-finite entry.
   explicit Polynomial(std::vector<double> coefficients) : coefficients_(std::move(coefficients)) {
     if (coefficients_.empty()) {
-      throw std::invalid_argument(
+      throw ModelError(
           "mbkin::polynomial: needs at least one coefficient, but got none");
     }
     for (std::size_t k = 0; k < coefficients_.size(); ++k) {
       if (!std::isfinite(coefficients_[k])) {
-        throw std::invalid_argument("mbkin::polynomial: parameter 'coefficients[" +
-                                    std::to_string(k) + "]' must be finite, but is " +
-                                    detail::formatNumber(coefficients_[k]));
+        throw ModelError("mbkin::polynomial: parameter 'coefficients[" +
+                         std::to_string(k) + "]' must be finite, but is " +
+                         detail::formatNumber(coefficients_[k]));
       }
     }
   }
@@ -253,7 +254,7 @@ class SmoothStep {
   /// \param f0 Value up to t0.
   /// \param t1 End time of the transition; must exceed t0.
   /// \param f1 Value from t1 on.
-  /// \throws std::invalid_argument if a parameter is not finite, if t1 <= t0,
+  /// \throws ModelError if a parameter is not finite, if t1 <= t0,
   ///         or if t1 - t0 overflows.
   SmoothStep(double t0, double f0, double t1, double f1) : t0_(t0), f0_(f0), t1_(t1), f1_(f1) {
     const char* where = "mbkin::smoothStep";
@@ -262,14 +263,14 @@ class SmoothStep {
     detail::requireFiniteParameter(where, "t1", t1);
     detail::requireFiniteParameter(where, "f1", f1);
     if (!(t1 > t0)) {
-      throw std::invalid_argument(std::string(where) + ": t1 must be greater than t0, but t0 = " +
-                                  detail::formatNumber(t0) + " and t1 = " + detail::formatNumber(t1));
+      throw ModelError(std::string(where) + ": t1 must be greater than t0, but t0 = " +
+                       detail::formatNumber(t0) + " and t1 = " + detail::formatNumber(t1));
     }
     duration_ = t1 - t0;
     if (!std::isfinite(duration_)) {
-      throw std::invalid_argument(std::string(where) + ": the duration t1 - t0 overflows (t0 = " +
-                                  detail::formatNumber(t0) + ", t1 = " + detail::formatNumber(t1) +
-                                  ")");
+      throw ModelError(std::string(where) + ": the duration t1 - t0 overflows (t0 = " +
+                       detail::formatNumber(t0) + ", t1 = " + detail::formatNumber(t1) +
+                       ")");
     }
   }
 
@@ -314,7 +315,7 @@ class Harmonic {
   /// \param omega Angular frequency in rad per unit time.
   /// \param phase Phase angle in rad.
   /// \param offset Mean value.
-  /// \throws std::invalid_argument if a parameter is not finite.
+  /// \throws ModelError if a parameter is not finite.
   Harmonic(double amplitude, double omega, double phase, double offset)
       : amplitude_(amplitude), omega_(omega), phase_(phase), offset_(offset) {
     const char* where = "mbkin::harmonic";
@@ -357,7 +358,7 @@ class SplineEnd {
   /// \param slope0 f' at the first knot.
   /// \param slope1 f' at the last knot.
   /// \return The end condition.
-  /// \throws std::invalid_argument if a slope is not finite.
+  /// \throws ModelError if a slope is not finite.
   static SplineEnd clamped(double slope0 = 0.0, double slope1 = 0.0) {
     detail::requireFiniteParameter("mbkin::SplineEnd::clamped", "slope0", slope0);
     detail::requireFiniteParameter("mbkin::SplineEnd::clamped", "slope1", slope1);
@@ -402,7 +403,7 @@ class CubicSpline {
   /// \param times Knot times, strictly increasing, at least 2.
   /// \param values Values at the knots, same count as times.
   /// \param end End conditions; clamped with zero slopes by default.
-  /// \throws std::invalid_argument if there are fewer than 2 knots, the sizes
+  /// \throws ModelError if there are fewer than 2 knots, the sizes
   ///         differ, a time or value is not finite, the times are not
   ///         strictly increasing, the span overflows, or the data are so large
   ///         that the second derivatives overflow.
@@ -460,36 +461,36 @@ class CubicSpline {
   void validate() const {
     const std::string where = "mbkin::cubicSpline";
     if (times_.size() != values_.size()) {
-      throw std::invalid_argument(where + ": times and values must have the same size, but there are " +
-                                  std::to_string(times_.size()) + " times and " +
-                                  std::to_string(values_.size()) + " values");
+      throw ModelError(where + ": times and values must have the same size, but there are " +
+                       std::to_string(times_.size()) + " times and " +
+                       std::to_string(values_.size()) + " values");
     }
     if (times_.size() < 2) {
-      throw std::invalid_argument(where + ": needs at least 2 knots, but got " +
-                                  std::to_string(times_.size()));
+      throw ModelError(where + ": needs at least 2 knots, but got " +
+                       std::to_string(times_.size()));
     }
     for (std::size_t k = 0; k < times_.size(); ++k) {
       if (!std::isfinite(times_[k])) {
-        throw std::invalid_argument(where + ": knot time t[" + std::to_string(k) +
-                                    "] must be finite, but is " + detail::formatNumber(times_[k]));
+        throw ModelError(where + ": knot time t[" + std::to_string(k) +
+                         "] must be finite, but is " + detail::formatNumber(times_[k]));
       }
       if (!std::isfinite(values_[k])) {
-        throw std::invalid_argument(where + ": knot value y[" + std::to_string(k) +
-                                    "] must be finite, but is " + detail::formatNumber(values_[k]));
+        throw ModelError(where + ": knot value y[" + std::to_string(k) +
+                         "] must be finite, but is " + detail::formatNumber(values_[k]));
       }
     }
     for (std::size_t k = 1; k < times_.size(); ++k) {
       if (!(times_[k] > times_[k - 1])) {
-        throw std::invalid_argument(
-            where + ": knot times must be strictly increasing, but t[" + std::to_string(k) +
-            "] = " + detail::formatNumber(times_[k]) + " follows t[" + std::to_string(k - 1) +
-            "] = " + detail::formatNumber(times_[k - 1]));
+        throw ModelError(
+ where + ": knot times must be strictly increasing, but t[" + std::to_string(k) +
+ "] = " + detail::formatNumber(times_[k]) + " follows t[" + std::to_string(k - 1) +
+ "] = " + detail::formatNumber(times_[k - 1]));
       }
     }
     if (!std::isfinite(times_.back() - times_.front())) {
-      throw std::invalid_argument(where + ": the knot span t[last] - t[0] overflows (t[0] = " +
-                                  detail::formatNumber(times_.front()) + ", t[last] = " +
-                                  detail::formatNumber(times_.back()) + ")");
+      throw ModelError(where + ": the knot span t[last] - t[0] overflows (t[0] = " +
+                       detail::formatNumber(times_.front()) + ", t[last] = " +
+                       detail::formatNumber(times_.back()) + ")");
     }
   }
 
@@ -537,10 +538,10 @@ class CubicSpline {
 
     for (std::size_t k = 0; k < n; ++k) {
       if (!std::isfinite(secondDerivatives_[k])) {
-        throw std::invalid_argument(
-            "mbkin::cubicSpline: the knot second derivative M[" + std::to_string(k) +
-            "] overflows (is " + detail::formatNumber(secondDerivatives_[k]) +
-            "); the values or end slopes are too large for the knot spacing");
+        throw ModelError(
+ "mbkin::cubicSpline: the knot second derivative M[" + std::to_string(k) +
+ "] overflows (is " + detail::formatNumber(secondDerivatives_[k]) +
+ "); the values or end slopes are too large for the knot spacing");
       }
     }
   }
@@ -596,20 +597,20 @@ class UserFunction {
 /// \brief Creates the constant time function f(t) = c.
 /// \param c Constant value.
 /// \return The time function.
-/// \throws std::invalid_argument if c is not finite.
+/// \throws ModelError if c is not finite.
 inline Constant constant(double c) { return Constant(c); }
 
 /// \brief Creates the linear time function f(t) = f0 + rate * t.
 /// \param f0 Value at t = 0.
 /// \param rate Slope.
 /// \return The time function.
-/// \throws std::invalid_argument if a parameter is not finite.
+/// \throws ModelError if a parameter is not finite.
 inline Linear linear(double f0, double rate) { return Linear(f0, rate); }
 
 /// \brief Creates the polynomial f(t) = sum_k c_k t^k.
 /// \param coefficients c_0, c_1, ..., lowest degree first; at least one.
 /// \return The time function.
-/// \throws std::invalid_argument if empty or a coefficient is not finite.
+/// \throws ModelError if empty or a coefficient is not finite.
 inline Polynomial polynomial(std::vector<double> coefficients) {
   return Polynomial(std::move(coefficients));
 }
@@ -620,7 +621,7 @@ inline Polynomial polynomial(std::vector<double> coefficients) {
 /// \param t1 End time of the transition; must exceed t0.
 /// \param f1 Value from t1 on.
 /// \return The time function.
-/// \throws std::invalid_argument if a parameter is not finite or t1 <= t0.
+/// \throws ModelError if a parameter is not finite or t1 <= t0.
 inline SmoothStep smoothStep(double t0, double f0, double t1, double f1) {
   return SmoothStep(t0, f0, t1, f1);
 }
@@ -631,7 +632,7 @@ inline SmoothStep smoothStep(double t0, double f0, double t1, double f1) {
 /// \param phase Phase angle in rad.
 /// \param offset Mean value.
 /// \return The time function.
-/// \throws std::invalid_argument if a parameter is not finite.
+/// \throws ModelError if a parameter is not finite.
 inline Harmonic harmonic(double amplitude, double omega, double phase = 0.0, double offset = 0.0) {
   return Harmonic(amplitude, omega, phase, offset);
 }
@@ -642,7 +643,7 @@ inline Harmonic harmonic(double amplitude, double omega, double phase = 0.0, dou
 /// \param end SplineEnd::natural() or SplineEnd::clamped(slope0, slope1);
 ///        clamped with zero slopes by default, so motion starts and stops at rest.
 /// \return The time function.
-/// \throws std::invalid_argument for invalid knots or values (see CubicSpline).
+/// \throws ModelError for invalid knots or values (see CubicSpline).
 inline CubicSpline cubicSpline(std::vector<double> times, std::vector<double> values,
                                SplineEnd end = SplineEnd::clamped()) {
   return CubicSpline(std::move(times), std::move(values), end);
