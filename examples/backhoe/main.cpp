@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "backhoe_model.hpp"
+#include <mbkin/batch.hpp>
 
 namespace fs = std::filesystem;
 using namespace mbkin;

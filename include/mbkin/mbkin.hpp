@@ -2,16 +2,15 @@
 /// \file
 /// \brief mbkin: kinematic analysis of multibody systems in absolute coordinates (Haug 1989).
 ///
-/// The umbrella header: bodies, Haug's constraints and joints, drivers and time functions, systems,
-/// the linear-algebra policies and the kinematic solver.
+/// The core umbrella header: bodies, Haug's constraints and joints, drivers and time functions,
+/// systems, the linear-algebra policies and the kinematic solver. The tools built on the core have
+/// umbrella headers of their own, so that a program that only solves a mechanism does not compile
+/// them: <mbkin/analysis.hpp> (assembly, redundancy and least squares, the singularity monitor) and
+/// <mbkin/batch.hpp> (the CPU batch solver and its per-item inputs). The OpenCL layer is
+/// <mbkin/opencl/opencl.hpp> (target mbkin::opencl).
 
 #include "version.hpp"
-#include "analysis/assembly.hpp"
-#include "analysis/monitor.hpp"
-#include "analysis/redundancy.hpp"
-#include "batch/batch_solver.hpp"
-#include "linalg/elimination.hpp"
-#include "batch/input.hpp"
+#include "core/error.hpp"
 #include "body/body.hpp"
 #include "body/euler.hpp"
 #include "body/kinematics.hpp"

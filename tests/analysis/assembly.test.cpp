@@ -1,6 +1,7 @@
 // Assembly from a rough guess (damped, step-limited Newton) and detection of a mirror assembly with a
 // joint axis flipped by 180 degrees, on the excavator (exact pose: the closed-form planar geometry).
 #include <catch2/catch.hpp>
+#include <mbkin/analysis.hpp>
 
 #include <cmath>
 #include <limits>

@@ -2,6 +2,7 @@
 // through the dead centre x = l + r (closed form: t = 0.5 s), and a body whose 3-1-3 middle angle
 // runs to zero.
 #include <catch2/catch.hpp>
+#include <mbkin/analysis.hpp>
 
 #include <algorithm>
 #include <string>

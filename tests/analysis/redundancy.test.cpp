@@ -2,6 +2,7 @@
 // and least-squares solves of consistent redundant systems, on the all-revolute excavator (78
 // equations of rank 66: shared/reference/excavator.md) and an all-revolute planar four-bar.
 #include <catch2/catch.hpp>
+#include <mbkin/analysis.hpp>
 
 #include <Eigen/LU>
 #include <map>

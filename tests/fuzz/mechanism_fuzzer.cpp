@@ -6,7 +6,7 @@
 //   - nothing escapes but the documented construction error, ModelError;
 //   - no Success is ever reported with a residual above the tolerance (recomputed independently);
 //   - under -fsanitize=address,undefined: no memory error and no undefined behaviour.
-#include <mbkin/mbkin.hpp>
+#include <mbkin/analysis.hpp>
 
 #include <cmath>
 #include <cstdint>
