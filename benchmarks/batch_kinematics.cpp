@@ -172,7 +172,7 @@ const std::vector<Sys>& pinVariants(long N) {
     slot->reserve(static_cast<std::size_t>(N));
     for (long k = 0; k < N; ++k) {
       backhoe::PinLayout p;
-      for (backhoe::Planar* q : {&p.C, &p.D, &p.E, &p.F, &p.H, &p.G, &p.I, &p.K, &p.M, &p.L}) {
+      for (backhoe::PlanePoint* q : {&p.C, &p.D, &p.E, &p.F, &p.H, &p.G, &p.I, &p.K, &p.M, &p.L}) {
         q->x += u(rng);
         q->z += u(rng);
       }

@@ -29,7 +29,7 @@
 namespace mbkin::backhoe {
 
 /// \brief A point or vector in the excavator's plane of motion: x forward, z up, in metres.
-struct Planar {
+struct PlanePoint {
   double x = 0.0;  ///< along the body (or global x)
   double z = 0.0;  ///< across the body in the plane (or global z)
 };
@@ -45,22 +45,22 @@ struct Stroke {
 namespace geometry {
 
 // chassis (ground), global x-z
-inline constexpr Planar kC{0.326, 0.389};  ///< boom foot pin (chassis)
-inline constexpr Planar kD{0.800, 0.152};  ///< boom-cylinder barrel pin (chassis)
+inline constexpr PlanePoint kC{0.326, 0.389};  ///< boom foot pin (chassis)
+inline constexpr PlanePoint kD{0.800, 0.152};  ///< boom-cylinder barrel pin (chassis)
 // boom: origin C, x towards H
-inline constexpr Planar kE{1.532, 0.686};  ///< boom-cylinder rod eye (boom)
-inline constexpr Planar kF{2.165, 0.944};  ///< arm-cylinder barrel pin (boom)
-inline constexpr Planar kH{3.845, 0.000};  ///< arm pin (boom)
+inline constexpr PlanePoint kE{1.532, 0.686};  ///< boom-cylinder rod eye (boom)
+inline constexpr PlanePoint kF{2.165, 0.944};  ///< arm-cylinder barrel pin (boom)
+inline constexpr PlanePoint kH{3.845, 0.000};  ///< arm pin (boom)
 // arm: origin H, x towards M
-inline constexpr Planar kG{-0.551, 0.147};  ///< arm-cylinder rod eye (arm)
-inline constexpr Planar kI{0.240, 0.378};   ///< bucket-cylinder barrel pin (arm)
-inline constexpr Planar kK{1.522, 0.065};   ///< H-link pin (arm)
-inline constexpr Planar kM{1.996, 0.000};   ///< bucket pin (arm)
+inline constexpr PlanePoint kG{-0.551, 0.147};  ///< arm-cylinder rod eye (arm)
+inline constexpr PlanePoint kI{0.240, 0.378};   ///< bucket-cylinder barrel pin (arm)
+inline constexpr PlanePoint kK{1.522, 0.065};   ///< H-link pin (arm)
+inline constexpr PlanePoint kM{1.996, 0.000};   ///< bucket pin (arm)
 // bucket: origin M, x towards L
-inline constexpr Planar kL{0.379, 0.000};  ///< side-link pin (bucket)
+inline constexpr PlanePoint kL{0.379, 0.000};  ///< side-link pin (bucket)
 /// \brief The bucket tip (cutting edge) in the bucket frame: the point of the source model's bucket
 ///        side-plate outline (mesh/bucket.obj) farthest from the bucket pin M, 0.982 m from it.
-inline constexpr Planar kTip{-0.110, -0.976};
+inline constexpr PlanePoint kTip{-0.110, -0.976};
 inline constexpr double kHLinkLength = 0.454;     ///< H-link, K to J (J is the common pin)
 inline constexpr double kSideLinkLength = 0.449;  ///< side link, L to J
 
@@ -106,9 +106,9 @@ inline const std::array<const char*, kBodies> kBodyNames = {
     "arm_rod", "bucket_barrel", "bucket_rod", "hlink", "sidelink"};
 
 /// \brief The body coordinates of a point or vector with planar body coordinates \p p (see the file comment).
-inline Vec3 inBody(const Planar& p) { return Vec3(p.x, p.z, 0.0); }
+inline Vec3 inBody(const PlanePoint& p) { return Vec3(p.x, p.z, 0.0); }
 /// \brief The global (chassis) coordinates of the planar global point \p p.
-inline Vec3 inChassis(const Planar& p) { return Vec3(p.x, 0.0, p.z); }
+inline Vec3 inChassis(const PlanePoint& p) { return Vec3(p.x, 0.0, p.z); }
 /// \brief The pin axis in chassis coordinates: global -y, the direction of every body's local z.
 inline Vec3 pinAxis() { return Vec3(0.0, -1.0, 0.0); }
 /// \brief The Euler313 angles of a body whose x axis makes the planar angle \p theta with global x.
@@ -121,10 +121,10 @@ inline Vec3 planarAngles(double theta) { return Vec3(0.0, 0.5 * std::acos(-1.0),
 /// \brief The pin positions of the model, each in its body's planar frame (C and D in the chassis'),
 ///        and the two link lengths: the nominal geometry by default. A tolerance study perturbs them.
 struct PinLayout {
-  Planar C = geometry::kC, D = geometry::kD;                  ///< chassis: boom foot, boom-cylinder barrel
-  Planar E = geometry::kE, F = geometry::kF, H = geometry::kH;  ///< boom: rod eye, arm-cylinder barrel, arm pin
-  Planar G = geometry::kG, I = geometry::kI, K = geometry::kK, M = geometry::kM;  ///< arm
-  Planar L = geometry::kL;                                    ///< bucket: side-link pin
+  PlanePoint C = geometry::kC, D = geometry::kD;                  ///< chassis: boom foot, boom-cylinder barrel
+  PlanePoint E = geometry::kE, F = geometry::kF, H = geometry::kH;  ///< boom: rod eye, arm-cylinder barrel, arm pin
+  PlanePoint G = geometry::kG, I = geometry::kI, K = geometry::kK, M = geometry::kM;  ///< arm
+  PlanePoint L = geometry::kL;                                    ///< bucket: side-link pin
   double hLink = geometry::kHLinkLength;                      ///< H-link, K to J
   double sideLink = geometry::kSideLinkLength;                ///< side link, L to J
 };
@@ -278,31 +278,31 @@ class UnreachableError : public std::domain_error {
 
 /// \brief The planar pose of every body: global position of its origin and its planar angle (rad).
 struct PlanarPose {
-  std::array<Planar, kBodies> origin{};  ///< body origins in the x-z plane, by body number
+  std::array<PlanePoint, kBodies> origin{};  ///< body origins in the x-z plane, by body number
   std::array<double, kBodies> angle{};   ///< body x axis angle from global x towards global z
 };
 
 namespace detail {
 
-inline Planar plus(Planar a, Planar b) { return {a.x + b.x, a.z + b.z}; }
-inline Planar minus(Planar a, Planar b) { return {a.x - b.x, a.z - b.z}; }
-inline double length(Planar a) { return std::hypot(a.x, a.z); }
-inline double direction(Planar a) { return std::atan2(a.z, a.x); }
-inline Planar rotated(double theta, Planar p) {
+inline PlanePoint plus(PlanePoint a, PlanePoint b) { return {a.x + b.x, a.z + b.z}; }
+inline PlanePoint minus(PlanePoint a, PlanePoint b) { return {a.x - b.x, a.z - b.z}; }
+inline double length(PlanePoint a) { return std::hypot(a.x, a.z); }
+inline double direction(PlanePoint a) { return std::atan2(a.z, a.x); }
+inline PlanePoint rotated(double theta, PlanePoint p) {
   const double c = std::cos(theta), s = std::sin(theta);
   return {c * p.x - s * p.z, s * p.x + c * p.z};
 }
 
 // The intersection of the circle about p of radius rp with the circle about q of radius rq that lies
 // on the left of the direction p -> q (left = true) or on its right.
-inline Planar circleIntersection(Planar p, double rp, Planar q, double rq, bool left, const char* what) {
-  const Planar pq = minus(q, p);
+inline PlanePoint circleIntersection(PlanePoint p, double rp, PlanePoint q, double rq, bool left, const char* what) {
+  const PlanePoint pq = minus(q, p);
   const double d = length(pq);
   const double a = (rp * rp - rq * rq + d * d) / (2.0 * d);
   const double h2 = rp * rp - a * a;
   if (!(h2 >= 0.0) || !(d > 0.0)) throw UnreachableError(what);
   const double h = std::sqrt(h2);
-  const Planar e{pq.x / d, pq.z / d};
+  const PlanePoint e{pq.x / d, pq.z / d};
   const double side = left ? 1.0 : -1.0;
   return {p.x + a * e.x - side * h * e.z, p.z + a * e.z + side * h * e.x};
 }
@@ -312,23 +312,23 @@ inline PlanarPose planarPoseUnchecked(double l1, double l2, double l3) {
   using namespace geometry;
   PlanarPose p;
   // boom: E on the circle about C (fixed in the boom) and about D (the cylinder)
-  const Planar E = circleIntersection(kC, length(kE), kD, l1, true, "boom-cylinder triangle C-D-E");
+  const PlanePoint E = circleIntersection(kC, length(kE), kD, l1, true, "boom-cylinder triangle C-D-E");
   const double thBoom = direction(minus(E, kC)) - direction(kE);
-  const Planar H = plus(kC, rotated(thBoom, kH));
-  const Planar F = plus(kC, rotated(thBoom, kF));
+  const PlanePoint H = plus(kC, rotated(thBoom, kH));
+  const PlanePoint F = plus(kC, rotated(thBoom, kF));
   // arm: G on the circle about H (fixed in the arm) and about F (the cylinder)
-  const Planar G = circleIntersection(H, length(kG), F, l2, false, "arm-cylinder triangle F-H-G");
+  const PlanePoint G = circleIntersection(H, length(kG), F, l2, false, "arm-cylinder triangle F-H-G");
   const double thArm = direction(minus(G, H)) - direction(kG);
-  const Planar I = plus(H, rotated(thArm, kI));
-  const Planar K = plus(H, rotated(thArm, kK));
-  const Planar M = plus(H, rotated(thArm, kM));
+  const PlanePoint I = plus(H, rotated(thArm, kI));
+  const PlanePoint K = plus(H, rotated(thArm, kK));
+  const PlanePoint M = plus(H, rotated(thArm, kM));
   // bucket linkage: J from the cylinder and the H-link, then L from the side link and the bucket
-  const Planar J = circleIntersection(I, l3, K, kHLinkLength, true, "bucket-cylinder triangle I-J-K");
-  const Planar L = circleIntersection(M, length(kL), J, kSideLinkLength, false,
+  const PlanePoint J = circleIntersection(I, l3, K, kHLinkLength, true, "bucket-cylinder triangle I-J-K");
+  const PlanePoint L = circleIntersection(M, length(kL), J, kSideLinkLength, false,
                                       "bucket four-bar J-L-M");
   const double thBucket = direction(minus(L, M)) - direction(kL);
 
-  auto set = [&p](auto body, Planar origin, double angle) {
+  auto set = [&p](auto body, PlanePoint origin, double angle) {
     p.origin[static_cast<std::size_t>(decltype(body)::kId)] = origin;
     p.angle[static_cast<std::size_t>(decltype(body)::kId)] = angle;
   };
@@ -359,8 +359,8 @@ inline double bucketToggleLength() {
   using detail::rotated;
   // In the arm frame: L at bucket angle b, J from the side link and the H-link, length |IJ|.
   auto lengthAt = [](double b) {
-    const Planar L = plus(kM, rotated(b, kL));
-    const Planar J = circleIntersection(kK, kHLinkLength, L, kSideLinkLength, true, "bucket four-bar");
+    const PlanePoint L = plus(kM, rotated(b, kL));
+    const PlanePoint J = circleIntersection(kK, kHLinkLength, L, kSideLinkLength, true, "bucket four-bar");
     return length(minus(J, kI));
   };
   const double g = 0.5 * (std::sqrt(5.0) - 1.0);

@@ -387,7 +387,7 @@ Tolerance toleranceStudy(const Options& opt) {
   variants.reserve(kLayouts);
   for (int k = 0; k < kLayouts; ++k) {
     PinLayout p;
-    for (Planar* q : {&p.C, &p.D, &p.E, &p.F, &p.H, &p.G, &p.I, &p.K, &p.M, &p.L}) {
+    for (PlanePoint* q : {&p.C, &p.D, &p.E, &p.F, &p.H, &p.G, &p.I, &p.K, &p.M, &p.L}) {
       q->x += u(rng);
       q->z += u(rng);
     }
@@ -482,7 +482,7 @@ void writeEnvelope(const fs::path& path, const Envelope& env) {
 }
 
 // Points used only for drawing the bucket's outline (bucket frame): the back of the bowl.
-constexpr Planar kBucketBack{0.659, -0.420};
+constexpr PlanePoint kBucketBack{0.659, -0.420};
 
 struct Snapshot {
   std::size_t step;

@@ -30,7 +30,7 @@ constexpr double kStep = 1e-3;  // the cycle's time step, s
 struct Pt {
   double x, z;
 };
-Pt pt(const Planar& p) { return {p.x, p.z}; }
+Pt pt(const PlanePoint& p) { return {p.x, p.z}; }
 Pt add(Pt a, Pt b) { return {a.x + b.x, a.z + b.z}; }
 Pt sub(Pt a, Pt b) { return {a.x - b.x, a.z - b.z}; }
 double norm(Pt a) { return std::sqrt(a.x * a.x + a.z * a.z); }

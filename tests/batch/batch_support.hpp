@@ -109,7 +109,7 @@ inline std::vector<backhoe::PinLayout> pinLayouts(int N, unsigned seed, double t
   std::uniform_real_distribution<double> u(-tol, tol);
   std::vector<backhoe::PinLayout> out(static_cast<std::size_t>(N));
   for (backhoe::PinLayout& p : out) {
-    for (backhoe::Planar* q : {&p.C, &p.D, &p.E, &p.F, &p.H, &p.G, &p.I, &p.K, &p.M, &p.L}) {
+    for (backhoe::PlanePoint* q : {&p.C, &p.D, &p.E, &p.F, &p.H, &p.G, &p.I, &p.K, &p.M, &p.L}) {
       q->x += u(rng);
       q->z += u(rng);
     }

@@ -12,7 +12,7 @@ using namespace mbkin_batch_test;
 
 namespace {
 
-Eigen::Vector3d chassisPoint(const backhoe::Planar& p) { return backhoe::inChassis(p); }
+Eigen::Vector3d chassisPoint(const backhoe::PlanePoint& p) { return backhoe::inChassis(p); }
 
 }  // namespace
 

@@ -24,6 +24,7 @@
 #include <cmath>
 #include <mbkin/body/body.hpp>
 #include <mbkin/constraints/constraint_base.hpp>
+#include <mbkin/constraints/description.hpp>
 #include <random>
 #include <string>
 #include <type_traits>
@@ -185,12 +186,6 @@ ConstraintRows<C::kEquations> evaluateAt(const C& c, const Motion& mi, const Mot
   return out;
 }
 
-/// \brief True when constraint type \p C names a canonical twin (every built-in type does).
-template <class C, class = void>
-struct HasTwin : std::false_type {};
-template <class C>
-struct HasTwin<C, std::void_t<typename C::Canonical>> : std::true_type {};
-
 /// \brief Checks every analytic quantity of constraint \p c at one random motion of its bodies:
 ///
 ///  - the Jacobian blocks of each moving body against differences of Phi in each of its 6 coordinates;
@@ -198,7 +193,10 @@ struct HasTwin<C, std::void_t<typename C::Canonical>> : std::true_type {};
 ///  - along q(tau) = q0 + tau v + tau^2/2 w, t = t0 + tau:
 ///    dPhi/dtau = Phi_q v - nu and gamma = Phi_q w - d2Phi/dtau2 (Phi_q qdd = gamma is our definition);
 ///  - that each flag alone gives the same numbers as kEvalAll;
-///  - that the canonical twin (what System evaluates through) gives the same numbers exactly;
+///  - that the column masks (derived from the description) cover every entry the evaluation writes:
+///    an entry outside them must be exactly zero;
+///  - that the kernel System evaluates a described type through (its shape with canonical bodies,
+///    shared by all constraints of that shape and pair of Euler sequences) gives the same numbers exactly;
 ///  - that every equation has a non-empty name.
 template <class C>
 void checkConstraint(const C& c, Random& rnd) {
@@ -236,29 +234,34 @@ void checkConstraint(const C& c, Random& rnd) {
     CHECK(g.gamma == full.gamma);
   }
 
-  // The twin between canonical bodies, through which System evaluates the constraint (see
-  // detail::CanonicalBodyOf), computes the same numbers: the same operations, so exactly.
-  if constexpr (HasTwin<C>::value) {
-    using T = typename C::Canonical;
-    STATIC_REQUIRE(std::is_same_v<typename T::Canonical, T>);
-    STATIC_REQUIRE(kIsGround<typename T::BodyI> == kIsGround<BI>);
-    STATIC_REQUIRE(kIsGround<typename T::BodyJ> == kIsGround<BJ>);
-    STATIC_REQUIRE(T::kEquations == M);
-    STATIC_REQUIRE(T::kIsDriver == C::kIsDriver);
-    const T twin(c);
-    Rows tw;
-    twin.evaluate(stateOf<BI>(mi, 0.0), stateOf<BJ>(mj, 0.0), t0, kEvalAll, tw);
-    CHECK(tw.phi == full.phi);
-    CHECK(tw.Ji == full.Ji);
-    CHECK(tw.Jj == full.Jj);
-    CHECK(tw.nu == full.nu);
-    CHECK(tw.gamma == full.gamma);
-    for (int k = 0; k < M; ++k) {
-      CHECK(T::columnMaskI(k) == C::columnMaskI(k));
-      CHECK(T::columnMaskJ(k) == C::columnMaskJ(k));
+  // The masks cover every entry written: an entry outside them is exactly zero (the sparse paths
+  // never read it, so a non-zero there would be lost).
+  for (int k = 0; k < M; ++k)
+    for (int col = 0; col < 6; ++col) {
+      INFO("row " << k << ", column " << col);
+      if (!((C::columnMaskI(k) >> col) & 1u)) CHECK(full.Ji(k, col) == 0.0);
+      if (!((C::columnMaskJ(k) >> col) & 1u)) CHECK(full.Jj(k, col) == 0.0);
     }
-  } else {
-    FAIL("a built-in constraint type without a canonical twin");
+
+  // What System evaluates through (mbkin::detail::KernelOf): for a described type its shape with
+  // canonical bodies, which must give the same numbers, exactly (the same operations).
+  if constexpr (kIsDescribed<C>) {
+    using K = typename mbkin::detail::KernelOf<C>::type;
+    STATIC_REQUIRE(kIsGround<typename K::BodyI> == kIsGround<BI>);
+    STATIC_REQUIRE(kIsGround<typename K::BodyJ> == kIsGround<BJ>);
+    STATIC_REQUIRE(K::kEquations == M);
+    STATIC_REQUIRE(K::kIsDriver == C::kIsDriver);
+    Rows kr;
+    K::evaluate(c.shape(), stateOf<BI>(mi, 0.0), stateOf<BJ>(mj, 0.0), t0, kEvalAll, kr);
+    CHECK(kr.phi == full.phi);
+    CHECK(kr.Ji == full.Ji);
+    CHECK(kr.Jj == full.Jj);
+    CHECK(kr.nu == full.nu);
+    CHECK(kr.gamma == full.gamma);
+    for (int k = 0; k < M; ++k) {
+      CHECK(K::columnMaskI(k) == C::columnMaskI(k));
+      CHECK(K::columnMaskJ(k) == C::columnMaskJ(k));
+    }
   }
 
   // Jacobian blocks, column by column, of the moving bodies (Ground's block is dropped by the system).

@@ -240,8 +240,8 @@ TEST_CASE("describeEquation, describeCoordinate and label name constraints and c
 namespace {
 
 // A joint written the way a user would write one: a spherical joint from the public interface
-// (ConstraintBase, ConstraintRows, BodyState), with no canonical twin. System evaluates such a type
-// through itself (the general path of its kernels) rather than through a twin.
+// (ConstraintBase, ConstraintRows, BodyState), with no description. System evaluates such a type
+// through itself (detail::OwnKernel) rather than through a shape.
 template <class BI, class BJ>
 class UserBall : public ConstraintBase<UserBall<BI, BJ>, BI, BJ> {
  public:
@@ -269,7 +269,7 @@ class UserBall : public ConstraintBase<UserBall<BI, BJ>, BI, BJ> {
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("a user-written constraint type (no canonical twin) solves like the built-in one", "[system]",
+TEMPLATE_TEST_CASE("a user-written constraint type (no description) solves like the built-in one", "[system]",
                    EigenPolicy, SparseLUPolicy) {
   using namespace slider_crank;
   const SliderCrankGeometry g{0.05, 0.2, 0.01};
@@ -282,8 +282,8 @@ TEMPLATE_TEST_CASE("a user-written constraint type (no canonical twin) solves li
       Translational(ground, slider, {0, -g.e, 0}, {0, 0, 0}, axisX, axisX).named("slider guide"),
       RotationDriver(ground, crank, axisZ, theta).named("crank drive"));
   using UserSys = std::decay_t<decltype(user)>;
-  STATIC_REQUIRE(detail::TwinOf<UserBall<Body<0, Cardan123>, Body<1, Cardan123>>>::kOwn);
-  STATIC_REQUIRE(!detail::TwinOf<Revolute<Ground, Body<0, Cardan123>>>::kOwn);
+  STATIC_REQUIRE(!kIsDescribed<UserBall<Body<0, Cardan123>, Body<1, Cardan123>>>);
+  STATIC_REQUIRE(kIsDescribed<Revolute<Ground, Body<0, Cardan123>>>);
   CHECK(user.describeEquation(5) == "UserBall 'crank ball' (body 0 - body 1), equation 1 of 3 (user ball)");
 
   KinematicSolver<std::decay_t<decltype(builtIn)>, TestType> a(builtIn);

@@ -34,7 +34,8 @@ enum EvalFlags : unsigned {
 /// them into the global \f$\Phi_q\f$; blocks of Ground are dropped.
 ///
 /// The rows start uninitialised; the system clears the quantities an evaluation asks for (clear())
-/// and nothing else: clearing all five cost a third of an evaluation of \f$\Phi\f$ alone.
+/// and nothing else: an evaluation of \f$\Phi\f$ alone is cheap enough that clearing the Jacobian
+/// blocks it does not write would be a large part of it.
 template <int M_>
 struct ConstraintRows {
   Eigen::Matrix<double, M_, 1> phi;    ///< \f$\Phi\f$
@@ -82,13 +83,13 @@ struct RateSequence<B, std::void_t<typename B::Sequence>> {
 template <class B>
 using RateSequenceOf = typename RateSequence<B>::type;
 
-/// \brief The body that stands for \p B in a constraint's canonical twin: Ground stays Ground, a
-///        moving body becomes body \p N of the same Euler sequence.
+/// \brief The body that stands for \p B in the kernel of a described constraint: Ground stays
+///        Ground, a moving body becomes body \p N of the same Euler sequence.
 ///
-/// A built-in constraint type names its twin between these bodies `Canonical` and converts to it:
-/// the twin evaluates exactly as the original (nothing in an evaluation depends on the body
-/// numbers), and System evaluates every constraint through its twin's code, so that all joints of
-/// one kind and pair of sequences share one function (docs/design.md, fifth session).
+/// Nothing in an evaluation depends on the body numbers, only on the sequences, so System evaluates
+/// every described constraint through its shape with these bodies (description.hpp, ShapeKernel):
+/// all constraints of one shape and pair of sequences share one function (docs/design.md,
+/// "Evaluation kernels").
 template <class B, int N>
 struct CanonicalBodyOf {
   using type = Body<N, typename B::Sequence>;

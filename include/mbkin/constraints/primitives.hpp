@@ -2,6 +2,10 @@
 /// \file
 /// \brief Haug's four spatial constraint primitives as constraint types: dot-1, dot-2, spherical
 ///        and distance (Haug 1989, Sect. 9.4). Joints (joints.hpp) are stacks of these.
+///
+/// Each type is a shape (in mbkin::shapes: the body-fixed numbers, their checks and the one
+/// description from which the C++ evaluation, the masks and the OpenCL C form are derived; see
+/// description.hpp) and a thin class template that names the two bodies.
 
 #include <cmath>
 #include <limits>
@@ -10,125 +14,135 @@
 #include <string>
 #include <utility>
 
-#include "constraint_base.hpp"
+#include "description.hpp"
 #include "../time/time_functions.hpp"
 
 namespace mbkin {
 
-/// \brief Dot-1: a body-fixed vector of i stays perpendicular to one of j, \f$a_i^T a_j = 0\f$.
-template <class BI, class BJ>
-class Dot1 : public ConstraintBase<Dot1<BI, BJ>, BI, BJ> {
- public:
-  static constexpr int kEquations = 1;             ///< one scalar equation
-  static constexpr const char* kKind = "Dot1";     ///< kind, for messages
-  /// \brief Entry-level pattern: dot-1 rows involve the angles only.
-  static constexpr unsigned columnMaskI(int /*k*/) { return kAngleColumns; }
-  /// \brief Entry-level pattern of body j's block.
-  static constexpr unsigned columnMaskJ(int /*k*/) { return kAngleColumns; }
+namespace shapes {
 
-  /// \param ai vector fixed in body i (body coordinates), \param aj vector fixed in body j
-  Dot1(BI, BJ, const Vec3& ai, const Vec3& aj) : ai_(ai), aj_(aj) {
-    detail::unitAxis(ai, "vector a_i", kKind);  // finite and not zero; kept unnormalized
+/// \brief Dot-1: \f$a_i^T a_j = 0\f$, a body-fixed vector of i perpendicular to one of j.
+struct Dot1 {
+  static constexpr int kEquations = 1;          ///< one scalar equation
+  static constexpr const char* kKind = "Dot1";  ///< kind, for messages
+  Vec3 ai, aj;                                  ///< the vectors in body i and j (kept unnormalized)
+  Dot1(const Vec3& ai_, const Vec3& aj_) : ai(ai_), aj(aj_) {
+    detail::unitAxis(ai, "vector a_i", kKind);  // finite and not zero
     detail::unitAxis(aj, "vector a_j", kKind);
   }
-
-  /// \brief This constraint's twin between canonical bodies (see detail::CanonicalBody).
-  using Canonical = Dot1<detail::CanonicalBody<BI, 0>, detail::CanonicalBody<BJ, 1>>;
-  /// \brief The same constraint between other bodies of the same kinds (how System makes the twin).
-  template <class OI, class OJ>
-  explicit Dot1(const Dot1<OI, OJ>& o) : ai_(o.ai_), aj_(o.aj_) {}
-
-  /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
-  void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<1>& out) const {
-    detail::dot1Row(out, 0, detail::vectorTerms<BI>(i, ai_, flags), detail::vectorTerms<BJ>(j, aj_, flags), flags);
-  }
-  /// \brief Names equation \p k of this constraint.
   static const char* equationName(int /*k*/) { return "dot-1 a_i.a_j"; }
-  /// \brief The body-fixed data (a_i, a_j), for code generators (mbkin/opencl/batch.hpp emits OpenCL C from it).
-  auto geometry() const { return std::tie(ai_, aj_); }
+  /// \brief One dot-1 row.
+  template <class X>
+  static constexpr void describe(X& x) {
+    x.dot1(x.vector(x.i, &Dot1::ai), x.vector(x.j, &Dot1::aj));
+  }
+};
 
- private:
-  template <class, class>
-  friend class Dot1;
-  Vec3 ai_, aj_;
+/// \brief Dot-2: \f$a_i^T d_{ij} = 0\f$, a vector of i perpendicular to the vector from a point of
+///        i to a point of j.
+struct Dot2 {
+  static constexpr int kEquations = 1;          ///< one scalar equation
+  static constexpr const char* kKind = "Dot2";  ///< kind, for messages
+  Vec3 ai, si, sj;                              ///< the vector of i, the points of i and j
+  Dot2(const Vec3& ai_, const Vec3& si_, const Vec3& sj_) : ai(ai_), si(si_), sj(sj_) {
+    detail::unitAxis(ai, "vector a_i", kKind);  // finite and not zero; kept unnormalized
+    detail::requireFinite(si, "point s_i", kKind);
+    detail::requireFinite(sj, "point s_j", kKind);
+  }
+  static const char* equationName(int /*k*/) { return "dot-2 a_i.d_ij"; }
+  /// \brief One dot-2 row.
+  template <class X>
+  static constexpr void describe(X& x) {
+    x.dot2(x.vector(x.i, &Dot2::ai), x.point(x.i, &Dot2::si), x.point(x.j, &Dot2::sj));
+  }
+};
+
+/// \brief Spherical: \f$d_{ij} = P_j - P_i = 0\f$ (three equations).
+struct Spherical {
+  static constexpr int kEquations = 3;               ///< three scalar equations
+  static constexpr const char* kKind = "Spherical";  ///< kind, for messages
+  Vec3 si, sj;                                       ///< the joint point in body i and j
+  Spherical(const Vec3& si_, const Vec3& sj_) : si(si_), sj(sj_) {
+    detail::requireFinite(si, "point s_i", kKind);
+    detail::requireFinite(sj, "point s_j", kKind);
+  }
+  static const char* equationName(int k) {
+    static const char* const names[] = {"spherical x", "spherical y", "spherical z"};
+    return names[k];
+  }
+  /// \brief The spherical primitive's three rows.
+  template <class X>
+  static constexpr void describe(X& x) {
+    x.spherical(x.point(x.i, &Spherical::si), x.point(x.j, &Spherical::sj));
+  }
+};
+
+/// \brief Distance \f$d^T d - l^2 = 0\f$ with a fixed l, or a distance driver with l = F(t).
+template <class F>
+struct Distance {
+  static constexpr int kEquations = 1;                                               ///< one scalar equation
+  static constexpr bool kIsDriver = !std::is_same_v<F, Constant>;                   ///< driven when l depends on t
+  static constexpr const char* kKind = kIsDriver ? "DistanceDriver" : "Distance";  ///< kind, for messages
+  Vec3 si, sj;                                            ///< the points of i and j
+  F lengthFunction;                                       ///< l(t)
+  double fixedLength = 0.0;                               ///< l, for a fixed distance
+  double lo = 0.0, hi = std::numeric_limits<double>::infinity();  ///< the admissible lengths
+  Distance(const Vec3& si_, const Vec3& sj_, F l) : si(si_), sj(sj_), lengthFunction(std::move(l)) {
+    detail::requireFinite(si, "point s_i", kKind);
+    detail::requireFinite(sj, "point s_j", kKind);
+    if constexpr (!kIsDriver) fixedLength = lengthFunction(0.0).f;
+  }
+  static const char* equationName(int /*k*/) { return "distance d.d - l^2"; }
+  /// \brief l, l' and l'' at \p t; a length outside [lo, hi] (or not finite) fails the evaluation
+  ///        with a message that names the length and the range.
+  TimeValue drive(double t) const {
+    const TimeValue l = lengthFunction(t);
+    if (!(l.f >= lo && l.f <= hi)) throw std::domain_error(rangeMessage(l.f));
+    return l;
+  }
+  /// \brief One distance row; the length is the driven value or the fixed number.
+  template <class X>
+  static constexpr void describe(X& x) {
+    const auto pi = x.point(x.i, &Distance::si);
+    const auto pj = x.point(x.j, &Distance::sj);
+    if constexpr (kIsDriver)
+      x.distance(pi, pj, x.driven());
+    else
+      x.distance(pi, pj, x.fixed(&Distance::fixedLength));
+  }
+  MBKIN_NOINLINE std::string rangeMessage(double l) const {
+    std::ostringstream s;
+    s.precision(10);
+    s << "length " << l << " m is outside the admissible range [" << lo << ", " << hi << "] m";
+    return s.str();
+  }
+};
+
+}  // namespace shapes
+
+/// \brief Dot-1: a body-fixed vector of i stays perpendicular to one of j, \f$a_i^T a_j = 0\f$.
+template <class BI, class BJ>
+class Dot1 : public Described<Dot1<BI, BJ>, BI, BJ, shapes::Dot1> {
+ public:
+  /// \param ai vector fixed in body i (body coordinates), \param aj vector fixed in body j
+  Dot1(BI, BJ, const Vec3& ai, const Vec3& aj) : Dot1::Described(shapes::Dot1(ai, aj)) {}
 };
 
 /// \brief Dot-2: a body-fixed vector of i stays perpendicular to the vector from a point of i to a
 ///        point of j, \f$a_i^T d_{ij} = 0\f$.
 template <class BI, class BJ>
-class Dot2 : public ConstraintBase<Dot2<BI, BJ>, BI, BJ> {
+class Dot2 : public Described<Dot2<BI, BJ>, BI, BJ, shapes::Dot2> {
  public:
-  static constexpr int kEquations = 1;          ///< one scalar equation
-  static constexpr const char* kKind = "Dot2";  ///< kind, for messages
-
   /// \param ai vector fixed in i, \param si point of i, \param sj point of j (body coordinates)
-  Dot2(BI, BJ, const Vec3& ai, const Vec3& si, const Vec3& sj) : ai_(ai), si_(si), sj_(sj) {
-    detail::unitAxis(ai, "vector a_i", kKind);  // finite and not zero; kept unnormalized
-    detail::requireFinite(si, "point s_i", kKind);
-    detail::requireFinite(sj, "point s_j", kKind);
-  }
-
-  /// \brief This constraint's twin between canonical bodies (see detail::CanonicalBody).
-  using Canonical = Dot2<detail::CanonicalBody<BI, 0>, detail::CanonicalBody<BJ, 1>>;
-  /// \brief The same constraint between other bodies of the same kinds (how System makes the twin).
-  template <class OI, class OJ>
-  explicit Dot2(const Dot2<OI, OJ>& o) : ai_(o.ai_), si_(o.si_), sj_(o.sj_) {}
-
-  /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
-  void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<1>& out) const {
-    detail::dot2Row(out, 0, detail::vectorTerms<BI>(i, ai_, flags), detail::pointTerms<BI>(i, si_, flags),
-                    detail::pointTerms<BJ>(j, sj_, flags), flags);
-  }
-  /// \brief Names equation \p k of this constraint.
-  static const char* equationName(int /*k*/) { return "dot-2 a_i.d_ij"; }
-  /// \brief The body-fixed data (a_i, s_i, s_j), for code generators (mbkin/opencl/batch.hpp emits OpenCL C from it).
-  auto geometry() const { return std::tie(ai_, si_, sj_); }
-
- private:
-  template <class, class>
-  friend class Dot2;
-  Vec3 ai_, si_, sj_;
+  Dot2(BI, BJ, const Vec3& ai, const Vec3& si, const Vec3& sj) : Dot2::Described(shapes::Dot2(ai, si, sj)) {}
 };
 
 /// \brief Spherical joint: a point of i and a point of j coincide, \f$d_{ij} = 0\f$ (three equations).
 template <class BI, class BJ>
-class Spherical : public ConstraintBase<Spherical<BI, BJ>, BI, BJ> {
+class Spherical : public Described<Spherical<BI, BJ>, BI, BJ, shapes::Spherical> {
  public:
-  static constexpr int kEquations = 3;               ///< three scalar equations
-  static constexpr const char* kKind = "Spherical";  ///< kind, for messages
-  /// \brief Entry-level pattern: spherical row k involves position column k and the angles.
-  static constexpr unsigned columnMaskI(int k) { return sphericalColumns(k); }
-  /// \brief Entry-level pattern of body j's block.
-  static constexpr unsigned columnMaskJ(int k) { return sphericalColumns(k); }
-
   /// \param si joint point in body i, \param sj joint point in body j (body coordinates)
-  Spherical(BI, BJ, const Vec3& si, const Vec3& sj) : si_(si), sj_(sj) {
-    detail::requireFinite(si, "point s_i", kKind);
-    detail::requireFinite(sj, "point s_j", kKind);
-  }
-
-  /// \brief This joint's twin between canonical bodies (see detail::CanonicalBody).
-  using Canonical = Spherical<detail::CanonicalBody<BI, 0>, detail::CanonicalBody<BJ, 1>>;
-  /// \brief The same joint between other bodies of the same kinds (how System makes the twin).
-  template <class OI, class OJ>
-  explicit Spherical(const Spherical<OI, OJ>& o) : si_(o.si_), sj_(o.sj_) {}
-
-  /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
-  void evaluate(const BodyState& i, const BodyState& j, double /*t*/, unsigned flags, ConstraintRows<3>& out) const {
-    detail::sphericalRows(out, 0, detail::pointTerms<BI>(i, si_, flags), detail::pointTerms<BJ>(j, sj_, flags), flags);
-  }
-  /// \brief Names equation \p k of this constraint.
-  static const char* equationName(int k) {
-    static const char* const names[] = {"spherical x", "spherical y", "spherical z"};
-    return names[k];
-  }
-  /// \brief The body-fixed data (s_i, s_j), for code generators (mbkin/opencl/batch.hpp emits OpenCL C from it).
-  auto geometry() const { return std::tie(si_, sj_); }
-
- private:
-  template <class, class>
-  friend class Spherical;
-  Vec3 si_, sj_;
+  Spherical(BI, BJ, const Vec3& si, const Vec3& sj) : Spherical::Described(shapes::Spherical(si, sj)) {}
 };
 
 /// \brief Distance constraint, or distance driver when the length depends on time:
@@ -139,97 +153,43 @@ class Spherical : public ConstraintBase<Spherical<BI, BJ>, BI, BJ> {
 ///
 /// \tparam F_ a time function (see time_functions.hpp), Constant for a fixed distance
 template <class BI, class BJ, class F_ = Constant>
-class Distance : public ConstraintBase<Distance<BI, BJ, F_>, BI, BJ> {
+class Distance : public Described<Distance<BI, BJ, F_>, BI, BJ, shapes::Distance<F_>> {
   static_assert(kIsTimeFunction<F_>, "mbkin: the length of a Distance must be a number or a time function "
                                      "(constant, linear, smoothStep, cubicSpline, timeFunction(...))");
+  using S = shapes::Distance<F_>;
 
  public:
-  static constexpr int kEquations = 1;                                               ///< one scalar equation
-  static constexpr bool kIsDriver = !std::is_same_v<F_, Constant>;                  ///< driven when l depends on t
-  static constexpr const char* kKind = kIsDriver ? "DistanceDriver" : "Distance";  ///< kind, for messages
-
   /// \param si point of i, \param sj point of j (body coordinates), \param length the distance l(t)
-  Distance(BI, BJ, const Vec3& si, const Vec3& sj, F_ length) : si_(si), sj_(sj), length_(std::move(length)) {
-    detail::requireFinite(si, "point s_i", kKind);
-    detail::requireFinite(sj, "point s_j", kKind);
-  }
+  Distance(BI, BJ, const Vec3& si, const Vec3& sj, F_ length) : Distance::Described(S(si, sj, std::move(length))) {}
   /// \brief A fixed distance \p length (must be positive).
   template <class F = F_, std::enable_if_t<std::is_same_v<F, Constant>, int> = 0>
   Distance(BI bi, BJ bj, const Vec3& si, const Vec3& sj, double length)
-      // checked before constant() sees it, which would reject NaN and inf with a plain invalid_argument
+      // checked before constant() sees it, which would reject NaN and inf with a less specific message
       : Distance(bi, bj, si, sj,
                  constant(length > 0.0 && std::isfinite(length)
                               ? length
                               : throw ModelError("mbkin::Distance: the length must be positive and finite"))) {}
 
-  /// \brief This constraint's twin between canonical bodies (see detail::CanonicalBody).
-  using Canonical = Distance<detail::CanonicalBody<BI, 0>, detail::CanonicalBody<BJ, 1>, F_>;
-  /// \brief The same constraint between other bodies of the same kinds (how System makes the twin).
-  template <class OI, class OJ>
-  explicit Distance(const Distance<OI, OJ, F_>& o)
-      : si_(o.si_), sj_(o.sj_), length_(o.length_), min_(o.min_), max_(o.max_) {}
-
-  /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks.
-  ///
-  /// \f$\nu = 2 l \dot l\f$ and
-  /// \f$\gamma = -2\dot d^T\dot d - 2 d^T(b_j - b_i) + 2(\dot l^2 + l\ddot l)\f$.
-  void evaluate(const BodyState& i, const BodyState& j, double t, unsigned flags, ConstraintRows<1>& out) const {
-    const auto pi = detail::pointTerms<BI>(i, si_, flags);
-    const auto pj = detail::pointTerms<BJ>(j, sj_, flags);
-    const TimeValue l = length_(t);
-    if (!(l.f >= min_ && l.f <= max_)) throw std::domain_error(rangeMessage(l.f));
-    const Vec3 d = pj.P - pi.P;
-    // at d = 0 the row of Phi_q vanishes: say so by name rather than leave a singular Jacobian
-    if ((flags & kEvalJacobian) && !(d.squaredNorm() > 0.0))
-      throw std::domain_error("the two points coincide (d = 0), where the distance constraint is degenerate");
-    if (flags & kEvalPhi) out.phi[0] = d.dot(d) - l.f * l.f;
-    if (flags & kEvalJacobian) {
-      out.Ji.template head<3>() = -2.0 * d.transpose();
-      out.Ji.template tail<3>() = -2.0 * detail::angleRow<detail::RateSequenceOf<BI>>(pi.G, pi.s.cross(d));
-      out.Jj.template head<3>() = 2.0 * d.transpose();
-      out.Jj.template tail<3>() = 2.0 * detail::angleRow<detail::RateSequenceOf<BJ>>(pj.G, pj.s.cross(d));
-    }
-    if (flags & kEvalNu) out.nu[0] = 2.0 * l.f * l.df;
-    if (flags & kEvalGamma) {
-      const Vec3 dd = pj.Pd - pi.Pd;
-      out.gamma[0] = -2.0 * dd.dot(dd) - 2.0 * d.dot(pj.b - pi.b) + 2.0 * (l.df * l.df + l.f * l.ddf);
-    }
-  }
   /// \brief The prescribed length, rate and its rate at time \p t.
-  TimeValue length(double t) const { return length_(t); }
-  /// \brief Names equation \p k of this constraint.
-  static const char* equationName(int /*k*/) { return "distance d.d - l^2"; }
-  /// \brief The body-fixed data (s_i, s_j), for code generators (mbkin/opencl/batch.hpp emits OpenCL C from it).
-  auto geometry() const { return std::tie(si_, sj_); }
+  TimeValue length(double t) const { return this->lengthFunction(t); }
 
   /// \brief Returns a copy that accepts only lengths in [\p lo, \p hi] (a cylinder's stroke).
   ///
   /// Asking for a length outside the range (or a non-finite one) makes the evaluation fail with a
   /// message that names the length and the range; the solvers report it as Status::InvalidInput with
-  /// this constraint's label and the time.
+  /// this constraint's label and the time. A fixed distance must lie in the range itself.
   Distance withRange(double lo, double hi) const {
     if (!(std::isfinite(lo) && std::isfinite(hi) && 0.0 < lo && lo <= hi))
-      throw ModelError("mbkin::" + std::string(kKind) + ": a length range needs finite 0 < lo <= hi");
+      throw ModelError("mbkin::" + std::string(S::kKind) + ": a length range needs finite 0 < lo <= hi");
+    if (!S::kIsDriver && !(this->fixedLength >= lo && this->fixedLength <= hi))
+      throw ModelError("mbkin::Distance: " + this->rangeMessage(this->fixedLength));
     Distance copy = *this;
-    copy.min_ = lo;
-    copy.max_ = hi;
+    copy.lo = lo;
+    copy.hi = hi;
     return copy;
   }
   /// \brief The admissible lengths: [0, inf) unless withRange() narrowed it.
-  std::pair<double, double> range() const { return {min_, max_}; }
-
- private:
-  MBKIN_NOINLINE std::string rangeMessage(double l) const {
-    std::ostringstream s;
-    s.precision(10);
-    s << "length " << l << " m is outside the admissible range [" << min_ << ", " << max_ << "] m";
-    return s.str();
-  }
-  template <class, class, class>
-  friend class Distance;
-  Vec3 si_, sj_;
-  F_ length_;
-  double min_ = 0.0, max_ = std::numeric_limits<double>::infinity();
+  std::pair<double, double> range() const { return {this->lo, this->hi}; }
 };
 
 /// \brief A fixed distance given as a number.

@@ -47,50 +47,20 @@ struct BatchTiming {
 
 namespace detail {
 
-template <class C>
-struct DriverTraits {
-  static constexpr bool kDistance = false, kRotation = false, kCoordinate = false;
-};
-template <class BI, class BJ, class F>
-struct DriverTraits<Distance<BI, BJ, F>> {
-  static constexpr bool kDistance = true, kRotation = false, kCoordinate = false;
-};
-template <class BI, class BJ, class F>
-struct DriverTraits<RotationDriver<BI, BJ, F>> {
-  static constexpr bool kDistance = false, kRotation = true, kCoordinate = false;
-};
-template <class B, class F>
-struct DriverTraits<CoordinateDriver<B, F>> {
-  static constexpr bool kDistance = false, kRotation = false, kCoordinate = true;
-};
-
-/// \brief The value, rate and second rate of driver \p c at \p t into \p out; false when the host
-///        solver would reject them (an exception, a length outside the stroke, a non-finite value).
+/// \brief The value, rate and second rate of driver \p c at \p t into \p out (its shape's drive(),
+///        which also checks a cylinder's stroke); false when the host solver would reject them (an
+///        exception, a length outside the stroke, a non-finite value).
 template <class C>
 bool driverValue(const C& c, double t, double* out) {
-  using T = DriverTraits<C>;
-  static_assert(T::kDistance || T::kRotation || T::kCoordinate,
-                "mbkin::opencl: this driver type has no OpenCL form (Distance, RotationDriver and "
-                "CoordinateDriver have)");
+  static_assert(kIsDescribed<C>, "mbkin::opencl: this driver type has no description (a Shape with describe() and "
+                                 "drive(t)), so the device batch cannot evaluate it: see docs/extending.md");
   try {
-    TimeValue v;
-    if constexpr (T::kDistance) {
-      v = c.length(t);
-      const auto [lo, hi] = c.range();
-      if (!(v.f >= lo && v.f <= hi)) return false;
-    } else if constexpr (T::kRotation) {
-      v = c.angle(t);
-    } else {
-      // q_k - f(t) at a body whose coordinates are all zero: Phi = -f, nu = f', gamma = f''
-      ConstraintRows<1> rows;
-      c.evaluate(BodyState{}, BodyState{}, t, kEvalPhi | kEvalNu | kEvalGamma, rows);
-      v = TimeValue{-rows.phi[0], rows.nu[0], rows.gamma[0]};
-    }
+    const TimeValue v = c.shape().drive(t);
     out[0] = v.f;
     out[1] = v.df;
     out[2] = v.ddf;
     return std::isfinite(v.f) && std::isfinite(v.df) && std::isfinite(v.ddf);
-  } catch (const std::exception&) {
+  } catch (...) {
     return false;
   }
 }

@@ -14,6 +14,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -54,7 +55,7 @@ struct CLPoint {
 /// \brief Writes the code of one evaluation function, constraint by constraint.
 class BatchEmitter {
  public:
-  /// \p geoSlots: for each model number in visiting order (see GeometryCollector), its index in the
+  /// \p geoSlots: for each model number of the geometry layout (batchGeometry()), its index in the
   /// per-pose geometry array geo[] of the kernel, or -1 for a literal; null: every number a literal.
   BatchEmitter(std::ostringstream& out, EmitMode mode, const EliminationPlan& plan,
                const std::vector<int>* geoSlots = nullptr)
@@ -88,12 +89,18 @@ class BatchEmitter {
     return n;
   }
 
-  /// \brief The next model number in visiting order: its per-pose slot "geo[s]", or -1 (a literal).
+  /// \brief Makes the next model numbers emitted those of index \p first, first + 1, ... in the
+  ///        layout of batchGeometry() (the emit context sets it before each point, vector or number).
+  void at(int first) { cursor_ = first; }
+  /// \brief The next model number: its per-pose slot "geo[s]", or -1 (a literal).
   int nextSlot() {
-    const std::size_t i = static_cast<std::size_t>(visited_++);
+    const int i = cursor_++;
+    if (i < 0) throw std::logic_error("mbkin::opencl: a model number without its place in the geometry layout");
+    visited_ = std::max(visited_, i + 1);
     if (!geo_) return -1;
-    if (i >= geo_->size()) throw std::logic_error("mbkin::opencl: more model numbers than the geometry layout has");
-    return (*geo_)[i];
+    if (i >= static_cast<int>(geo_->size()))
+      throw std::logic_error("mbkin::opencl: more model numbers than the geometry layout has");
+    return (*geo_)[static_cast<std::size_t>(i)];
   }
   /// \brief A model number (a body-fixed coordinate, a constant length): a literal, or its slot of the
   ///        per-pose geometry array when it varies between the batch's geometry variants.
@@ -101,7 +108,7 @@ class BatchEmitter {
     const int s = nextSlot();
     return s >= 0 ? "geo[" + std::to_string(s) + "]" : lit(x);
   }
-  /// \brief How many model numbers were visited.
+  /// \brief One more than the largest index of a model number emitted.
   int visited() const { return visited_; }
   /// \brief The expressions of driver slot \p d's value, rate and second rate.
   static std::array<std::string, 3> driverSlot(int d) {
@@ -271,6 +278,24 @@ class BatchEmitter {
     }
   }
 
+  /// \brief A linear row \f$\sum_k c_k q_k - v\f$: each term a coefficient expression and the
+  ///        (body, column) of its coordinate (body -1, Ground: no coordinate, the term is dropped).
+  void linear(int r, const std::string& v, const std::string& vd, const std::string& vdd,
+              const std::vector<std::pair<std::string, std::array<int, 2>>>& terms) {
+    if (mode_ == EmitMode::Nu) return row(r, vd);
+    if (mode_ == EmitMode::Gamma) return row(r, vdd);
+    std::string sum;
+    for (const auto& [c, q] : terms) {
+      if (q[0] < 0) continue;
+      sum += (sum.empty() ? "" : " + ") + c + " * q[" + std::to_string(6 * q[0] + q[1]) + "]";
+    }
+    row(r, (sum.empty() ? std::string("0.0") : sum) + " - " + v);
+    std::map<std::array<int, 2>, std::string> entries;  // a coordinate named twice: its coefficients add
+    for (const auto& [c, q] : terms)
+      if (q[0] >= 0) entries[q] += (entries[q].empty() ? "" : " + ") + c;
+    for (const auto& [q, c] : entries) jac(r, q[0], q[1], c);
+  }
+
   /// \brief The rotation driver cos(theta) g_i.f_j - sin(theta) f_i.f_j (drivers.hpp).
   void rotation(int r, const CLVector& f, const CLVector& g, const CLVector& fj, const std::string& th,
                 const std::string& thd, const std::string& thdd) {
@@ -302,32 +327,38 @@ class BatchEmitter {
   std::vector<char> written_;
   int next_ = 0;
   const std::vector<int>* geo_ = nullptr;
-  int visited_ = 0;
+  int visited_ = 0, cursor_ = -1;
 };
 
-/// \brief Walks the constraints the way BatchEmitter does and records every model number it would
-///        emit (body-fixed coordinates, constant lengths), in the same order, writing no code: the
-///        per-pose geometry of a variant, and the layout against which variants are compared. (The
-///        emitters name every point and vector in sequence, never two in one call's arguments, whose
-///        order of evaluation C++ leaves open: so the two walks visit the numbers alike.)
-class GeometryCollector {
+/// \brief Walks a constraint's description and records its model numbers (the body-fixed
+///        coordinates of its points and vectors, fixed lengths, ratios), each by its place in the
+///        shape: the layout of the per-pose geometry of geometry variants is these numbers, constraint
+///        by constraint, in the order of their place in the shape, so that it does not depend on the
+///        order in which C++ evaluates a call's arguments.
+template <class C>
+class NumberWalk {
+  using S = typename C::Shape;
+
  public:
-  explicit GeometryCollector(std::vector<double>& out) : out_(out) { out_.clear(); }
-  EmitMode mode() const { return EmitMode::PhiJacobian; }
-  std::string number(double x) {
-    out_.push_back(x);
-    return {};
-  }
-  struct Nothing {};  // what the emitter's point and vector expressions are to the collector
-  Nothing vector(int, const Vec3& v) {
-    push(v);
-    return {};
-  }
-  Nothing point(int, const Vec3& v) {
-    push(v);
-    return {};
-  }
-  static std::array<int, 3> driverSlot(int) { return {}; }
+  static constexpr BodyISide i{};
+  static constexpr BodyJSide j{};
+  explicit NumberWalk(const C& c) : s_(c) {}
+
+  template <class Side>
+  int point(Side, Vec3 S::*m) { return add(&(s_.*m)[0], 3); }
+  template <class Side>
+  int vector(Side, Vec3 S::*m) { return add(&(s_.*m)[0], 3); }
+  template <class Side>
+  int vector(Side, Mat3 S::*m, int c) { return add(&(s_.*m)(0, c), 3); }
+  template <class Side>
+  int coordinate(Side, int S::*) { return 0; }
+  template <class Side, int K>
+  int coordinate(Side, CoordinateAt<K>) { return 0; }
+  int number(double S::*m) { return add(&(s_.*m), 1); }
+  int number(Vec3 S::*m, int c) { return add(&(s_.*m)[c], 1); }
+  static int number(double) { return 0; }
+  int driven() { return 0; }
+  int fixed(double S::*m) { return add(&(s_.*m), 1); }
   template <class... A>
   void spherical(A&&...) {}
   template <class... A>
@@ -339,17 +370,37 @@ class GeometryCollector {
   template <class... A>
   void rotation(A&&...) {}
   template <class... A>
-  void row(A&&...) {}
-  template <class... A>
-  void jac(A&&...) {}
+  void linear(A&&...) {}
+
+  /// \brief The numbers' byte offsets within the shape, ascending and each once.
+  std::vector<std::ptrdiff_t> offsets() const {
+    std::vector<std::ptrdiff_t> o;
+    for (const auto& n : numbers_) o.push_back(n.first);
+    std::sort(o.begin(), o.end());
+    o.erase(std::unique(o.begin(), o.end()), o.end());
+    return o;
+  }
+  /// \brief The numbers in the order of offsets().
+  std::vector<double> values() const {
+    std::vector<std::pair<std::ptrdiff_t, double>> n = numbers_;
+    std::sort(n.begin(), n.end());
+    n.erase(std::unique(n.begin(), n.end(), [](const auto& a, const auto& b) { return a.first == b.first; }), n.end());
+    std::vector<double> v;
+    for (const auto& e : n) v.push_back(e.second);
+    return v;
+  }
+  /// \brief The byte offset of \p p within the shape.
+  std::ptrdiff_t offsetOf(const double* p) const {
+    return reinterpret_cast<const char*>(p) - reinterpret_cast<const char*>(&s_);
+  }
 
  private:
-  void push(const Vec3& v) {
-    out_.push_back(v.x());
-    out_.push_back(v.y());
-    out_.push_back(v.z());
+  int add(const double* p, int n) {
+    for (int k = 0; k < n; ++k) numbers_.push_back({offsetOf(p + k), p[k]});
+    return 0;
   }
-  std::vector<double>& out_;
+  const S& s_;
+  std::vector<std::pair<std::ptrdiff_t, double>> numbers_;
 };
 
 template <class B>
@@ -358,131 +409,126 @@ constexpr int bodyIndex() {
 }
 
 
-// ---- each constraint type's OpenCL C form, from the primitives ----
+// ---- every constraint's OpenCL C form, from its description (constraints/description.hpp) ----
 
-template <class E, class BI, class BJ>
-void emitConstraint(E& e, const Spherical<BI, BJ>& c, int r0, int) {
-  const auto [si, sj] = c.geometry();
-  const auto pi = e.point(bodyIndex<BI>(), si);
-  const auto pj = e.point(bodyIndex<BJ>(), sj);
-  e.spherical(r0, pi, pj);
+/// \brief Walks a constraint's description for the emitter (or the geometry collector): the terms
+///        become OpenCL C expressions of the constraint's bodies, the primitives their rows.
+///
+/// The numbers of the shape are visited in the description's order, by the emitter and the
+/// collector alike, which is what lets geometry variants replace them by slots of geo[].
+template <class E, class C>
+class EmitContext {
+  using S = typename C::Shape;
+  static constexpr int kI = bodyIndex<typename C::BodyI>(), kJ = bodyIndex<typename C::BodyJ>();
+  using Point = decltype(std::declval<E&>().point(0, Vec3()));
+  using Vector = decltype(std::declval<E&>().vector(0, Vec3()));
+
+ public:
+  static constexpr BodyISide i{};
+  static constexpr BodyJSide j{};
+  /// An expression of a body's coordinate q[6 b + k] (empty for Ground, whose coordinates are fixed).
+  template <int Side>
+  struct Coordinate {
+    int body, column;
+  };
+  /// A time value as three expressions.
+  struct Value {
+    std::string f, df, ddf;
+  };
+
+  /// \p offsets: the shape's model numbers (NumberWalk::offsets()), the first of which has index
+  /// \p base in the geometry layout.
+  EmitContext(E& e, const C& c, int r0, int driver, const std::vector<std::ptrdiff_t>& offsets, int base)
+      : e_(e), s_(c), walk_(c), offsets_(offsets), base_(base), row_(r0), driver_(driver) {}
+
+  Point point(BodyISide, Vec3 S::*m) { return at(&(s_.*m)[0]), e_.point(kI, s_.*m); }
+  Point point(BodyJSide, Vec3 S::*m) { return at(&(s_.*m)[0]), e_.point(kJ, s_.*m); }
+  Vector vector(BodyISide, Vec3 S::*m) { return at(&(s_.*m)[0]), e_.vector(kI, s_.*m); }
+  Vector vector(BodyJSide, Vec3 S::*m) { return at(&(s_.*m)[0]), e_.vector(kJ, s_.*m); }
+  Vector vector(BodyISide, Mat3 S::*m, int c) { return at(&(s_.*m)(0, c)), e_.vector(kI, (s_.*m).col(c)); }
+  Vector vector(BodyJSide, Mat3 S::*m, int c) { return at(&(s_.*m)(0, c)), e_.vector(kJ, (s_.*m).col(c)); }
+  Coordinate<0> coordinate(BodyISide, int S::*k) const { return {kI, s_.*k}; }
+  Coordinate<1> coordinate(BodyJSide, int S::*k) const { return {kJ, s_.*k}; }
+  template <int K>
+  Coordinate<0> coordinate(BodyISide, CoordinateAt<K>) const { return {kI, K}; }
+  template <int K>
+  Coordinate<1> coordinate(BodyJSide, CoordinateAt<K>) const { return {kJ, K}; }
+  std::string number(double S::*m) { return at(&(s_.*m)), e_.number(s_.*m); }
+  std::string number(Vec3 S::*m, int c) { return at(&(s_.*m)[c]), e_.number((s_.*m)[c]); }
+  static std::string number(double v) { return BatchEmitter::lit(v); }
+  Value driven() {
+    const auto v = e_.driverSlot(driver_);
+    return {toString(v[0]), toString(v[1]), toString(v[2])};
+  }
+  Value fixed(double S::*m) { return {number(m), "0.0", "0.0"}; }
+
+  void spherical(const Point& pi, const Point& pj) { e_.spherical(next(3), pi, pj); }
+  void dot1(const Vector& ai, const Vector& aj) { e_.dot1(next(1), ai, aj); }
+  void dot2(const Vector& ai, const Point& pi, const Point& pj) { e_.dot2(next(1), ai, pi, pj); }
+  void distance(const Point& pi, const Point& pj, const Value& l) { e_.distance(next(1), pi, pj, l.f, l.df, l.ddf); }
+  void rotation(const Vector& f, const Vector& g, const Vector& fj, const Value& th) {
+    e_.rotation(next(1), f, g, fj, th.f, th.df, th.ddf);
+  }
+  template <class... T>
+  void linear(const Value& v, const T&... terms) {
+    std::vector<std::pair<std::string, std::array<int, 2>>> list;
+    collect(list, terms...);
+    e_.linear(next(1), v.f, v.df, v.ddf, list);
+  }
+
+ private:
+  static std::string toString(const std::string& s) { return s; }
+  // the emitter's next numbers are those of the shape's number at p
+  void at(const double* p) {
+    const std::ptrdiff_t o = walk_.offsetOf(p);
+    const auto it = std::lower_bound(offsets_.begin(), offsets_.end(), o);
+    if (it == offsets_.end() || *it != o)
+      throw std::logic_error("mbkin::opencl: a model number the geometry walk did not see");
+    e_.at(base_ + static_cast<int>(it - offsets_.begin()));
+  }
+  int next(int rows) {
+    const int r = row_;
+    row_ += rows;
+    return r;
+  }
+  static void collect(std::vector<std::pair<std::string, std::array<int, 2>>>&) {}
+  template <class Coef, int Side, class... T>
+  static void collect(std::vector<std::pair<std::string, std::array<int, 2>>>& list, const Coef& c,
+                      const Coordinate<Side>& q, const T&... rest) {
+    list.push_back({toString(c), {q.body, q.column}});
+    collect(list, rest...);
+  }
+
+  E& e_;
+  const S& s_;
+  NumberWalk<C> walk_;
+  const std::vector<std::ptrdiff_t>& offsets_;
+  int base_, row_, driver_;
+};
+
+/// \brief The OpenCL C form of constraint \p c at row \p r0 (driver slot \p driver), or its model
+///        numbers for the collector: derived from the constraint's description.
+template <class C>
+constexpr void requireDescription() {
+  static_assert(kIsDescribed<C>,
+                "mbkin::opencl: this constraint type has no description (a Shape with describe()), so the device "
+                "batch cannot derive its OpenCL C form: write it as a shape of Haug's primitives (docs/extending.md), "
+                "or solve the system with the CPU BatchSolver");
 }
-template <class E, class BI, class BJ>
-void emitConstraint(E& e, const Dot1<BI, BJ>& c, int r0, int) {
-  const auto [ai, aj] = c.geometry();
-  const auto vi = e.vector(bodyIndex<BI>(), ai);
-  const auto vj = e.vector(bodyIndex<BJ>(), aj);
-  e.dot1(r0, vi, vj);
-}
-template <class E, class BI, class BJ>
-void emitConstraint(E& e, const Dot2<BI, BJ>& c, int r0, int) {
-  const auto [ai, si, sj] = c.geometry();
-  const auto a = e.vector(bodyIndex<BI>(), ai);
-  const auto pi = e.point(bodyIndex<BI>(), si);
-  const auto pj = e.point(bodyIndex<BJ>(), sj);
-  e.dot2(r0, a, pi, pj);
-}
-template <class E, class BI, class BJ, class F>
-void emitConstraint(E& e, const Distance<BI, BJ, F>& c, int r0, int driver) {
-  const auto [si, sj] = c.geometry();
-  const auto pi = e.point(bodyIndex<BI>(), si);
-  const auto pj = e.point(bodyIndex<BJ>(), sj);
-  if constexpr (Distance<BI, BJ, F>::kIsDriver) {
-    const auto l = e.driverSlot(driver);
-    e.distance(r0, pi, pj, l[0], l[1], l[2]);
+/// \brief Emits constraint \p c at row \p r0 (driver slot \p driver); its model numbers are those
+///        from index \p base of the geometry layout. Returns how many it has.
+template <class C>
+int emitConstraint(BatchEmitter& e, const C& c, int r0, int driver, int base) {
+  requireDescription<C>();
+  if constexpr (kIsDescribed<C>) {
+    NumberWalk<C> walk(c);
+    C::Shape::describe(walk);
+    const std::vector<std::ptrdiff_t> offsets = walk.offsets();
+    EmitContext<BatchEmitter, C> x(e, c, r0, driver, offsets, base);
+    C::Shape::describe(x);
+    return static_cast<int>(offsets.size());
   } else {
-    e.distance(r0, pi, pj, e.number(c.length(0.0).f), "0.0", "0.0");
-  }
-}
-template <class E, class BI, class BJ>
-void emitConstraint(E& e, const Revolute<BI, BJ>& c, int r0, int) {
-  const auto [si, sj, hj, fi, gi] = c.geometry();
-  constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
-  const auto pi = e.point(bi, si);
-  const auto pj = e.point(bj, sj);
-  e.spherical(r0, pi, pj);
-  const auto h = e.vector(bj, hj);
-  const auto f = e.vector(bi, fi);
-  e.dot1(r0 + 3, f, h);
-  const auto g = e.vector(bi, gi);
-  e.dot1(r0 + 4, g, h);
-}
-template <class E, class BI, class BJ>
-void emitConstraint(E& e, const Universal<BI, BJ>& c, int r0, int) {
-  const auto [si, sj, hi, hj] = c.geometry();
-  constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
-  const auto pi = e.point(bi, si);
-  const auto pj = e.point(bj, sj);
-  e.spherical(r0, pi, pj);
-  const auto vi = e.vector(bi, hi);
-  const auto vj = e.vector(bj, hj);
-  e.dot1(r0 + 3, vi, vj);
-}
-template <int bi, int bj, class E>
-void emitAxisLine(E& e, int r0, const Vec3& si, const Vec3& sj, const Vec3& hj, const Vec3& fi,
-                  const Vec3& gi) {
-  const auto f = e.vector(bi, fi);
-  const auto g = e.vector(bi, gi);
-  const auto h = e.vector(bj, hj);
-  const auto pi = e.point(bi, si);
-  const auto pj = e.point(bj, sj);
-  e.dot1(r0, f, h);
-  e.dot1(r0 + 1, g, h);
-  e.dot2(r0 + 2, f, pi, pj);
-  e.dot2(r0 + 3, g, pi, pj);
-}
-template <class E, class BI, class BJ>
-void emitConstraint(E& e, const Cylindrical<BI, BJ>& c, int r0, int) {
-  const auto [si, sj, hj, fi, gi] = c.geometry();
-  emitAxisLine<bodyIndex<BI>(), bodyIndex<BJ>()>(e, r0, si, sj, hj, fi, gi);
-}
-template <class E, class BI, class BJ>
-void emitConstraint(E& e, const Translational<BI, BJ>& c, int r0, int) {
-  const auto [si, sj, hj, fi, gi, gStop, rj] = c.geometry();
-  constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
-  emitAxisLine<bi, bj>(e, r0, si, sj, hj, fi, gi);
-  const auto vi = e.vector(bi, gStop);
-  const auto vj = e.vector(bj, rj);
-  e.dot1(r0 + 4, vi, vj);
-}
-template <class E, class BI, class BJ>
-void emitConstraint(E& e, const Fixed<BI, BJ>& c, int r0, int) {
-  const auto [si, sj, Ci, Cj] = c.geometry();
-  constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
-  const auto pi = e.point(bi, si);
-  const auto pj = e.point(bj, sj);
-  e.spherical(r0, pi, pj);
-  for (int k = 0; k < 3; ++k) {
-    const auto vi = e.vector(bi, Ci.col(k));
-    const auto vj = e.vector(bj, Cj.col((k + 1) % 3));
-    e.dot1(r0 + 3 + k, vi, vj);
-  }
-}
-template <class E, class BI, class BJ, class F>
-void emitConstraint(E& e, const RotationDriver<BI, BJ, F>& c, int r0, int driver) {
-  const auto [fi, gi, fj] = c.geometry();
-  constexpr int bi = bodyIndex<BI>(), bj = bodyIndex<BJ>();
-  const auto f = e.vector(bi, fi);
-  const auto g = e.vector(bi, gi);
-  const auto fv = e.vector(bj, fj);
-  const auto th = e.driverSlot(driver);
-  e.rotation(r0, f, g, fv, th[0], th[1], th[2]);
-}
-template <class E, class B, class F>
-void emitConstraint(E& e, const CoordinateDriver<B, F>& c, int r0, int driver) {
-  if constexpr (std::is_same_v<E, GeometryCollector>) {
-    return;  // no model numbers
-  } else {
-  const auto v = e.driverSlot(driver);
-  const int k = c.coordinate(), col = 6 * B::kId + k;
-  switch (e.mode()) {
-    case EmitMode::PhiJacobian:
-      e.row(r0, "q[" + std::to_string(col) + "] - " + v[0]);
-      e.jac(r0, B::kId, k, "1.0");
-      break;
-    case EmitMode::Nu: e.row(r0, v[1]); break;
-    case EmitMode::Gamma: e.row(r0, v[2]); break;
-  }
+    return 0;
   }
 }
 
@@ -511,23 +557,26 @@ void emitBodies(std::ostringstream& o, EmitMode mode, std::index_sequence<Ids...
 }
 
 template <class Sys, std::size_t... Ks>
-void collectConstraints(const Sys& sys, GeometryCollector& e, std::index_sequence<Ks...>) {
-  int driver = 0;
-  const auto one = [&](const auto& c, int offset) {
+void collectConstraints(const Sys& sys, std::vector<double>& out, std::index_sequence<Ks...>) {
+  const auto one = [&](const auto& c) {
     using C = std::decay_t<decltype(c)>;
-    emitConstraint(e, c, offset, C::kIsDriver ? driver : -1);
-    if (C::kIsDriver) driver += C::kEquations;
+    requireDescription<C>();
+    if constexpr (kIsDescribed<C>) {
+      NumberWalk<C> walk(c);
+      C::Shape::describe(walk);
+      for (double v : walk.values()) out.push_back(v);
+    }
   };
-  (one(sys.template constraint<Ks>(), Sys::kRowOffsets[Ks]), ...);
+  (one(sys.template constraint<Ks>()), ...);
 }
 
 template <class Sys, std::size_t... Ks>
 void emitConstraints(const Sys& sys, BatchEmitter& e, std::index_sequence<Ks...>) {
-  int driver = 0;
+  int driver = 0, base = 0;
   const auto one = [&](const auto& c, int offset) {
     using C = std::decay_t<decltype(c)>;
     e.out() << "  // " << c.label() << "\n  {\n";
-    emitConstraint(e, c, offset, C::kIsDriver ? driver : -1);
+    base += emitConstraint(e, c, offset, C::kIsDriver ? driver : -1, base);
     e.out() << "  }\n";
     if (C::kIsDriver) driver += C::kEquations;
   };
@@ -621,12 +670,13 @@ void emitResidualCheck(const EliminationPlan& p, std::ostringstream& o) {
 }  // namespace detail
 
 /// \brief The model numbers of \p sys that the generated kernel reads (body-fixed coordinates of
-///        every point and vector, constant lengths), in the emitter's visiting order, into \p out.
+///        every point and vector, fixed lengths, ratios), constraint by constraint and within one in
+///        the order of their place in its shape (NumberWalk), into \p out.
 ///        Two systems of one type have the same count; where they differ, geometry variants differ.
 template <class Sys>
 void batchGeometry(const Sys& sys, std::vector<double>& out) {
-  detail::GeometryCollector c(out);
-  detail::collectConstraints(sys, c, std::make_index_sequence<Sys::kConstraintCount>{});
+  out.clear();
+  detail::collectConstraints(sys, out, std::make_index_sequence<Sys::kConstraintCount>{});
 }
 
 /// \brief The generated, system-specific part of the batch kernel for \p sys with the elimination

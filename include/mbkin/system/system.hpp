@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "../constraints/constraint_base.hpp"
+#include "../constraints/description.hpp"
 #include "../core/error.hpp"
 
 namespace mbkin {
@@ -70,19 +71,6 @@ struct FindSequence {
 template <int Id, class B, class... Bs>
 struct FindSequence<Id, B, Bs...> {
   using type = typename std::conditional_t<(B::kId == Id), SequenceOfBody<B>, FindSequence<Id, Bs...>>::type;
-};
-
-/// \brief A constraint type's twin between canonical bodies (its `Canonical`, see
-///        CanonicalBodyOf): what System evaluates it through. Types without one are their own.
-template <class C, class = void>
-struct TwinOf {
-  static constexpr bool kOwn = true;  ///< no twin: evaluated through the constraint itself
-  struct type {};                     ///< nothing stored
-};
-template <class C>
-struct TwinOf<C, std::void_t<typename C::Canonical>> {
-  static constexpr bool kOwn = false;
-  using type = typename C::Canonical;
 };
 
 }  // namespace detail
@@ -259,14 +247,14 @@ class System {
 
   /// \brief Builds the system from its constraints, in row order; it must be kinematically determined.
   explicit System(Cs... constraints)
-      : constraints_(std::move(constraints)...), twins_(makeTwins(std::index_sequence_for<Cs...>{})) {
+      : constraints_(std::move(constraints)...) {
     static_assert(detail::KinematicallyDetermined<Coordinates<kCoordinates>,
                                                   JointEquations<kEquations - kDriverEquations>,
                                                   DriverEquations<kDriverEquations>>::value);
   }
   /// \brief Builds a system that may have more (or fewer) equations than coordinates (see makeRedundantSystem).
   System(AllowRedundant, Cs... constraints)
-      : constraints_(std::move(constraints)...), twins_(makeTwins(std::index_sequence_for<Cs...>{})) {}
+      : constraints_(std::move(constraints)...) {}
 
   /// \brief Constraint number \p K.
   template <std::size_t K>
@@ -394,9 +382,9 @@ class System {
   }
 
   // The flag sets the solvers use get kernels of their own (evaluateKernel): each constraint's
-  // evaluation with the flags a constant, so that its branches fold away (Phi and Phi_q together
-  // take about a third fewer instructions, Phi alone half; docs/design.md). Any other set takes the
-  // general path.
+  // evaluation with the flags a constant, so that the branches on the flags fold away and only the
+  // asked-for quantities are computed (docs/design.md, "Evaluation kernels"). Any other set takes
+  // the general path.
   template <std::size_t... Ks>
   void evaluateAll(double t, unsigned flags, Data& data, std::index_sequence<Ks...> seq) const {
     switch (flags) {
@@ -413,28 +401,11 @@ class System {
   void evaluateFixed(double t, Data& data, std::index_sequence<Ks...>) const {
     (evaluateFixedOne<F, Ks>(t, data), ...);
   }
-  // The twins of the constraints that have one (see detail::TwinOf), in constraint order.
-  template <std::size_t... Ks>
-  std::tuple<typename detail::TwinOf<Cs>::type...> makeTwins(std::index_sequence<Ks...>) const {
-    return {makeTwin<Ks>()...};
-  }
-  template <std::size_t K>
-  auto makeTwin() const {
-    using C = std::tuple_element_t<K, std::tuple<Cs...>>;
-    using T = typename detail::TwinOf<C>::type;
-    if constexpr (detail::TwinOf<C>::kOwn)
-      return T{};
-    else
-      return T(std::get<K>(constraints_));
-  }
-  // What constraint K is evaluated through: its twin, or itself.
+  // What constraint K is evaluated through: its shape, for a described constraint (detail::KernelOf).
   template <std::size_t K>
   const auto& kernelOf() const {
     using C = std::tuple_element_t<K, std::tuple<Cs...>>;
-    if constexpr (detail::TwinOf<C>::kOwn)
-      return std::get<K>(constraints_);
-    else
-      return std::get<K>(twins_);
+    return static_cast<const typename detail::KernelOf<C>::type::Object&>(std::get<K>(constraints_));
   }
 
   // Constraint K with the flags F: its kernel out of line, the labelled error in line.
@@ -445,21 +416,21 @@ class System {
     using BJ = typename C::BodyJ;
     constexpr int colI = kIsGround<BI> ? 0 : 6 * BI::kId, colJ = kIsGround<BJ> ? 0 : 6 * BJ::kId;
     try {
-      evaluateKernel<F>(kernelOf<K>(), stateOf<BI>(data), stateOf<BJ>(data), t, data, kRowOffsets[K],
-                        kEntryOffsets[K], colI, colJ);
+      evaluateKernel<F, typename detail::KernelOf<C>::type>(kernelOf<K>(), stateOf<BI>(data), stateOf<BJ>(data), t, data,
+                                                            kRowOffsets[K], kEntryOffsets[K], colI, colJ);
     } catch (const std::exception& e) {
       rethrowWithLabel<K>(e, t);
     }
   }
   // One constraint's evaluation and its writes into \p data with the flags a constant, out of line:
-  // a function for each twin type and flag set, shared by all constraints of one kind and pair of
-  // Euler sequences (their row, entry and column offsets are arguments). Against one flattened
-  // function for the whole system this cuts the backhoe step's time by a fifth, with 2 % more
-  // instructions: the flattened code (about 40 kB an evaluation) did not fit the instruction
-  // cache (docs/design.md, fifth session).
+  // a function for each kernel type C (detail::KernelOf: a shape and a pair of Euler sequences) and
+  // flag set, shared by all constraints of one shape and pair of sequences whatever their bodies
+  // (row, entry and column offsets are arguments). One flattened function for the whole system
+  // would not fit the instruction cache (docs/design.md, "Evaluation kernels").
   template <unsigned F, class C>
-  MBKIN_NOINLINE MBKIN_FLATTEN static void evaluateKernel(const C& c, const BodyState& bi, const BodyState& bj, double t,
-                                                           Data& data, int off, int entryOff, int colI, int colJ) {
+  MBKIN_NOINLINE MBKIN_FLATTEN static void evaluateKernel(const typename C::Object& c, const BodyState& bi,
+                                                           const BodyState& bj, double t, Data& data, int off,
+                                                           int entryOff, int colI, int colJ) {
     constexpr int M = C::kEquations;
     constexpr bool targets = (F & kEvalJacobianTargets) != 0u;
     // A joint does not depend on time (Haug's Phi^K(q)): its nu = -Phi_t is zero, known without
@@ -469,7 +440,7 @@ class System {
     if constexpr (!C::kIsDriver && (F & kEvalNu) != 0u) data.nu.template segment<M>(off).setZero();
     if constexpr (G != 0u) {
       ConstraintRows<M> rows(G);  // only what this evaluation asks for is cleared
-      c.evaluate(bi, bj, t, G, rows);
+      C::evaluate(c, bi, bj, t, G, rows);
       if constexpr (targets)
         writeTargets<C>(rows, data.jacobianTargets, entryOff, std::make_index_sequence<static_cast<std::size_t>(M) * 6>{});
       if constexpr ((G & kEvalPhi) != 0u) data.phi.template segment<M>(off) = rows.phi;
@@ -578,7 +549,6 @@ class System {
   }
 
   std::tuple<Cs...> constraints_;
-  std::tuple<typename detail::TwinOf<Cs>::type...> twins_;  // declared after constraints_: made from them
 };
 
 /// \brief The buffers one evaluation of a System writes: body states, \f$\Phi\f$, \f$\Phi_q\f$
