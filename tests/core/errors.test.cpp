@@ -4,9 +4,12 @@
 // construction (ModelError); geometry variants on a system type that cannot take them (ModelError);
 // an elimination plan of a singular matrix (ModelError); a time outside a function's range
 // (TimeRangeError); a missing input slot (InputError); a system evaluation that fails
-// (EvaluationError, naming the constraint). The OpenCL layer's opencl::Error is checked in
-// tests/opencl/device.test.cpp, which links mbkin::opencl.
+// (EvaluationError, naming the constraint). And the other side of the rule: simulate() and
+// simulateMonitored() return Status::InvalidInput for the time grid that TimeGrid::size() refuses.
+// The OpenCL layer's opencl::Error is checked in tests/opencl/device.test.cpp, which links
+// mbkin::opencl.
 #include <catch2/catch.hpp>
+#include <mbkin/analysis/monitor.hpp>
 #include <mbkin/batch/batch_solver.hpp>
 #include <mbkin/batch/input.hpp>
 #include <mbkin/linalg/elimination.hpp>
@@ -169,4 +172,22 @@ TEST_CASE("evaluation errors are mbkin::Errors that name the cause", "[core][err
     CHECK(throwsAs<EvaluationError>(missing));
     CHECK_THAT(caughtAsMbkinError(missing), Contains("slider drive") && Contains("input slot 2 is not given"));
   }
+}
+
+TEST_CASE("a solve returns a status where construction would throw: a bad time grid", "[core][errors]") {
+  const mbkin_test::SliderCrankGeometry g;
+  const auto sys = mbkin_test::makeSliderCrank(g, linear(0.3, 1.0));
+  using Sys = std::decay_t<decltype(sys)>;
+  KinematicSolver<Sys> solver(sys);
+  const TimeGrid grid{0.0, 1.0, 0.0};
+  REQUIRE(throwsAs<ModelError>([&] { return grid.size(); }));
+  const Eigen::VectorXd guess = mbkin_test::sliderCrankGuess(g, 0.3);
+  SimulationResult run;
+  REQUIRE_NOTHROW(run = solver.simulate(guess, grid));
+  CHECK(run.report.status == Status::InvalidInput);
+  CHECK_THAT(run.error(), Contains("mbkin::TimeGrid"));
+  MonitoredRun monitored;
+  REQUIRE_NOTHROW(monitored = simulateMonitored(solver, guess, grid));
+  CHECK(monitored.report.status == Status::InvalidInput);
+  CHECK_THAT(monitored.report.message, Contains("mbkin::TimeGrid: needs finite t0 <= t1 and dt > 0"));
 }
