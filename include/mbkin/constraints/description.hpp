@@ -95,7 +95,7 @@ void distanceRow(ConstraintRows<M>& out, int k, const PointTerms<SI>& pi, const 
                  unsigned flags) {
   const Vec3 d = pj.P - pi.P;
   if ((flags & kEvalJacobian) && !(d.squaredNorm() > 0.0))
-    throw std::domain_error("the two points coincide (d = 0), where the distance constraint is degenerate");
+    throw DomainError("the two points coincide (d = 0), where the distance constraint is degenerate");
   if (flags & kEvalPhi) out.phi[k] = d.dot(d) - l.f * l.f;
   if (flags & kEvalJacobian) {
     out.Ji.row(k).template head<3>() = -2.0 * d.transpose();

@@ -97,7 +97,7 @@ struct Distance {
   ///        with a message that names the length and the range.
   TimeValue drive(double t) const {
     const TimeValue l = lengthFunction(t);
-    if (!(l.f >= lo && l.f <= hi)) throw std::domain_error(rangeMessage(l.f));
+    if (!(l.f >= lo && l.f <= hi)) throw DomainError(rangeMessage(l.f));
     return l;
   }
   /// \brief One distance row; the length is the driven value or the fixed number.

@@ -23,4 +23,13 @@ class ModelError : public Error {
   using Error::Error;
 };
 
+/// \brief A constraint cannot be evaluated where it was asked to be: a distance whose two points
+///        coincide, a cylinder asked for a length outside its stroke. Thrown by a constraint's
+///        evaluate(); System::evaluate wraps it into an EvaluationError that names the constraint
+///        and the time, which the solvers report as a status.
+class DomainError : public Error {
+ public:
+  using Error::Error;
+};
+
 }  // namespace mbkin

@@ -6,7 +6,7 @@
 ///
 /// The kernel is generated for the system type (mbkin/opencl/batch_source.hpp) with the model's
 /// numbers as literals, and the sparse LU of \f$\Phi_q\f$ as straight-line code along a pivot
-/// sequence chosen once on the host at a nominal pose (mbkin/batch/elimination.hpp). It is built
+/// sequence chosen once on the host at a nominal pose (mbkin/linalg/elimination.hpp). It is built
 /// once per device and system through the Runtime's program cache.
 ///
 /// The host keeps the last word on every pose the device cannot vouch for: a pose whose driver

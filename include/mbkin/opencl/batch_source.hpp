@@ -68,7 +68,7 @@ class BatchEmitter {
 
   /// \brief A double literal that OpenCL C reads as double.
   static std::string lit(double x) {
-    if (!std::isfinite(x)) throw std::invalid_argument("mbkin::opencl: a non-finite model parameter cannot be emitted");
+    if (!std::isfinite(x)) throw mbkin::ModelError("mbkin::opencl: a non-finite model parameter cannot be emitted");
     char buf[40];
     std::snprintf(buf, sizeof buf, "%.17g", x);
     std::string s(buf);
@@ -95,11 +95,11 @@ class BatchEmitter {
   /// \brief The next model number: its per-pose slot "geo[s]", or -1 (a literal).
   int nextSlot() {
     const int i = cursor_++;
-    if (i < 0) throw std::logic_error("mbkin::opencl: a model number without its place in the geometry layout");
+    if (i < 0) throw mbkin::Error("mbkin::opencl: a model number without its place in the geometry layout");
     visited_ = std::max(visited_, i + 1);
     if (!geo_) return -1;
     if (i >= static_cast<int>(geo_->size()))
-      throw std::logic_error("mbkin::opencl: more model numbers than the geometry layout has");
+      throw mbkin::Error("mbkin::opencl: more model numbers than the geometry layout has");
     return (*geo_)[static_cast<std::size_t>(i)];
   }
   /// \brief A model number (a body-fixed coordinate, a constant length): a literal, or its slot of the
@@ -185,7 +185,7 @@ class BatchEmitter {
     if (body < 0 || mode_ != EmitMode::PhiJacobian) return;
     const int pos = plan_ ? plan_->ofEntry(r, 6 * body + c) : r * cols_ + 6 * body + c;
     if (pos < 0)
-      throw std::logic_error("mbkin::opencl: the generated Jacobian entry (" + std::to_string(r) + ", " +
+      throw mbkin::Error("mbkin::opencl: the generated Jacobian entry (" + std::to_string(r) + ", " +
                              std::to_string(6 * body + c) + ") is outside the system's pattern");
     written_[static_cast<std::size_t>(pos)] = 1;
     o_ << "  v[" << pos << "] = " << expr << ";\n";
@@ -483,7 +483,7 @@ class EmitContext {
     const std::ptrdiff_t o = walk_.offsetOf(p);
     const auto it = std::lower_bound(offsets_.begin(), offsets_.end(), o);
     if (it == offsets_.end() || *it != o)
-      throw std::logic_error("mbkin::opencl: a model number the geometry walk did not see");
+      throw mbkin::Error("mbkin::opencl: a model number the geometry walk did not see");
     e_.at(base_ + static_cast<int>(it - offsets_.begin()));
   }
   int next(int rows) {
@@ -602,7 +602,7 @@ void emitEvaluation(const Sys& sys, const EliminationPlan* plan, EmitMode mode, 
   BatchEmitter e = plan ? BatchEmitter(o, mode, *plan, geoSlots) : BatchEmitter(o, mode, Sys::kEquations, Sys::kCoordinates);
   emitConstraints(sys, e, std::make_index_sequence<Sys::kConstraintCount>{});
   if (geoSlots && e.visited() != static_cast<int>(geoSlots->size()))
-    throw std::logic_error("mbkin::opencl: the geometry layout does not match the system's model numbers");
+    throw mbkin::Error("mbkin::opencl: the geometry layout does not match the system's model numbers");
   e.zeroTheRest();
   o << "}\n\n";
 }
