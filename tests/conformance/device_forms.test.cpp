@@ -3,10 +3,11 @@
 // 1e-13 relative at random poses (tests/support/device_conformance.hpp).
 //
 // Coverage: every type and constructor in every body pairing (two moving bodies, ground - body,
-// body - ground) with the Euler sequences Euler313 and Cardan123; the third sequence of
-// body/euler.hpp, Cardan321, with Fixed, Dot2, DistanceDriver and RotationDriver, which between them
-// use every primitive of the emitter (the sequence only changes the body states the generated code
-// starts from); the distance driver with every kind of time function (the function is evaluated on
+// body - ground; Gear and RackPinion couple two moving bodies, both ways round) with the Euler
+// sequences Euler313 and Cardan123; the third sequence of body/euler.hpp, Cardan321, with Fixed, Dot2,
+// DistanceDriver, RotationDriver and Gear, which between them use every primitive of the
+// descriptions (the sequence only changes the body states the generated code starts from); the
+// distance driver with every kind of time function (the function is evaluated on
 // the host, so the sweep runs in one pairing). Without mbkin::opencl in the build, or without an
 // OpenCL CPU device with double precision, each test case prints why and exits with 77: CTest
 // reports it as skipped (SKIP_RETURN_CODE 77), never as passed.
@@ -270,6 +271,38 @@ TEMPLATE_TEST_CASE("Device form: RotationDriver, every constructor", "[conforman
   WARN(deviceFormSummary());
 }
 
+TEMPLATE_TEST_CASE("Device form: Planar", "[conformance][opencl]", MBKIN_DEVICE_SEQUENCES) {
+  Random rnd(1115u);
+  forEachPairing<TestType>([&](auto bi, auto bj) {
+    const Vec3 si = rnd.vector(), sj = rnd.vector(), hi = rnd.axis(), hj = rnd.axis();
+    checkDeviceForm(Planar(bi, bj, si, sj, hi, hj), rnd);
+  });
+  WARN(deviceFormSummary());
+}
+
+TEMPLATE_TEST_CASE("Device form: Gear and RackPinion", "[conformance][opencl]", MBKIN_DEVICE_SEQUENCES) {
+  Random rnd(1116u);
+  const Body<0, TestType> a;
+  const Body<1, TestType> b;
+  {
+    const double ratio = rnd.uniform(-3.0, -0.2), phase = rnd.uniform(-1.0, 1.0);
+    checkDeviceForm(Gear(a, b, ratio, phase), rnd);
+  }
+  {
+    const double ratio = rnd.uniform(0.2, 3.0), phase = rnd.uniform(-1.0, 1.0);
+    checkDeviceForm(Gear(b, a, ratio, phase), rnd);
+  }
+  {
+    const double ratio = rnd.uniform(-0.2, 0.2), phase = rnd.uniform(-1.0, 1.0);
+    checkDeviceForm(RackPinion(a, b, ratio, rnd.axis(), phase), rnd);
+  }
+  {
+    const double ratio = rnd.uniform(-0.2, 0.2), phase = rnd.uniform(-1.0, 1.0);
+    checkDeviceForm(RackPinion(b, a, ratio, rnd.axis(), phase), rnd);
+  }
+  WARN(deviceFormSummary());
+}
+
 TEMPLATE_TEST_CASE("Device form: CoordinateDriver, every coordinate", "[conformance][opencl]",
                    MBKIN_DEVICE_SEQUENCES) {
   using B = Body<0, TestType>;
@@ -284,9 +317,13 @@ TEMPLATE_TEST_CASE("Device form: CoordinateDriver, every coordinate", "[conforma
   WARN(deviceFormSummary());
 }
 
-TEST_CASE("Device form: Cardan321 with Fixed, Dot2, DistanceDriver and RotationDriver", "[conformance][opencl]") {
-  // between them every primitive of the emitter (spherical, dot-1, dot-2, distance, rotation)
+TEST_CASE("Device form: Cardan321 with Fixed, Dot2, DistanceDriver, RotationDriver and Gear", "[conformance][opencl]") {
+  // between them every primitive of the descriptions (spherical, dot-1, dot-2, distance, rotation, linear)
   Random rnd(1114u);
+  {
+    const double ratio = rnd.uniform(-3.0, -0.2), phase = rnd.uniform(-1.0, 1.0);
+    checkDeviceForm(Gear(Body<0, Cardan321>{}, Body<1, Cardan321>{}, ratio, phase), rnd);
+  }
   forEachPairing<Cardan321>([&](auto bi, auto bj) {
     {
       const Vec3 si = rnd.vector(), sj = rnd.vector();

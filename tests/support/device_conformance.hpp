@@ -93,50 +93,12 @@ inline std::string deviceFormSummary() {
   return o.str();
 }
 
-namespace detail {
-
-/// \brief Whether the constraint type has a member drive(t) giving its driven value, rate and second rate.
-template <class C, class = void>
-struct HasDrive : std::false_type {};
-template <class C>
-struct HasDrive<C, std::void_t<decltype(std::declval<const C&>().drive(0.0))>> : std::true_type {};
-/// \brief Whether the constraint type has length(t) (a distance driver).
-template <class C, class = void>
-struct HasLength : std::false_type {};
-template <class C>
-struct HasLength<C, std::void_t<decltype(std::declval<const C&>().length(0.0))>> : std::true_type {};
-/// \brief Whether the constraint type has angle(t) (a rotation driver).
-template <class C, class = void>
-struct HasAngle : std::false_type {};
-template <class C>
-struct HasAngle<C, std::void_t<decltype(std::declval<const C&>().angle(0.0))>> : std::true_type {};
-/// \brief Whether the constraint type has coordinate() (a coordinate driver).
-template <class C, class = void>
-struct HasCoordinate : std::false_type {};
-template <class C>
-struct HasCoordinate<C, std::void_t<decltype(std::declval<const C&>().coordinate())>> : std::true_type {};
-
-}  // namespace detail
-
-/// \brief The value, rate and second rate that driver \p c prescribes at time \p t, from its C++ time
-///        function: drive(t) where the type has it, else length(t) (distance driver), angle(t) (rotation
-///        driver) or, for a coordinate driver, -Phi, nu and gamma at a body whose coordinates are all
-///        zero (Phi = q_k - f(t)). This is what the device batch's host step hands to the kernel.
+/// \brief The value, rate and second rate that driver \p c prescribes at time \p t: its shape's drive(t),
+///        the C++ time function, as the device batch's host step hands it to the kernel
+///        (opencl/batch.hpp, detail::driverValue).
 template <class C>
 TimeValue driveOf(const C& c, double t) {
-  if constexpr (detail::HasDrive<C>::value) {
-    return c.drive(t);
-  } else if constexpr (detail::HasLength<C>::value) {
-    return c.length(t);
-  } else if constexpr (detail::HasAngle<C>::value) {
-    return c.angle(t);
-  } else {
-    static_assert(detail::HasCoordinate<C>::value,
-                  "devtest::driveOf: a driver type without drive(t), length(t), angle(t) or coordinate()");
-    ConstraintRows<1> rows;
-    c.evaluate(BodyState{}, BodyState{}, t, kEvalPhi | kEvalNu | kEvalGamma, rows);
-    return TimeValue{-rows.phi[0], rows.nu[0], rows.gamma[0]};
-  }
+  return c.shape().drive(t);
 }
 
 /// \brief The driver values of every driver equation of \p sys at \p t, 3 per equation in row order
