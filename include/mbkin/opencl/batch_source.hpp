@@ -5,10 +5,11 @@
 ///        \f$\gamma\f$ as straight-line code with the model's numbers as literals, and a fixed sparse
 ///        LU elimination (an EliminationPlan) as straight-line multiply-adds.
 ///
-/// Each constraint type supplies its OpenCL C form through an overload of detail::emitConstraint
-/// written from Haug's primitives (spherical, dot-1, dot-2, distance; the rotation and coordinate
-/// drivers), the same row formulas as constraints/constraint_base.hpp. The generic kernel text is
-/// kernels/batch_common.cl and kernels/batch_newton.cl.
+/// Every constraint's OpenCL C form is derived from its one description (its shape's describe(),
+/// constraints/description.hpp): detail::EmitContext walks it and BatchEmitter writes each of Haug's
+/// primitives (spherical, dot-1, dot-2, distance, rotation, linear) as OpenCL C, the same row
+/// formulas as the C++ RowWriter. The generic kernel text is kernels/batch_common.cl and
+/// kernels/batch_newton.cl.
 
 #include <algorithm>
 #include <array>
