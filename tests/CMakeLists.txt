@@ -1,7 +1,8 @@
 # mbkin tests. Included from the top-level CMakeLists.txt when MBKIN_BUILD_TESTS.
 #
-#   tests/<folder>/<name>.test.cpp  -> executable test_<folder>_<name>, Catch2
-#                                      test cases registered with label <folder>
+#   tests/<folder>/<name>.test.cpp  -> executable test_<folder> (one per folder,
+#                                      see below), Catch2 test cases registered
+#                                      as <folder>/<name>/<case>, label <folder>
 #   tests/compile_fail/*.fail.cpp   -> must NOT compile; first line
 #                                      "// expect: <regex>" (label compile_fail)
 #   include/mbkin/**/*.hpp          -> each compiled on its own (target
@@ -16,86 +17,173 @@ include(Catch)
 set(MBKIN_TEST_WARNINGS
   $<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-Wall -Wextra -Wpedantic -Werror>)
 
+option(MBKIN_TESTS_PCH "Precompile the headers most tests share (Catch2, mbkin.hpp, Eigen) once for all test executables" ON)
+option(MBKIN_HEADER_CHECK "Compile every public header on its own (target header_selfcontained)" ON)
+set(MBKIN_TESTS_EXCLUDE "" CACHE STRING "Test folders not to build, a ;-list (e.g. performance)")
+
 # ----------------------------------------------------------------------------
-# Unit tests: one executable per tests/**/*.test.cpp.
+# Unit tests: one executable per folder, test_<folder>, from that folder's *.test.cpp files (one
+# translation unit each; a header change rebuilds only the units that include it). The CTest names
+# stay "<folder>/<name>/<test case>" and the label "<folder>": each file's test cases are
+# discovered on their own through Catch's file-name tags (-# [#<name>.test]).
+#
+# Executables of their own:
+#   performance/*      each file alone (test_performance_<name>): the allocation test replaces
+#                      operator new and wraps malloc, which must not see other tests' code;
+#   batch/*opencl*     test_batch_opencl: linked to mbkin::opencl, MBKIN_BATCH_HAVE_OPENCL=1, when
+#                      that target exists.
+# Folders that need mbkin::opencl (opencl/, gpu/) are not built without it; conformance/ links it
+# and gets MBKIN_CONFORMANCE_OPENCL=1 when it exists (without it, its device checks exit with 77).
+# A test that exits with 77 is reported as skipped (gpu/ and conformance/).
+#
+# With MBKIN_TESTS_PCH the folders in MBKIN_TESTS_PCH_FOLDERS, whose tests build mechanisms on the
+# whole core, share one precompiled header (target mbkin_test_pch, reused by each): Catch2,
+# <mbkin/mbkin.hpp> and <Eigen/Dense> are parsed once, not once per file. The other folders'
+# tests include a few headers each, which compile faster than the large header loads; folders
+# linked to mbkin::opencl have other compile definitions, which a shared header must not see.
 # ----------------------------------------------------------------------------
+set(MBKIN_TESTS_PCH_FOLDERS analysis backhoe batch core performance solvers system)
 file(GLOB_RECURSE MBKIN_TEST_SOURCES CONFIGURE_DEPENDS
      RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}"
      "${CMAKE_CURRENT_SOURCE_DIR}/*.test.cpp")
 list(SORT MBKIN_TEST_SOURCES)
 
+# group the sources: group name -> test_<group>, the folder it belongs to
+set(_mbkin_test_groups)
 foreach(rel IN LISTS MBKIN_TEST_SOURCES)
   # rel = e.g. constraints/joints.test.cpp
-  string(REGEX REPLACE "\\.test\\.cpp$" "" stem "${rel}")          # constraints/joints
-  string(REGEX REPLACE "[^A-Za-z0-9_]" "_" target_suffix "${stem}")
-  set(target "test_${target_suffix}")                                 # test_constraints_joints
   if(rel MATCHES "/")
     string(REGEX REPLACE "/.*$" "" label "${rel}")                    # constraints
   else()
     set(label "misc")                                                 # tests/foo.test.cpp
   endif()
-
+  if(label IN_LIST MBKIN_TESTS_EXCLUDE)
+    continue()
+  endif()
   # tests/opencl and tests/gpu need mbkin::opencl; without it they are not built (and say so once)
-  set(_needs_opencl OFF)
-  if(label STREQUAL "opencl" OR label STREQUAL "gpu")
-    set(_needs_opencl ON)
-    if(NOT TARGET mbkin::opencl)
-      if(NOT _mbkin_opencl_note)
-        message(STATUS "mbkin: tests/opencl and tests/gpu are not built (mbkin::opencl is off)")
-        set(_mbkin_opencl_note ON)
-      endif()
-      continue()
+  if((label STREQUAL "opencl" OR label STREQUAL "gpu") AND NOT TARGET mbkin::opencl)
+    if(NOT _mbkin_opencl_note)
+      message(STATUS "mbkin: tests/opencl and tests/gpu are not built (mbkin::opencl is off)")
+      set(_mbkin_opencl_note ON)
     endif()
+    continue()
   endif()
+  string(REGEX REPLACE "[^A-Za-z0-9_]" "_" group "${label}")
+  get_filename_component(_name "${rel}" NAME)
+  if(label STREQUAL "performance")
+    string(REGEX REPLACE "\\.test\\.cpp$" "" _stem "${_name}")
+    string(REGEX REPLACE "[^A-Za-z0-9_]" "_" _stem "${_stem}")
+    set(group "performance_${_stem}")
+  elseif(label STREQUAL "batch" AND _name MATCHES "opencl")
+    set(group "batch_opencl")
+  endif()
+  if(NOT group IN_LIST _mbkin_test_groups)
+    list(APPEND _mbkin_test_groups "${group}")
+    set(_mbkin_group_label_${group} "${label}")
+    set(_mbkin_group_sources_${group})
+  endif()
+  list(APPEND _mbkin_group_sources_${group} "${rel}")
+endforeach()
 
-  add_executable(${target} "${rel}")
+# The shared precompiled header, built once by an object library with the tests' own flags.
+if(MBKIN_TESTS_PCH)
+  set(_pch_stub "${CMAKE_CURRENT_BINARY_DIR}/mbkin_test_pch.cpp")
+  file(CONFIGURE OUTPUT "${_pch_stub}"
+       CONTENT "// Generated by tests/CMakeLists.txt - do not edit: builds the tests' precompiled header.\n"
+       @ONLY)
+  add_library(mbkin_test_pch OBJECT "${_pch_stub}")
+  target_link_libraries(mbkin_test_pch PRIVATE mbkin::mbkin Catch2::Catch2)
+  target_compile_options(mbkin_test_pch PRIVATE ${MBKIN_TEST_WARNINGS})
+  target_compile_definitions(mbkin_test_pch PRIVATE MBKIN_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  target_precompile_headers(mbkin_test_pch PRIVATE
+    <catch2/catch.hpp> <mbkin/mbkin.hpp> <Eigen/Dense>
+    <algorithm> <cmath> <limits> <string> <vector>)
+endif()
+
+set(_mbkin_check_tags "${CMAKE_CURRENT_BINARY_DIR}/check_file_tags.cmake")
+file(CONFIGURE OUTPUT "${_mbkin_check_tags}" CONTENT [=[
+# Generated by tests/CMakeLists.txt - do not edit. Fails when a test executable has test cases that
+# its files' name tags (SPEC) do not reach: those would not be registered with CTest.
+cmake_policy(SET CMP0007 NEW)
+execute_process(COMMAND "${EXECUTABLE}" --list-test-names-only OUTPUT_VARIABLE all)
+execute_process(COMMAND "${EXECUTABLE}" "-#" "${SPEC}" --list-test-names-only OUTPUT_VARIABLE tagged)
+if(NOT all STREQUAL tagged)
+  string(REPLACE "
+" ";" all "${all}")
+  string(REPLACE "
+" ";" tagged "${tagged}")
+  list(REMOVE_ITEM all ${tagged})
+  message(FATAL_ERROR "${EXECUTABLE}: test cases outside every file's tag (${SPEC}): ${all}")
+endif()
+]=] @ONLY)
+
+foreach(group IN LISTS _mbkin_test_groups)
+  set(label "${_mbkin_group_label_${group}}")
+  set(target "test_${group}")
+  add_executable(${target} ${_mbkin_group_sources_${group}})
   target_link_libraries(${target} PRIVATE mbkin::mbkin Catch2::Catch2WithMain)
-  if(_needs_opencl)
-    target_link_libraries(${target} PRIVATE mbkin::opencl)
-  endif()
   target_compile_options(${target} PRIVATE ${MBKIN_TEST_WARNINGS})
   # Lets a test find data files next to it: MBKIN_TESTS_DIR "/path/to/tests".
-  target_compile_definitions(${target} PRIVATE
-    MBKIN_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-  # The backhoe tests include the example's model header (examples/backhoe/backhoe_model.hpp).
-  if(label STREQUAL "backhoe")
+  target_compile_definitions(${target} PRIVATE MBKIN_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  # tests/backhoe, tests/batch and tests/gpu (batch_gpu) include the example's model header
+  # (examples/backhoe/backhoe_model.hpp) as "backhoe_model.hpp".
+  if(label MATCHES "^(backhoe|batch|gpu)$")
     target_include_directories(${target} PRIVATE "${PROJECT_SOURCE_DIR}/examples/backhoe")
   endif()
-  # The prefix keeps CTest names unique when two files use the same TEST_CASE
-  # name; run e.g. `ctest -L constraints` or `ctest -R "^constraints/joints/"`.
-  if(label STREQUAL "gpu")
-    # a GPU test without a GPU device exits with 77: CTest shows it as skipped, not passed
-    catch_discover_tests(${target}
-      TEST_PREFIX "${stem}/"
-      PROPERTIES LABELS "${label}" SKIP_RETURN_CODE 77)
+  set(_opencl_linked OFF)
+  if(label STREQUAL "opencl" OR label STREQUAL "gpu")
+    target_link_libraries(${target} PRIVATE mbkin::opencl)
+    set(_opencl_linked ON)
+  elseif(group STREQUAL "batch_opencl" AND TARGET mbkin::opencl)
+    # the batch tests named *opencl* also run the OpenCL batch path (on PoCL in CI)
+    target_link_libraries(${target} PRIVATE mbkin::opencl)
+    target_compile_definitions(${target} PRIVATE MBKIN_BATCH_HAVE_OPENCL=1)
+    set(_opencl_linked ON)
+  elseif(label STREQUAL "conformance" AND TARGET mbkin::opencl)
+    # the conformance suite's device half compares the generated OpenCL C with the C++ forms
+    target_link_libraries(${target} PRIVATE mbkin::opencl)
+    target_compile_definitions(${target} PRIVATE MBKIN_CONFORMANCE_OPENCL=1)
+    set(_opencl_linked ON)
+  endif()
+  if(MBKIN_TESTS_PCH AND NOT _opencl_linked AND label IN_LIST MBKIN_TESTS_PCH_FOLDERS)
+    target_precompile_headers(${target} REUSE_FROM mbkin_test_pch)
+  endif()
+
+  if(label STREQUAL "gpu" OR label STREQUAL "conformance")
+    # a GPU or device-form test without a device of the kind exits with 77: CTest shows it as
+    # skipped, not passed
+    set(_properties LABELS "${label}" SKIP_RETURN_CODE 77)
   elseif(label STREQUAL "opencl")
     # hermetic: a tuning file in the user's cache does not change what the tests run
-    catch_discover_tests(${target}
-      TEST_PREFIX "${stem}/"
-      PROPERTIES LABELS "${label}"
-                 ENVIRONMENT "MBKIN_OPENCL_TUNING_FILE=${CMAKE_CURRENT_BINARY_DIR}/opencl-tests-no-tuning.tsv")
+    set(_properties LABELS "${label}"
+        ENVIRONMENT "MBKIN_OPENCL_TUNING_FILE=${CMAKE_CURRENT_BINARY_DIR}/opencl-tests-no-tuning.tsv")
   else()
+    set(_properties LABELS "${label}")
+  endif()
+  # The prefix keeps CTest names unique when two files use the same TEST_CASE name; run e.g.
+  # `ctest -L constraints` or `ctest -R "^constraints/joints/"`. -# tags every test case with its
+  # file's name ([#joints.test]), so each file's cases are found and named on their own; hidden
+  # cases ([.]) stay out of CTest, as without a test spec.
+  set(_all_files_spec)
+  foreach(rel IN LISTS _mbkin_group_sources_${group})
+    string(REGEX REPLACE "\\.test\\.cpp$" "" stem "${rel}")          # constraints/joints
+    get_filename_component(_file_tag "${rel}" NAME_WLE)               # joints.test
     catch_discover_tests(${target}
+      TEST_SPEC "-#" "[#${_file_tag}]~[.]"
       TEST_PREFIX "${stem}/"
-      PROPERTIES LABELS "${label}")
-  endif()
+      PROPERTIES ${_properties})
+    if(_all_files_spec)
+      string(APPEND _all_files_spec ",")
+    endif()
+    string(APPEND _all_files_spec "[#${_file_tag}]~[.]")
+  endforeach()
+  # A test case that no file tag reaches (one written in a header, say) would silently leave CTest:
+  # the build fails instead, naming it.
+  add_custom_command(TARGET ${target} POST_BUILD
+    COMMAND "${CMAKE_COMMAND}" "-DEXECUTABLE=$<TARGET_FILE:${target}>" "-DSPEC=${_all_files_spec}"
+            -P "${_mbkin_check_tags}"
+    VERBATIM)
 endforeach()
-
-# tests/batch (the batch solvers) and tests/gpu/batch_gpu include the backhoe model; the batch tests
-# named *opencl* also run the OpenCL batch path (on PoCL in CI) when mbkin::opencl exists.
-file(GLOB _mbkin_batch_tests CONFIGURE_DEPENDS RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}/batch"
-     "${CMAKE_CURRENT_SOURCE_DIR}/batch/*.test.cpp")
-foreach(_f IN LISTS _mbkin_batch_tests)
-  string(REGEX REPLACE "\\.test\\.cpp$" "" _s "${_f}")
-  target_include_directories(test_batch_${_s} PRIVATE "${PROJECT_SOURCE_DIR}/examples/backhoe")
-  if(_s MATCHES "opencl" AND TARGET mbkin::opencl)
-    target_link_libraries(test_batch_${_s} PRIVATE mbkin::opencl)
-    target_compile_definitions(test_batch_${_s} PRIVATE MBKIN_BATCH_HAVE_OPENCL=1)
-  endif()
-endforeach()
-if(TARGET test_gpu_batch_gpu)
-  target_include_directories(test_gpu_batch_gpu PRIVATE "${PROJECT_SOURCE_DIR}/examples/backhoe")
-endif()
 
 # The allocation test also counts malloc calls made from its own code: Eigen allocates with malloc,
 # not operator new, and being header-only its calls are all in that executable's code.
@@ -110,72 +198,76 @@ endif()
 #     #include <mbkin/foo.hpp>
 #     #include <mbkin/foo.hpp>
 # The first include proves self-containment, the second the include guard.
-# Headers under an opencl/ folder are skipped (they need OpenCL).
+# Headers under an opencl/ folder get their own unit, linked to mbkin::opencl.
+# -DMBKIN_HEADER_CHECK=OFF leaves the check out (the sanitizer job: the main
+# job already compiles every header this way).
 # ----------------------------------------------------------------------------
 set(_inc "${PROJECT_SOURCE_DIR}/include")
-file(GLOB_RECURSE MBKIN_PUBLIC_HEADERS CONFIGURE_DEPENDS
-     RELATIVE "${_inc}" "${_inc}/mbkin/*.hpp")
-list(FILTER MBKIN_PUBLIC_HEADERS EXCLUDE REGEX "(^|/)opencl/")
-list(SORT MBKIN_PUBLIC_HEADERS)
+if(MBKIN_HEADER_CHECK)
+  file(GLOB_RECURSE MBKIN_PUBLIC_HEADERS CONFIGURE_DEPENDS
+       RELATIVE "${_inc}" "${_inc}/mbkin/*.hpp")
+  list(FILTER MBKIN_PUBLIC_HEADERS EXCLUDE REGEX "(^|/)opencl/")
+  list(SORT MBKIN_PUBLIC_HEADERS)
 
-set(_gen_dir "${CMAKE_CURRENT_BINARY_DIR}/header_selfcontained")
-set(_header_tus)
-foreach(hdr IN LISTS MBKIN_PUBLIC_HEADERS)
-  string(REGEX REPLACE "\\.hpp$" ".cpp" tu "${_gen_dir}/${hdr}")
-  # file(CONFIGURE) only rewrites when the content changes (no needless rebuilds).
-  file(CONFIGURE OUTPUT "${tu}"
-       CONTENT "// Generated by tests/CMakeLists.txt - do not edit.\n#include <${hdr}>\n#include <${hdr}>\n"
-       @ONLY)
-  list(APPEND _header_tus "${tu}")
-endforeach()
-
-add_library(header_selfcontained OBJECT ${_header_tus})
-target_link_libraries(header_selfcontained PRIVATE mbkin::mbkin)
-target_compile_options(header_selfcontained PRIVATE ${MBKIN_TEST_WARNINGS})
-
-# The OpenCL headers get the same check in a unit linked to mbkin::opencl.
-if(TARGET mbkin::opencl)
-  file(GLOB_RECURSE MBKIN_OPENCL_HEADERS CONFIGURE_DEPENDS
-       RELATIVE "${_inc}" "${_inc}/mbkin/opencl/*.hpp")
-  list(APPEND MBKIN_OPENCL_HEADERS "mbkin/opencl/kernel_sources.hpp")  # the generated one
-  list(SORT MBKIN_OPENCL_HEADERS)
-  set(_opencl_tus)
-  foreach(hdr IN LISTS MBKIN_OPENCL_HEADERS)
+  set(_gen_dir "${CMAKE_CURRENT_BINARY_DIR}/header_selfcontained")
+  set(_header_tus)
+  foreach(hdr IN LISTS MBKIN_PUBLIC_HEADERS)
     string(REGEX REPLACE "\\.hpp$" ".cpp" tu "${_gen_dir}/${hdr}")
+    # file(CONFIGURE) only rewrites when the content changes (no needless rebuilds).
     file(CONFIGURE OUTPUT "${tu}"
          CONTENT "// Generated by tests/CMakeLists.txt - do not edit.\n#include <${hdr}>\n#include <${hdr}>\n"
          @ONLY)
-    list(APPEND _opencl_tus "${tu}")
+    list(APPEND _header_tus "${tu}")
   endforeach()
-  add_library(header_selfcontained_opencl OBJECT ${_opencl_tus})
-  target_link_libraries(header_selfcontained_opencl PRIVATE mbkin::opencl)
-  target_compile_options(header_selfcontained_opencl PRIVATE ${MBKIN_TEST_WARNINGS})
-endif()
 
-# The target is part of ALL, so a broken header already fails the build; this
-# test only makes the check visible in ctest output (it is a no-op when built).
-get_property(_multi_config GLOBAL PROPERTY GENERATOR_IS_MULTI_CONFIG)
-if(_multi_config)
-  add_test(NAME headers.compile_standalone
-           COMMAND "${CMAKE_COMMAND}" --build "${CMAKE_BINARY_DIR}"
-                   --target header_selfcontained --config $<CONFIG>)
-else()
-  add_test(NAME headers.compile_standalone
-           COMMAND "${CMAKE_COMMAND}" --build "${CMAKE_BINARY_DIR}"
-                   --target header_selfcontained)
-endif()
-set_tests_properties(headers.compile_standalone PROPERTIES LABELS headers)
-if(TARGET header_selfcontained_opencl)
-  if(_multi_config)
-    add_test(NAME headers.compile_standalone_opencl
-             COMMAND "${CMAKE_COMMAND}" --build "${CMAKE_BINARY_DIR}"
-                     --target header_selfcontained_opencl --config $<CONFIG>)
-  else()
-    add_test(NAME headers.compile_standalone_opencl
-             COMMAND "${CMAKE_COMMAND}" --build "${CMAKE_BINARY_DIR}"
-                     --target header_selfcontained_opencl)
+  add_library(header_selfcontained OBJECT ${_header_tus})
+  target_link_libraries(header_selfcontained PRIVATE mbkin::mbkin)
+  target_compile_options(header_selfcontained PRIVATE ${MBKIN_TEST_WARNINGS})
+
+  # The OpenCL headers get the same check in a unit linked to mbkin::opencl.
+  if(TARGET mbkin::opencl)
+    file(GLOB_RECURSE MBKIN_OPENCL_HEADERS CONFIGURE_DEPENDS
+         RELATIVE "${_inc}" "${_inc}/mbkin/opencl/*.hpp")
+    list(APPEND MBKIN_OPENCL_HEADERS "mbkin/opencl/kernel_sources.hpp")  # the generated one
+    list(SORT MBKIN_OPENCL_HEADERS)
+    set(_opencl_tus)
+    foreach(hdr IN LISTS MBKIN_OPENCL_HEADERS)
+      string(REGEX REPLACE "\\.hpp$" ".cpp" tu "${_gen_dir}/${hdr}")
+      file(CONFIGURE OUTPUT "${tu}"
+           CONTENT "// Generated by tests/CMakeLists.txt - do not edit.\n#include <${hdr}>\n#include <${hdr}>\n"
+           @ONLY)
+      list(APPEND _opencl_tus "${tu}")
+    endforeach()
+    add_library(header_selfcontained_opencl OBJECT ${_opencl_tus})
+    target_link_libraries(header_selfcontained_opencl PRIVATE mbkin::opencl)
+    target_compile_options(header_selfcontained_opencl PRIVATE ${MBKIN_TEST_WARNINGS})
   endif()
-  set_tests_properties(headers.compile_standalone_opencl PROPERTIES LABELS "headers;opencl")
+
+  # The target is part of ALL, so a broken header already fails the build; this
+  # test only makes the check visible in ctest output (it is a no-op when built).
+  get_property(_multi_config GLOBAL PROPERTY GENERATOR_IS_MULTI_CONFIG)
+  if(_multi_config)
+    add_test(NAME headers.compile_standalone
+             COMMAND "${CMAKE_COMMAND}" --build "${CMAKE_BINARY_DIR}"
+                     --target header_selfcontained --config $<CONFIG>)
+  else()
+    add_test(NAME headers.compile_standalone
+             COMMAND "${CMAKE_COMMAND}" --build "${CMAKE_BINARY_DIR}"
+                     --target header_selfcontained)
+  endif()
+  set_tests_properties(headers.compile_standalone PROPERTIES LABELS headers)
+  if(TARGET header_selfcontained_opencl)
+    if(_multi_config)
+      add_test(NAME headers.compile_standalone_opencl
+               COMMAND "${CMAKE_COMMAND}" --build "${CMAKE_BINARY_DIR}"
+                       --target header_selfcontained_opencl --config $<CONFIG>)
+    else()
+      add_test(NAME headers.compile_standalone_opencl
+               COMMAND "${CMAKE_COMMAND}" --build "${CMAKE_BINARY_DIR}"
+                       --target header_selfcontained_opencl)
+    endif()
+    set_tests_properties(headers.compile_standalone_opencl PROPERTIES LABELS "headers;opencl")
+  endif()
 endif()
 
 # ----------------------------------------------------------------------------
