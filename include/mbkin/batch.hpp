@@ -6,4 +6,3 @@
 
 #include "mbkin.hpp"
 #include "batch/batch_solver.hpp"
-#include "batch/input.hpp"

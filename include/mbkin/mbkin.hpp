@@ -18,6 +18,7 @@
 #include "constraints/joints.hpp"
 #include "constraints/primitives.hpp"
 #include "drivers/drivers.hpp"
+#include "time/input.hpp"
 #include "time/time_functions.hpp"
 #include "linalg/classical_policy.hpp"
 #include "linalg/condition.hpp"

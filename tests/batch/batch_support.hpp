@@ -79,9 +79,9 @@ SolveReport solveAlone(const Sys& sys, const BatchInputs& in, Eigen::Index k, St
   s.q = in.guesses.size() > 0 ? Eigen::VectorXd(in.guesses.col(k)) : in.guess;
   const double t = in.times.size() > 0 ? in.times[k] : 0.0;
   if (in.inputs.size() == 0) return solver.solve(s, t);
-  const InputScope scope(in.inputs.col(k).data(), static_cast<int>(in.inputs.rows()),
-                         in.inputRates.size() > 0 ? in.inputRates.col(k).data() : nullptr,
-                         in.inputAccelerations.size() > 0 ? in.inputAccelerations.col(k).data() : nullptr);
+  solver.setInputs(in.inputs.col(k).data(), static_cast<int>(in.inputs.rows()),
+                   in.inputRates.size() > 0 ? in.inputRates.col(k).data() : nullptr,
+                   in.inputAccelerations.size() > 0 ? in.inputAccelerations.col(k).data() : nullptr);
   return solver.solve(s, t);
 }
 

@@ -171,18 +171,23 @@ TEST_CASE("batch: a malformed batch says what is wrong and solves nothing", "[ba
   CHECK_THAT(solveBatch(sys, noGuess).error, Catch::Contains("common guess has 0 entries"));
 }
 
-TEST_CASE("input(k): the fallback outside a batch, and a missing slot named", "[batch]") {
+TEST_CASE("input(k): the fallback without inputs, and a missing slot named", "[batch]") {
   const Input in = input(2, 1.5);
   CHECK(in(0.0).f == 1.5);
+  CHECK(in(0.0, nullptr).f == 1.5);
   const double v[2] = {1.0, 2.0};
-  {
-    const InputScope scope(v, 2);
-    CHECK_THROWS_WITH(in(0.0), Catch::Contains("input slot 2 is not given"));
-    CHECK_THROWS_AS(in(0.0), InputError);
-    CHECK_THROWS_AS(in(0.0), mbkin::Error);
-    CHECK(input(1)(3.0).f == 2.0);
-    CHECK(input(1)(3.0).df == 0.0);
-  }
+  const double r[2] = {0.5, -0.5};
+  const detail::InputFrame frame{v, r, nullptr, 2};
+  CHECK_THROWS_WITH(in(0.0, &frame), Catch::Contains("input slot 2 is not given"));
+  CHECK_THROWS_AS(in(0.0, &frame), InputError);
+  CHECK_THROWS_AS(in(0.0, &frame), mbkin::Error);
+  CHECK(input(1)(3.0, &frame).f == 2.0);
+  CHECK(input(1)(3.0, &frame).df == -0.5);
+  CHECK(input(1)(3.0, &frame).ddf == 0.0);
+  CHECK(detail::valueAt(input(1), 3.0, &frame).f == 2.0);  // the drivers' call
+  CHECK(detail::valueAt(constant(4.0), 3.0, &frame).f == 4.0);
+  CHECK(input(1)(3.0).f == 0.0);  // a call as f(t) carries no inputs: the fallback
+  CHECK(kIsTimeFunction<Input>);
   CHECK(in(0.0).f == 1.5);
   CHECK_THROWS_AS(input(-1), ModelError);
   CHECK_THROWS_WITH(input(-1), Catch::Contains("the slot must be 0 or more"));

@@ -7,9 +7,9 @@
 #include <array>
 #include <catch2/catch.hpp>
 #include <cmath>
-#include <mbkin/batch/input.hpp>
 #include <mbkin/constraints/primitives.hpp>
 #include <mbkin/drivers/drivers.hpp>
+#include <mbkin/time/input.hpp>
 #include <mbkin/time/time_functions.hpp>
 
 #include "../support/conformance.hpp"
@@ -58,5 +58,5 @@ TEMPLATE_TEST_CASE("Time functions: conformance as driver laws", "[conformance][
                          return std::array<double, 3>{std::cos(t), -std::sin(t), -std::cos(t)};
                        }));
   }
-  SECTION("input (outside a batch: its fallback)") { checkLaw<TestType>(rnd, input(0, 0.25)); }
+  SECTION("input (no inputs given: its fallback)") { checkLaw<TestType>(rnd, input(0, 0.25)); }
 }

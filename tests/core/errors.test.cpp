@@ -11,8 +11,8 @@
 #include <catch2/catch.hpp>
 #include <mbkin/analysis/monitor.hpp>
 #include <mbkin/batch/batch_solver.hpp>
-#include <mbkin/batch/input.hpp>
 #include <mbkin/linalg/elimination.hpp>
+#include <mbkin/time/input.hpp>
 
 #include <Eigen/Core>
 #include <limits>
@@ -149,8 +149,8 @@ TEST_CASE("evaluation errors are mbkin::Errors that name the cause", "[core][err
   }
   SECTION("an input slot the pose does not give: InputError") {
     const double values[1] = {0.25};
-    const InputScope scope(values, 1);
-    const auto at = [] { return input(3)(0.0); };
+    const detail::InputFrame frame{values, nullptr, nullptr, 1};
+    const auto at = [&] { return input(3)(0.0, &frame); };
     CHECK(throwsAs<InputError>(at));
     CHECK_THAT(caughtAsMbkinError(at), Contains("input slot 3 is not given") && Contains("1 input values"));
   }
@@ -167,7 +167,8 @@ TEST_CASE("evaluation errors are mbkin::Errors that name the cause", "[core][err
     const auto driven = mbkin_test::makeSliderDrivenSliderCrank(g, input(2));
     typename std::decay_t<decltype(driven)>::Data drivenData;
     const double values[1] = {0.2};
-    const InputScope scope(values, 1);
+    const detail::InputFrame frame{values, nullptr, nullptr, 1};
+    drivenData.inputs = &frame;
     const auto missing = [&] { driven.evaluate(q, 0.0, kEvalPhi, drivenData); };
     CHECK(throwsAs<EvaluationError>(missing));
     CHECK_THAT(caughtAsMbkinError(missing), Contains("slider drive") && Contains("input slot 2 is not given"));

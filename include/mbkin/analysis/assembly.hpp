@@ -9,6 +9,10 @@
 /// only steps that reduce \f$\|\Phi\|_2\f$; close to the solution the damping vanishes and the
 /// iteration is Gauss-Newton (quadratic, the same solution as Newton-Raphson). It also accepts
 /// redundant systems (makeRedundantSystem): the damped step is a least-squares step.
+///
+/// assemble() evaluates in a workspace of its own, with no input values: the Input time functions of
+/// an input-driven system give their fallbacks there (build the system with input(k, value) to
+/// assemble it at those values).
 
 #include <Eigen/Core>
 #include <Eigen/QR>

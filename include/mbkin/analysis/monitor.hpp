@@ -165,11 +165,16 @@ struct MonitoredRun {
 /// \brief Names the joints and bodies of a (near) singular \f$\Phi_q\f$ at (q, t) from its smallest
 ///        singular triplet: the left vector weighs equations (grouped by joint), the right one coordinates
 ///        (grouped by body).
+///
+/// It evaluates \f$\Phi_q\f$ in a workspace of its own: the Input time functions of an input-driven
+/// system read \p inputs there (a solver's KinematicSolver::inputs(); null: their fallback values).
 template <class Sys>
-LockUp explainSingularity(const Sys& sys, const Eigen::VectorXd& q, double t, const MonitorOptions& options = {}) {
+LockUp explainSingularity(const Sys& sys, const Eigen::VectorXd& q, double t, const MonitorOptions& options = {},
+                          const detail::InputFrame* inputs = nullptr) {
   LockUp out;
   out.t = t;
   typename Sys::Data data;
+  data.inputs = inputs;
   try {
     sys.evaluate(q, t, kEvalJacobian, data);
   } catch (const EvaluationError& e) {
@@ -247,7 +252,7 @@ MonitoredRun simulateMonitored(Solver& solver, const Eigen::VectorXd& guess, con
   bool haveGood = false;
   const auto lockUpAt = [&](double t, const State& at) {
     run.lockedUp = true;
-    run.lockUp = explainSingularity(sys, at.q, at.t, options);
+    run.lockUp = explainSingularity(sys, at.q, at.t, options, solver.inputs());  // the solver's input values
     run.lockUp.t = t;
     run.lockUp.reciprocalCondition = lastRc;
     std::ostringstream m;

@@ -5,7 +5,8 @@
 ///        redundant systems (which KinematicSolver, needing a square \f$\Phi_q\f$, cannot take).
 ///
 /// A redundant system is built with makeRedundantSystem(AllowRedundant{}, ...) (system.hpp); the
-/// functions here also accept ordinary square systems.
+/// functions here also accept ordinary square systems. They evaluate in workspaces of their own, with
+/// no input values: the Input time functions of an input-driven system give their fallbacks there.
 
 #include <Eigen/Core>
 #include <Eigen/QR>

@@ -26,7 +26,7 @@
 #include "../core/error.hpp"
 #include "../linalg/sparse_policy.hpp"
 #include "../solvers/kinematic_solver.hpp"
-#include "input.hpp"
+#include "../time/input.hpp"
 
 namespace mbkin {
 
@@ -448,13 +448,14 @@ class BatchSolver {
                         " could not be made: " + ex.what();
         }
       }
-      if (!made) {
-      } else if (in.inputs.size() > 0) {
-        const InputScope scope(in.inputs.col(k).data(), m,
-                               in.inputRates.size() > 0 ? in.inputRates.col(k).data() : nullptr,
-                               in.inputAccelerations.size() > 0 ? in.inputAccelerations.col(k).data() : nullptr);
-        rep = solver.solve(s, t);
-      } else {
+      if (made) {
+        // the pose's input values travel with this worker's solver (its workspace), not with the thread
+        if (in.inputs.size() > 0)
+          solver.setInputs(in.inputs.col(k).data(), m,
+                           in.inputRates.size() > 0 ? in.inputRates.col(k).data() : nullptr,
+                           in.inputAccelerations.size() > 0 ? in.inputAccelerations.col(k).data() : nullptr);
+        else
+          solver.clearInputs();
         rep = solver.solve(s, t);
       }
       const std::size_t kk = static_cast<std::size_t>(k);
@@ -481,6 +482,7 @@ class BatchSolver {
         last.resize(0);  // and breaks the chain: the next pose starts from its given guess
       }
     }
+    solver.clearInputs();  // its frame pointed into \p in
   }
 
   const Sys& sys_;

@@ -44,6 +44,7 @@
 #include <type_traits>
 
 #include "constraint_base.hpp"
+#include "../time/input.hpp"
 #include "../time/time_functions.hpp"
 
 namespace mbkin {
@@ -84,6 +85,27 @@ template <class S, class = void>
 struct ShapeIsDriver : std::false_type {};
 template <class S>
 struct ShapeIsDriver<S, std::void_t<decltype(S::kIsDriver)>> : std::bool_constant<S::kIsDriver> {};
+
+/// \brief True when the driver shape \p S takes the pose's inputs: `drive(double t, const InputFrame* inputs)`
+///        (the built-in drivers); a user-written shape with `drive(double t)` alone is called without them.
+template <class S, class = void>
+struct DriveTakesInputs : std::false_type {};
+template <class S>
+struct DriveTakesInputs<
+    S, std::void_t<decltype(std::declval<const S&>().drive(0.0, static_cast<const InputFrame*>(nullptr)))>>
+    : std::true_type {};
+
+/// \brief The driven value of driver shape \p s at \p t for the pose whose inputs are \p inputs (null:
+///        none): `s.drive(t, inputs)`, or `s.drive(t)` for a shape that takes no inputs.
+template <class S>
+TimeValue driveAt(const S& s, double t, const InputFrame* inputs) {
+  if constexpr (DriveTakesInputs<S>::value) {
+    return s.drive(t, inputs);
+  } else {
+    (void)inputs;
+    return s.drive(t);
+  }
+}
 
 /// \brief Row \p k of a distance condition \f$d^T d - l^2 = 0\f$, \f$d = P_j - P_i\f$ (Haug 1989, eq. 9.4.8; as a driver eq. 9.5.2).
 ///
@@ -151,8 +173,11 @@ class RowWriter {
   static constexpr BodyISide i{};  ///< body i
   static constexpr BodyJSide j{};  ///< body j
 
-  RowWriter(const S& s, const BodyState& bi, const BodyState& bj, double t, unsigned flags, ConstraintRows<M>& out)
-      : s_(s), bi_(bi), bj_(bj), t_(t), flags_(flags), out_(out) {}
+  /// \p inputs: the input values of the pose (SystemData::inputs), which the driver's time function
+  /// may read (Input); null for none.
+  RowWriter(const S& s, const BodyState& bi, const BodyState& bj, double t, unsigned flags, ConstraintRows<M>& out,
+            const InputFrame* inputs = nullptr)
+      : s_(s), bi_(bi), bj_(bj), t_(t), inputs_(inputs), flags_(flags), out_(out) {}
 
   // ---- terms ----
   Sided<PointTerms<SI>, 0> point(BodyISide, Vec3 S::*m) const { return {bi_, s_.*m, flags_}; }
@@ -170,8 +195,9 @@ class RowWriter {
   double number(double S::*m) const { return s_.*m; }
   double number(Vec3 S::*m, int c) const { return (s_.*m)[c]; }
   static constexpr double number(double v) { return v; }
-  /// The driver's value, rate and second rate at t: S::drive(t).
-  TimeValue driven() const { return s_.drive(t_); }
+  /// The driver's value, rate and second rate at t for the pose's inputs: S::drive(t, inputs), or
+  /// S::drive(t) for a shape that takes no inputs (detail::driveAt).
+  TimeValue driven() const { return driveAt(s_, t_, inputs_); }
   /// A fixed value (rates zero).
   TimeValue fixed(double S::*m) const { return TimeValue{s_.*m, 0.0, 0.0}; }
 
@@ -234,6 +260,7 @@ class RowWriter {
   const BodyState& bi_;
   const BodyState& bj_;
   double t_;
+  const InputFrame* inputs_;
   unsigned flags_;
   ConstraintRows<M>& out_;
   int row_ = 0;
@@ -331,9 +358,10 @@ struct ShapeKernel {
   static constexpr bool kIsDriver = ShapeIsDriver<S>::value;
   static constexpr unsigned columnMaskI(int k) { return ShapeMasks<S>::value.maskI[k]; }
   static constexpr unsigned columnMaskJ(int k) { return ShapeMasks<S>::value.maskJ[k]; }
+  /// \p inputs: the pose's input values, for the driver's time function (null: none).
   static void evaluate(const S& s, const BodyState& i, const BodyState& j, double t, unsigned flags,
-                       ConstraintRows<S::kEquations>& out) {
-    RowWriter<S, BI, BJ, S::kEquations> x(s, i, j, t, flags, out);
+                       ConstraintRows<S::kEquations>& out, const InputFrame* inputs = nullptr) {
+    RowWriter<S, BI, BJ, S::kEquations> x(s, i, j, t, flags, out, inputs);
     S::describe(x);
   }
 };
@@ -349,8 +377,9 @@ struct OwnKernel {
   static constexpr bool kIsDriver = C::kIsDriver;
   static constexpr unsigned columnMaskI(int k) { return C::columnMaskI(k); }
   static constexpr unsigned columnMaskJ(int k) { return C::columnMaskJ(k); }
+  /// A hand-written type reads no input values: \p inputs is not passed on.
   static void evaluate(const C& c, const BodyState& i, const BodyState& j, double t, unsigned flags,
-                       ConstraintRows<C::kEquations>& out) {
+                       ConstraintRows<C::kEquations>& out, const InputFrame* /*inputs*/ = nullptr) {
     c.evaluate(i, j, t, flags, out);
   }
 };
@@ -403,9 +432,12 @@ class Described : public ConstraintBase<Derived, BI, BJ>, public S {
   /// \brief The same for body j.
   static constexpr unsigned columnMaskJ(int k) { return detail::ShapeMasks<S>::value.maskJ[k]; }
 
-  /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks, from the description.
-  void evaluate(const BodyState& i, const BodyState& j, double t, unsigned flags, ConstraintRows<kEquations>& out) const {
-    detail::ShapeKernel<S, BI, BJ>::evaluate(*this, i, j, t, flags, out);
+  /// \brief Writes \f$\Phi\f$, its Jacobian blocks, \f$\nu\f$ and \f$\gamma\f$ as \p flags asks, from the description;
+  ///        a driver's time function reads the pose's input values \p inputs (null: none; Input then
+  ///        gives its fallback).
+  void evaluate(const BodyState& i, const BodyState& j, double t, unsigned flags, ConstraintRows<kEquations>& out,
+                const detail::InputFrame* inputs = nullptr) const {
+    detail::ShapeKernel<S, BI, BJ>::evaluate(*this, i, j, t, flags, out, inputs);
   }
   /// \brief The shape: the constraint's numbers and description.
   const S& shape() const { return *this; }

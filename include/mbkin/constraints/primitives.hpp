@@ -15,6 +15,7 @@
 #include <utility>
 
 #include "description.hpp"
+#include "../time/input.hpp"
 #include "../time/time_functions.hpp"
 
 namespace mbkin {
@@ -93,10 +94,11 @@ struct Distance {
     if constexpr (!kIsDriver) fixedLength = lengthFunction(0.0).f;
   }
   static const char* equationName(int /*k*/) { return "distance d.d - l^2"; }
-  /// \brief l, l' and l'' at \p t; a length outside [lo, hi] (or not finite) fails the evaluation
-  ///        with a message that names the length and the range.
-  TimeValue drive(double t) const {
-    const TimeValue l = lengthFunction(t);
+  /// \brief l, l' and l'' at \p t for the pose's input values \p inputs (read by an Input length;
+  ///        null: none); a length outside [lo, hi] (or not finite) fails the evaluation with a
+  ///        message that names the length and the range.
+  TimeValue drive(double t, const detail::InputFrame* inputs = nullptr) const {
+    const TimeValue l = detail::valueAt(lengthFunction, t, inputs);
     if (!(l.f >= lo && l.f <= hi)) throw DomainError(rangeMessage(l.f));
     return l;
   }
@@ -170,7 +172,7 @@ class Distance : public Described<Distance<BI, BJ, F_>, BI, BJ, shapes::Distance
                               ? length
                               : throw ModelError("mbkin::Distance: the length must be positive and finite"))) {}
 
-  /// \brief The prescribed length, rate and its rate at time \p t.
+  /// \brief The prescribed length, rate and its rate at time \p t (an Input length: its fallback).
   TimeValue length(double t) const { return this->lengthFunction(t); }
 
   /// \brief Returns a copy that accepts only lengths in [\p lo, \p hi] (a cylinder's stroke).

@@ -6,11 +6,13 @@
 ///
 /// A driver's shape has `kIsDriver = true` and a member `TimeValue drive(double t) const`: the
 /// driven value with its exact rates at t, which the description reads as `x.driven()` (on the
-/// device the host evaluates it per pose; description.hpp).
+/// device the host evaluates it per pose; description.hpp). The built-in drivers take the pose's
+/// input values too, `drive(double t, const detail::InputFrame* inputs)`, for an Input time function.
 
 #include <cmath>
 
 #include "../constraints/description.hpp"
+#include "../time/input.hpp"
 #include "../time/time_functions.hpp"
 
 namespace mbkin {
@@ -32,8 +34,10 @@ struct RotationDriver {
     fj = detail::unitAxis(fj_, "reference f_j", kKind);
   }
   static const char* equationName(int /*k*/) { return "rotation angle"; }
-  /// \brief theta, theta' and theta'' at \p t.
-  TimeValue drive(double t) const { return theta(t); }
+  /// \brief theta, theta' and theta'' at \p t for the pose's input values \p inputs (null: none).
+  TimeValue drive(double t, const detail::InputFrame* inputs = nullptr) const {
+    return detail::valueAt(theta, t, inputs);
+  }
   /// \brief One rotation row.
   template <class X>
   static constexpr void describe(X& x) {
@@ -54,8 +58,10 @@ struct CoordinateDriver {
     if (k < 0 || k > 5) throw ModelError("mbkin::CoordinateDriver: the coordinate index must be 0..5");
   }
   static const char* equationName(int /*k*/) { return "coordinate q_k - f(t)"; }
-  /// \brief f, f' and f'' at \p t.
-  TimeValue drive(double t) const { return value(t); }
+  /// \brief f, f' and f'' at \p t for the pose's input values \p inputs (null: none).
+  TimeValue drive(double t, const detail::InputFrame* inputs = nullptr) const {
+    return detail::valueAt(value, t, inputs);
+  }
   /// \brief One linear row, q_k - f(t).
   template <class X>
   static constexpr void describe(X& x) {
@@ -91,7 +97,7 @@ class RotationDriver : public Described<RotationDriver<BI, BJ, F_>, BI, BJ, shap
   RotationDriver(BI, BJ, const Vec3& hi, const Vec3& fi, const Vec3& fj, F_ theta)
       : RotationDriver::Described(S(hi, fi, fj, std::move(theta))) {}
 
-  /// \brief The prescribed angle, rate and its rate at time \p t.
+  /// \brief The prescribed angle, rate and its rate at time \p t (an Input angle: its fallback).
   TimeValue angle(double t) const { return this->theta(t); }
 
  private:

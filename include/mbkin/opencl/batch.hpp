@@ -47,15 +47,16 @@ struct BatchTiming {
 
 namespace detail {
 
-/// \brief The value, rate and second rate of driver \p c at \p t into \p out (its shape's drive(),
-///        which also checks a cylinder's stroke); false when the host solver would reject them (an
-///        exception, a length outside the stroke, a non-finite value).
+/// \brief The value, rate and second rate of driver \p c at \p t for the pose's input values \p inputs
+///        (null: none) into \p out (its shape's drive(), which also checks a cylinder's stroke); false
+///        when the host solver would reject them (an exception, a length outside the stroke, a
+///        non-finite value).
 template <class C>
-bool driverValue(const C& c, double t, double* out) {
+bool driverValue(const C& c, double t, const mbkin::detail::InputFrame* inputs, double* out) {
   static_assert(kIsDescribed<C>, "mbkin::opencl: this driver type has no description (a Shape with describe() and "
                                  "drive(t)), so the device batch cannot evaluate it: see docs/extending.md");
   try {
-    const TimeValue v = c.shape().drive(t);
+    const TimeValue v = mbkin::detail::driveAt(c.shape(), t, inputs);
     out[0] = v.f;
     out[1] = v.df;
     out[2] = v.ddf;
@@ -66,13 +67,14 @@ bool driverValue(const C& c, double t, double* out) {
 }
 
 template <class Sys, std::size_t... Ks>
-bool driverValues(const Sys& sys, double t, double* out, std::index_sequence<Ks...>) {
+bool driverValues(const Sys& sys, double t, const mbkin::detail::InputFrame* inputs, double* out,
+                  std::index_sequence<Ks...>) {
   bool ok = true;
   int d = 0;
   const auto one = [&](const auto& c) {
     using C = std::decay_t<decltype(c)>;
     if constexpr (C::kIsDriver) {
-      ok = driverValue(c, t, out + 3 * d) && ok;
+      ok = driverValue(c, t, inputs, out + 3 * d) && ok;
       ++d;
     }
   };
@@ -193,13 +195,8 @@ class DeviceBatchSolver {
     KinematicSolver<Sys, SparseLUPolicy> solver(sys, opt_.solver);
     State s;
     s.q = guess;
-    SolveReport rep;
-    if (inputs.size() > 0) {
-      const InputScope scope(inputs.data(), static_cast<int>(inputs.size()));
-      rep = solver.solve(s, t);
-    } else {
-      rep = solver.solve(s, t);
-    }
+    if (inputs.size() > 0) solver.setInputs(inputs.data(), static_cast<int>(inputs.size()));
+    const SolveReport rep = solver.solve(s, t);
     if (!rep) return false;
     plan_ = analyseElimination(kSize, Sys::kJacobianEntries, solver.data().J, SparseLUPolicy::kPivotThreshold);
     source_ = program(nullptr);
@@ -476,12 +473,12 @@ class DeviceBatchSolver {
           }
           if (!ok) {
           } else if (in.inputs.size() > 0) {
-            const InputScope scope(in.inputs.col(k).data(), m,
-                                   in.inputRates.size() > 0 ? in.inputRates.col(k).data() : nullptr,
-                                   in.inputAccelerations.size() > 0 ? in.inputAccelerations.col(k).data() : nullptr);
-            ok = detail::driverValues(*sys, t, out, std::make_index_sequence<Sys::kConstraintCount>{});
+            const mbkin::detail::InputFrame frame{
+                in.inputs.col(k).data(), in.inputRates.size() > 0 ? in.inputRates.col(k).data() : nullptr,
+                in.inputAccelerations.size() > 0 ? in.inputAccelerations.col(k).data() : nullptr, m};
+            ok = detail::driverValues(*sys, t, &frame, out, std::make_index_sequence<Sys::kConstraintCount>{});
           } else {
-            ok = detail::driverValues(*sys, t, out, std::make_index_sequence<Sys::kConstraintCount>{});
+            ok = detail::driverValues(*sys, t, nullptr, out, std::make_index_sequence<Sys::kConstraintCount>{});
           }
           hostOnly_[kk] = ok ? 0 : 1;
           if (!ok)

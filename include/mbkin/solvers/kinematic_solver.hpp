@@ -17,6 +17,7 @@
 #include "../core/error.hpp"
 #include "../linalg/eigen_policy.hpp"
 #include "../system/system.hpp"
+#include "../time/input.hpp"
 #include "result.hpp"
 
 namespace mbkin {
@@ -325,6 +326,7 @@ class KinematicSolver {
   const typename Sys::Data& data() const {
     if (denseJacobianStale_) {
       denseJacobianStale_ = false;
+      pointInputs();
       try {
         sys_.evaluateAt(jacobianTime_, kEvalJacobian, data_);
       } catch (const EvaluationError&) {  // cannot happen where the same evaluation just succeeded
@@ -332,6 +334,30 @@ class KinematicSolver {
     }
     return data_;
   }
+  /// \brief Makes \p values (\p count slots, with their \p rates and second rates \p accelerations,
+  ///        or null for zero) the input values that the Input time functions of the system's drivers
+  ///        read in this solver's solves, until setInputs() or clearInputs() is called again.
+  ///
+  /// The values travel with this solver's workspace (SystemData::inputs), not with the thread or the
+  /// system: solvers of one system on different threads each solve with their own. The arrays are
+  /// not copied and must outlive the solves that read them (and a data() call that evaluates the
+  /// dense \f$\Phi_q\f$ on demand, which reads the inputs set at that call). Without inputs an Input
+  /// gives its fallback.
+  void setInputs(const double* values, int count, const double* rates = nullptr,
+                 const double* accelerations = nullptr) {
+    inputs_ = detail::InputFrame{values, rates, accelerations, count};
+    haveInputs_ = true;
+    pointInputs();
+  }
+  /// \brief Solves without input values again: every Input gives its fallback.
+  void clearInputs() {
+    inputs_ = detail::InputFrame{};
+    haveInputs_ = false;
+    pointInputs();
+  }
+  /// \brief The input values set by setInputs(), or null when none are set.
+  const detail::InputFrame* inputs() const { return haveInputs_ ? &inputs_ : nullptr; }
+
   /// \brief Forgets kept factors and the kept inverse (the next solve factorizes afresh).
   void reset() {
     haveFactors_ = false;
@@ -409,6 +435,7 @@ class KinematicSolver {
   bool evaluate(const Eigen::VectorXd& q, const Eigen::VectorXd* qd, double t, unsigned flags, SolveReport& rep,
                 bool near = false) {
     prepareTargets(flags);
+    pointInputs();
     try {
       if (qd)
         sys_.evaluate(q, *qd, t, flags, data_);
@@ -440,6 +467,10 @@ class KinematicSolver {
     }
   }
 
+  // Points the workspace at this solver's input values (again before each evaluation, so that a copy
+  // of the solver reads its own frame, not the original's).
+  void pointInputs() const { data_.inputs = haveInputs_ ? &inputs_ : nullptr; }
+
   // Points the next evaluation's Phi_q at the policy's factor storage, when \p flags writes it there.
   void prepareTargets(unsigned flags) {
     if constexpr (detail::FactorsInPlace<Policy>::value) {
@@ -454,6 +485,7 @@ class KinematicSolver {
 
   bool evaluateAt(double t, unsigned flags, SolveReport& rep) {
     prepareTargets(flags);
+    pointInputs();
     try {
       sys_.evaluateAt(t, flags, data_);
     } catch (const EvaluationError& e) {
@@ -602,6 +634,8 @@ class KinematicSolver {
   bool jacobianInTargets_ = false;           // the last Phi_q went into the policy's factor storage
   mutable bool denseJacobianStale_ = false;  // ... and data_.J is not that Phi_q
   double jacobianTime_ = 0.0;                // the time of that evaluation
+  detail::InputFrame inputs_{};              // the input values of setInputs() (the arrays are the caller's)
+  bool haveInputs_ = false;                  // setInputs() was called (and not clearInputs())
 };
 
 }  // namespace mbkin

@@ -15,6 +15,7 @@
 #include "../constraints/constraint_base.hpp"
 #include "../constraints/description.hpp"
 #include "../core/error.hpp"
+#include "../time/input.hpp"
 
 namespace mbkin {
 
@@ -440,7 +441,7 @@ class System {
     if constexpr (!C::kIsDriver && (F & kEvalNu) != 0u) data.nu.template segment<M>(off).setZero();
     if constexpr (G != 0u) {
       ConstraintRows<M> rows(G);  // only what this evaluation asks for is cleared
-      C::evaluate(c, bi, bj, t, G, rows);
+      C::evaluate(c, bi, bj, t, G, rows, data.inputs);
       if constexpr (targets)
         writeTargets<C>(rows, data.jacobianTargets, entryOff, std::make_index_sequence<static_cast<std::size_t>(M) * 6>{});
       if constexpr ((G & kEvalPhi) != 0u) data.phi.template segment<M>(off) = rows.phi;
@@ -492,7 +493,10 @@ class System {
     if (targets) flags = (flags & ~unsigned(kEvalJacobianTargets)) | kEvalJacobian;
     ConstraintRows<M> rows(flags);  // only what this evaluation asks for is cleared
     try {
-      std::get<K>(constraints_).evaluate(stateOf<BI>(data), stateOf<BJ>(data), t, flags, rows);
+      if constexpr (detail::IsDescribed<C>::value)
+        std::get<K>(constraints_).evaluate(stateOf<BI>(data), stateOf<BJ>(data), t, flags, rows, data.inputs);
+      else  // a hand-written type reads no input values
+        std::get<K>(constraints_).evaluate(stateOf<BI>(data), stateOf<BJ>(data), t, flags, rows);
     } catch (const std::exception& e) {
       rethrowWithLabel<K>(e, t);
     }
@@ -562,6 +566,10 @@ struct SystemData {
   Eigen::VectorXd gamma = Eigen::VectorXd::Zero(Sys::kEquations);          ///< \f$\gamma\f$
   /// Where evaluations with kEvalJacobianTargets write \f$\Phi_q\f$ (set by the solver before each).
   JacobianTargets jacobianTargets{};
+  /// The input values of the pose being solved, read by the Input time functions of the drivers
+  /// (null: none, an Input gives its fallback). Set by KinematicSolver::setInputs and, pose by pose,
+  /// by the batch solvers; the frame and its arrays belong to the one who sets it.
+  const detail::InputFrame* inputs = nullptr;
 };
 
 /// \brief Composes joints and drivers into a System; their order is the row order of \f$\Phi\f$.
