@@ -15,7 +15,11 @@ namespace mbkin {
 ///
 /// This is the "classical" method of the paper mbkin grew from, the baseline every other policy is
 /// measured against. It uses Eigen's matrices only as storage. Same members as EigenPolicy.
-class ClassicalPolicy {
+/// (A class template only so that its member functions, and the Eigen code they use, are compiled
+/// in the units that call them rather than in every unit that includes this header; use the
+/// alias ClassicalPolicy.)
+template <class = void>
+class BasicClassicalPolicy {
  public:
   /// \brief The policy's name, as the command-line tools and benchmarks spell it.
   static constexpr const char* kName = "classical";
@@ -171,5 +175,8 @@ class ClassicalPolicy {
   mutable Eigen::VectorXd work2_;
   Eigen::MatrixXd gj_;
 };
+
+/// \brief The classical policy (see BasicClassicalPolicy).
+using ClassicalPolicy = BasicClassicalPolicy<>;
 
 }  // namespace mbkin

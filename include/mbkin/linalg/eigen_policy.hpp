@@ -15,7 +15,11 @@ namespace mbkin {
 /// policy"): resize, factorize + solve (the LU step), invert + applyInverse (the paper's step,
 /// inverse Jacobian times constraint vector), and the two products multiply(A, x) and multiply(A, B).
 /// The solvers use nothing else, so another policy (OpenCL on a CPU or GPU) drops in unchanged.
-class EigenPolicy {
+/// (A class template only so that its member functions, and the Eigen code they use, are compiled
+/// in the units that call them rather than in every unit that includes this header; use the
+/// alias EigenPolicy.)
+template <class = void>
+class BasicEigenPolicy {
  public:
   /// \brief The policy's name, as the command-line tools and benchmarks spell it.
   static constexpr const char* kName = "eigen";
@@ -86,5 +90,8 @@ class EigenPolicy {
   Eigen::VectorXd x_, y_, z_, w_;
   double normJ_ = 0.0;
 };
+
+/// \brief The Eigen policy (see BasicEigenPolicy).
+using EigenPolicy = BasicEigenPolicy<>;
 
 }  // namespace mbkin

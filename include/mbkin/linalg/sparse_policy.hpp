@@ -40,7 +40,11 @@ namespace mbkin {
 ///
 /// Products with \f$\Phi_q\f$ (the residual of iterative refinement) run over the pattern too.
 /// Same members as EigenPolicy, plus setPattern(); dense policies simply lack it.
-class SparseLUPolicy {
+/// (A class template only so that its member functions, and the Eigen code they use, are compiled
+/// in the units that call them rather than in every unit that includes this header; use the
+/// alias SparseLUPolicy.)
+template <class = void>
+class BasicSparseLUPolicy {
  public:
   /// \brief The policy's name, as the command-line tools and benchmarks spell it.
   static constexpr const char* kName = "sparse";
@@ -642,5 +646,8 @@ class SparseLUPolicy {
   mutable Eigen::VectorXd y_, z_, hx_, hy_, hz_, hw_;  // work vectors: no allocation after setPattern
   Eigen::MatrixXd inverse_;
 };
+
+/// \brief The sparse policy (see BasicSparseLUPolicy).
+using SparseLUPolicy = BasicSparseLUPolicy<>;
 
 }  // namespace mbkin
