@@ -36,10 +36,13 @@
 /// (`x.vector(side, &Shape::matrix, column)` for a column of a Mat3 member), where side is `x.i` or
 /// `x.j`; coordinates from `x.coordinate(side, k)`; numbers from `x.number(&Shape::member)` (or
 /// `x.number(&Shape::vector, component)`); the driven value of a driver (value, rate and second rate of
-/// its time function at t) from `x.driven()`, a fixed one from `x.fixed(&Shape::member)`.
+/// its time function at t) from `x.driven()`, a fixed one from `x.fixed(&Shape::member)` (or
+/// `x.bounded(&Shape::member, &Shape::lo, &Shape::hi)`, checked against a range at evaluation).
 
 #include <array>
 #include <cmath>
+#include <sstream>
+#include <string>
 #include <stdexcept>
 #include <type_traits>
 
@@ -105,6 +108,14 @@ TimeValue driveAt(const S& s, double t, const InputFrame* inputs) {
     (void)inputs;
     return s.drive(t);
   }
+}
+
+/// \brief "length 1.95 m is outside the admissible range [1.396, 1.896] m".
+MBKIN_NOINLINE inline std::string lengthRangeMessage(double l, double lo, double hi) {
+  std::ostringstream s;
+  s.precision(10);
+  s << "length " << l << " m is outside the admissible range [" << lo << ", " << hi << "] m";
+  return s.str();
 }
 
 /// \brief Row \p k of a distance condition \f$d^T d - l^2 = 0\f$, \f$d = P_j - P_i\f$ (Haug 1989, eq. 9.4.8; as a driver eq. 9.5.2).
@@ -200,6 +211,13 @@ class RowWriter {
   TimeValue driven() const { return driveAt(s_, t_, inputs_); }
   /// A fixed value (rates zero).
   TimeValue fixed(double S::*m) const { return TimeValue{s_.*m, 0.0, 0.0}; }
+  /// A fixed value that must lie in [lo, hi] (both members of the shape): outside, the evaluation
+  /// fails with a DomainError naming the value and the range.
+  TimeValue bounded(double S::*m, double S::*lo, double S::*hi) const {
+    const double v = s_.*m;
+    if (!(v >= s_.*lo && v <= s_.*hi)) throw DomainError(lengthRangeMessage(v, s_.*lo, s_.*hi));
+    return TimeValue{v, 0.0, 0.0};
+  }
 
   // ---- primitives ----
   void spherical(const Sided<PointTerms<SI>, 0>& pi, const Sided<PointTerms<SJ>, 1>& pj) {
@@ -297,6 +315,7 @@ struct MaskWriter {
   static constexpr double number(double v) { return v; }
   constexpr TimeValue driven() const { return {}; }
   constexpr TimeValue fixed(double S::*) const { return {}; }
+  constexpr TimeValue bounded(double S::*, double S::*, double S::*) const { return {}; }
 
   constexpr void spherical(SideOnly<0>, SideOnly<1>) {
     for (int k = 0; k < 3; ++k) set(rows + k, sphericalColumns(k), sphericalColumns(k));

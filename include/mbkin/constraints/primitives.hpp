@@ -110,14 +110,9 @@ struct Distance {
     if constexpr (kIsDriver)
       x.distance(pi, pj, x.driven());
     else
-      x.distance(pi, pj, x.fixed(&Distance::fixedLength));
+      x.distance(pi, pj, x.bounded(&Distance::fixedLength, &Distance::lo, &Distance::hi));
   }
-  MBKIN_NOINLINE std::string rangeMessage(double l) const {
-    std::ostringstream s;
-    s.precision(10);
-    s << "length " << l << " m is outside the admissible range [" << lo << ", " << hi << "] m";
-    return s.str();
-  }
+  std::string rangeMessage(double l) const { return detail::lengthRangeMessage(l, lo, hi); }
 };
 
 }  // namespace shapes
@@ -179,12 +174,11 @@ class Distance : public Described<Distance<BI, BJ, F_>, BI, BJ, shapes::Distance
   ///
   /// Asking for a length outside the range (or a non-finite one) makes the evaluation fail with a
   /// message that names the length and the range; the solvers report it as Status::InvalidInput with
-  /// this constraint's label and the time. A fixed distance must lie in the range itself.
+  /// this constraint's label and the time (for a fixed distance too: its length is checked at
+  /// every evaluation, so that a model with a length outside a stroke fails as a solve).
   Distance withRange(double lo, double hi) const {
     if (!(std::isfinite(lo) && std::isfinite(hi) && 0.0 < lo && lo <= hi))
       throw ModelError("mbkin::" + std::string(S::kKind) + ": a length range needs finite 0 < lo <= hi");
-    if (!S::kIsDriver && !(this->fixedLength >= lo && this->fixedLength <= hi))
-      throw ModelError("mbkin::Distance: " + this->rangeMessage(this->fixedLength));
     Distance copy = *this;
     copy.lo = lo;
     copy.hi = hi;

@@ -360,6 +360,7 @@ class NumberWalk {
   static int number(double) { return 0; }
   int driven() { return 0; }
   int fixed(double S::*m) { return add(&(s_.*m), 1); }
+  int bounded(double S::*m, double S::*, double S::*) { return fixed(m); }
   template <class... A>
   void spherical(A&&...) {}
   template <class... A>
@@ -462,6 +463,8 @@ class EmitContext {
     return {toString(v[0]), toString(v[1]), toString(v[2])};
   }
   Value fixed(double S::*m) { return {number(m), "0.0", "0.0"}; }
+  // the range is the host's to check (its nominal and re-solved poses); the device reads the value
+  Value bounded(double S::*m, double S::*, double S::*) { return fixed(m); }
 
   void spherical(const Point& pi, const Point& pj) { e_.spherical(next(3), pi, pj); }
   void dot1(const Vector& ai, const Vector& aj) { e_.dot1(next(1), ai, aj); }
