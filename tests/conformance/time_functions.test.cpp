@@ -40,6 +40,10 @@ void checkLaw(Random& rnd, const F& law) {
 
 }  // namespace
 
+// The suite's motions run at t0 in (0.2, 1.5) with difference stencils reaching 4 ms either side;
+// a spline's third derivative jumps at its knots (it is C2), so its knots lie outside that window
+// and each spline is checked on one of its pieces there: the knots' own continuity is
+// tests/time/time_functions' business.
 TEMPLATE_TEST_CASE("Time functions: conformance as driver laws", "[conformance][time]", Euler313, Cardan123) {
   Random rnd(703u);
   SECTION("constant") { checkLaw<TestType>(rnd, constant(0.4)); }
@@ -48,10 +52,10 @@ TEMPLATE_TEST_CASE("Time functions: conformance as driver laws", "[conformance][
   SECTION("smoothStep") { checkLaw<TestType>(rnd, smoothStep(0.1, 0.2, 1.6, -0.5)); }
   SECTION("harmonic") { checkLaw<TestType>(rnd, harmonic(0.6, 2.5, 0.3, 0.1)); }
   SECTION("cubicSpline, clamped") {
-    checkLaw<TestType>(rnd, cubicSpline({0.0, 0.5, 0.9, 1.4, 2.0}, {0.0, 0.4, -0.2, 0.3, 0.1}));
+    checkLaw<TestType>(rnd, cubicSpline({-0.5, 0.1, 1.6, 2.2}, {0.0, 0.4, -0.2, 0.3}));
   }
   SECTION("cubicSpline, natural") {
-    checkLaw<TestType>(rnd, cubicSpline({0.0, 0.7, 1.1, 2.0}, {0.2, -0.3, 0.5, 0.0}, SplineEnd::natural()));
+    checkLaw<TestType>(rnd, cubicSpline({0.0, 0.15, 1.55, 2.0}, {0.2, -0.3, 0.5, 0.0}, SplineEnd::natural()));
   }
   SECTION("timeFunction (a user's callable)") {
     checkLaw<TestType>(rnd, timeFunction([](double t) {
