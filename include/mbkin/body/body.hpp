@@ -2,6 +2,7 @@
 /// \file
 /// \brief Compile-time body handles and the per-body kinematic state that constraints read.
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <type_traits>
@@ -52,19 +53,19 @@ struct IsBody<Ground> : std::true_type {};
 /// and bias \f$= \dot G\dot\phi\f$, so that the angular acceleration is \f$\alpha = G\ddot\phi + \text{bias}\f$.
 /// For Ground every entry is zero except A = I.
 struct BodyState {
-  Vec3 r = Vec3::Zero();      ///< global position of the body frame
-  Vec3 phi = Vec3::Zero();    ///< the three Euler angles
-  Mat3 A = Mat3::Identity();  ///< rotation matrix, body to global
-  Mat3 G = Mat3::Zero();      ///< angle rates to global angular velocity
-  Vec3 rd = Vec3::Zero();     ///< velocity of the body frame
-  Vec3 omega = Vec3::Zero();  ///< global angular velocity
-  Vec3 bias = Vec3::Zero();   ///< \f$\dot G\dot\phi\f$
+  Vec3 r{0.0, 0.0, 0.0};            ///< global position of the body frame
+  Vec3 phi{0.0, 0.0, 0.0};          ///< the three Euler angles
+  Mat3 A = diagonalMatrix(1.0);     ///< rotation matrix, body to global
+  Mat3 G = diagonalMatrix(0.0);     ///< angle rates to global angular velocity
+  Vec3 rd{0.0, 0.0, 0.0};           ///< velocity of the body frame
+  Vec3 omega{0.0, 0.0, 0.0};        ///< global angular velocity
+  Vec3 bias{0.0, 0.0, 0.0};         ///< \f$\dot G\dot\phi\f$
   /// \brief \f$\tilde b + \tilde\omega\tilde\omega\f$ (b the bias): the velocity-quadratic part of the
   ///        second derivative of any body-fixed vector a is W a (\f$b \times a + \omega \times (\omega
   ///        \times a)\f$), one 3x3 product instead of two cross products per vector
-  Mat3 W = Mat3::Zero();
-  Vec3 cosPhi = Vec3::Ones();  ///< cosines of the three angles
-  Vec3 sinPhi = Vec3::Zero();  ///< sines of the three angles
+  Mat3 W = diagonalMatrix(0.0);
+  Vec3 cosPhi{1.0, 1.0, 1.0};  ///< cosines of the three angles
+  Vec3 sinPhi{0.0, 0.0, 0.0};  ///< sines of the three angles
   int increments = kMaxIncrements;  ///< setPositionNear() updates since the last exact trigonometry
 
   /// \brief setPositionNear() updates the sines and cosines by the angle-addition formulas for at most
@@ -101,8 +102,8 @@ struct BodyState {
   /// that rounding cannot accumulate; larger changes take the exact path.
   template <class S>
   void setPositionNear(const Vec3& r0, const Vec3& angles) {
-    const Vec3 d = angles - phi;
-    const double largest = d.cwiseAbs().maxCoeff();
+    const Vec3 d = sub(angles, phi);
+    const double largest = std::max(std::max(std::abs(d[0]), std::abs(d[1])), std::abs(d[2]));
     if (increments >= kMaxIncrements || !(largest <= kIncrementLimit)) {
       setPosition<S>(r0, angles);
       return;
@@ -132,9 +133,10 @@ struct BodyState {
     omega = S::angularVelocity(G, phid);
     bias = S::rateBias(G, phid);
     // W = b~ + w w^T - |w|^2 I
-    const double w2 = omega.squaredNorm();
-    W.noalias() = omega * omega.transpose();
-    W.diagonal().array() -= w2;
+    const double w2 = dot(omega, omega);
+    for (int j = 0; j < 3; ++j)
+      for (int i = 0; i < 3; ++i) W(i, j) = omega[i] * omega[j];
+    for (int k = 0; k < 3; ++k) W(k, k) -= w2;
     W(0, 1) -= bias[2];
     W(1, 0) += bias[2];
     W(0, 2) += bias[1];

@@ -37,7 +37,7 @@ struct EulerSequence {
   static Mat3 elementary(int axis, double angle) { return elementary(axis, std::cos(angle), std::sin(angle)); }
   /// \brief The elementary rotation about coordinate axis \p axis by the angle of cosine \p c and sine \p s.
   static Mat3 elementary(int axis, double c, double s) {
-    Mat3 r = Mat3::Identity();
+    Mat3 r = diagonalMatrix(1.0);
     const int a = (axis + 1) % 3, b = (axis + 2) % 3;
     r(a, a) = c;
     r(a, b) = -s;
@@ -57,16 +57,16 @@ struct EulerSequence {
   /// \brief A and G from the cosines \p c and sines \p s of the three angles.
   static void rotationAndRates(const Vec3& c, const Vec3& s, Mat3& A, Mat3& G) {
     A = elementary(I_, c[0], s[0]);
-    G.col(0) = Vec3::Unit(I_);
-    G.col(1) = A.col(J_);
+    setColumn(G, 0, unitVector(I_));
+    setColumn(G, 1, column(A, J_));
     rotateColumns(A, J_, c[1], s[1]);
-    G.col(2) = A.col(K_);
+    setColumn(G, 2, column(A, K_));
     rotateColumns(A, K_, c[2], s[2]);
   }
 
   /// \brief The rotation matrix A that maps body-fixed vectors to global ones.
   static Mat3 rotation(const Vec3& phi) {
-    return elementary(I_, phi[0]) * elementary(J_, phi[1]) * elementary(K_, phi[2]);
+    return mul(mul(elementary(I_, phi[0]), elementary(J_, phi[1])), elementary(K_, phi[2]));
   }
 
   /// \brief M <- M R_axis(angle): only the two columns other than \p axis change.
@@ -74,9 +74,11 @@ struct EulerSequence {
   /// \brief M <- M R_axis: the rotation by the angle of cosine \p c and sine \p s.
   static void rotateColumns(Mat3& M, int axis, double c, double s) {
     const int a = (axis + 1) % 3, b = (axis + 2) % 3;
-    const Vec3 ca = M.col(a), cb = M.col(b);
-    M.col(a) = c * ca + s * cb;
-    M.col(b) = c * cb - s * ca;
+    for (int r = 0; r < 3; ++r) {
+      const double ca = M(r, a), cb = M(r, b);
+      M(r, a) = c * ca + s * cb;
+      M(r, b) = c * cb - s * ca;
+    }
   }
 
   /// \brief The columns of G: the global directions of the three rotation axes.
@@ -85,16 +87,16 @@ struct EulerSequence {
   /// \f$g_3 = R_I(\phi_1) R_J(\phi_2) e_K\f$.
   static Mat3 globalRateMatrix(const Vec3& phi) {
     const Mat3 r1 = elementary(I_, phi[0]);
-    const Mat3 r12 = r1 * elementary(J_, phi[1]);
+    const Mat3 r12 = mul(r1, elementary(J_, phi[1]));
     Mat3 g;
-    g.col(0) = Vec3::Unit(I_);
-    g.col(1) = r1.col(J_);
-    g.col(2) = r12.col(K_);
+    setColumn(g, 0, unitVector(I_));
+    setColumn(g, 1, column(r1, J_));
+    setColumn(g, 2, column(r12, K_));
     return g;
   }
 
   /// \brief B = A^T G, the map from angle rates to the body-fixed angular velocity.
-  static Mat3 bodyRateMatrix(const Vec3& phi) { return rotation(phi).transpose() * globalRateMatrix(phi); }
+  static Mat3 bodyRateMatrix(const Vec3& phi) { return mulT(rotation(phi), globalRateMatrix(phi)); }
 
   /// \brief \f$\dot G\,\dot\phi\f$: the part of the angular acceleration that is quadratic in the rates,
   ///        \f$\alpha = G\ddot\phi + \dot G\dot\phi\f$.
@@ -114,7 +116,7 @@ struct EulerSequence {
     g12[I_] = 0.0;
     g12[a1] = -g(a2, 1);
     g12[a2] = g(a1, 1);
-    return phid[1] * phid[0] * g12 + phid[2] * w12.cross(g.col(2));
+    return add(scale(phid[1] * phid[0], g12), scale(phid[2], cross(w12, column(g, 2))));
   }
 
   /// \brief \f$\omega = G\dot\phi\f$ for this sequence's G, without the products with the zeros and

@@ -4,6 +4,7 @@
 ///        from which Haug's primitives are built.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -50,13 +51,13 @@ struct ConstraintRows {
   explicit ConstraintRows(unsigned flags) { clear(flags); }
   /// \brief Sets the quantities named in \p flags to zero.
   void clear(unsigned flags) {
-    if (flags & kEvalPhi) phi.setZero();
+    if (flags & kEvalPhi) std::fill_n(phi.data(), M_, 0.0);
     if (flags & kEvalJacobian) {
-      Ji.setZero();
-      Jj.setZero();
+      std::fill_n(Ji.data(), 6 * M_, 0.0);
+      std::fill_n(Jj.data(), 6 * M_, 0.0);
     }
-    if (flags & kEvalNu) nu.setZero();
-    if (flags & kEvalGamma) gamma.setZero();
+    if (flags & kEvalNu) std::fill_n(nu.data(), M_, 0.0);
+    if (flags & kEvalGamma) std::fill_n(gamma.data(), M_, 0.0);
   }
 };
 
@@ -111,9 +112,9 @@ using CanonicalBody = typename CanonicalBodyOf<B, N>::type;
 template <class S = void>
 inline void jacobianOf(const Vec3& a, const Mat3& G, Mat3& out) {
   if constexpr (std::is_void_v<S>) {
-    out.col(0) = G.col(0).cross(a);
-    out.col(1) = G.col(1).cross(a);
-    out.col(2) = G.col(2).cross(a);
+    setColumn(out, 0, cross(column(G, 0), a));
+    setColumn(out, 1, cross(column(G, 1), a));
+    setColumn(out, 2, cross(column(G, 2), a));
   } else {
     constexpr int I = S::kFirst, a1 = (I + 1) % 3, a2 = (I + 2) % 3;
     out(I, 0) = 0.0;  // e_I x a
@@ -123,11 +124,11 @@ inline void jacobianOf(const Vec3& a, const Mat3& G, Mat3& out) {
     out(I, 1) = g1 * a[a2] - g2 * a[a1];
     out(a1, 1) = g2 * a[I];
     out(a2, 1) = -(g1 * a[I]);
-    out.col(2) = G.col(2).cross(a);
+    setColumn(out, 2, cross(column(G, 2), a));
   }
 }
 
-/// \brief The angle part of a scalar condition's Jacobian row, \f$(G^T c)^T\f$.
+/// \brief The angle part of a scalar condition's Jacobian row, \f$(G^T c)^T\f$ (as a 3-vector).
 ///
 /// A body-fixed vector a turns with the angles as \f$\partial a/\partial\phi_k = g_k \times a\f$, so
 /// the derivative of a scalar \f$b^T a\f$ is \f$b^T(g_k \times a) = g_k^T(a \times b)\f$: the row is
@@ -136,17 +137,24 @@ inline void jacobianOf(const Vec3& a, const Mat3& G, Mat3& out) {
 /// body's sequence \p S known, the zeros and the one in the first two columns of G are left out
 /// (see jacobianOf()).
 template <class S = void>
-inline Eigen::Matrix<double, 1, 3> angleRow(const Mat3& G, const Vec3& c) {
+inline Vec3 angleRow(const Mat3& G, const Vec3& c) {
   if constexpr (std::is_void_v<S>) {
-    return (G.transpose() * c).transpose();
+    return mulT(G, c);
   } else {
     constexpr int I = S::kFirst, a1 = (I + 1) % 3, a2 = (I + 2) % 3;
-    Eigen::Matrix<double, 1, 3> r;
-    r[0] = c[I];
-    r[1] = G(a1, 1) * c[a1] + G(a2, 1) * c[a2];
-    r[2] = G.col(2).dot(c);
-    return r;
+    return Vec3(c[I], G(a1, 1) * c[a1] + G(a2, 1) * c[a2], dot(column(G, 2), c));
   }
+}
+
+/// \brief \f$-a\f$.
+inline Vec3 negated(const Vec3& a) { return Vec3(-a[0], -a[1], -a[2]); }
+
+/// \brief Writes \p v into row \p k, columns \p c .. c + 2, of a constraint's Jacobian block.
+template <int M>
+inline void setRow3(Eigen::Matrix<double, M, 6>& J, int k, int c, const Vec3& v) {
+  J(k, c) = v[0];
+  J(k, c + 1) = v[1];
+  J(k, c + 2) = v[2];
 }
 
 /// \brief A body-fixed vector a' seen globally: \f$a = A a'\f$, its rate, the velocity-quadratic part
@@ -160,10 +168,10 @@ struct VectorTerms {
   using Sequence = S;  ///< the body's Euler sequence, or void
   Vec3 a, ad, b;
   const Mat3& G;
-  VectorTerms(const BodyState& s, const Vec3& local, unsigned flags = kEvalAll) : a(s.A * local), G(s.G) {
+  VectorTerms(const BodyState& s, const Vec3& local, unsigned flags = kEvalAll) : a(mul(s.A, local)), G(s.G) {
     if (flags & kEvalGamma) {
-      ad = s.omega.cross(a);
-      b.noalias() = s.W * a;  // bias x a + omega x (omega x a)
+      ad = cross(s.omega, a);
+      b = mul(s.W, a);  // bias x a + omega x (omega x a)
     }
   }
 };
@@ -177,10 +185,11 @@ struct PointTerms {
   using Sequence = S;  ///< the body's Euler sequence, or void
   Vec3 s, P, Pd, b;
   const Mat3& G;
-  PointTerms(const BodyState& st, const Vec3& local, unsigned flags = kEvalAll) : s(st.A * local), P(st.r + s), G(st.G) {
+  PointTerms(const BodyState& st, const Vec3& local, unsigned flags = kEvalAll)
+      : s(mul(st.A, local)), P(add(st.r, s)), G(st.G) {
     if (flags & kEvalGamma) {
-      Pd = st.rd + st.omega.cross(s);
-      b.noalias() = st.W * s;  // bias x s + omega x (omega x s)
+      Pd = add(st.rd, cross(st.omega, s));
+      b = mul(st.W, s);  // bias x s + omega x (omega x s)
     }
   }
 };
@@ -202,16 +211,16 @@ PointTerms<RateSequenceOf<B>> pointTerms(const BodyState& s, const Vec3& local, 
 /// \f$\gamma = -(b_i^T a_j + 2\dot a_i^T \dot a_j + a_i^T b_j)\f$.
 template <int M, class SI, class SJ>
 void dot1Row(ConstraintRows<M>& out, int k, const VectorTerms<SI>& ai, const VectorTerms<SJ>& aj, unsigned flags) {
-  if (flags & kEvalPhi) out.phi[k] = ai.a.dot(aj.a);
+  if (flags & kEvalPhi) out.phi[k] = dot(ai.a, aj.a);
   if (flags & kEvalJacobian) {
-    const Vec3 c = ai.a.cross(aj.a);
-    out.Ji.row(k).template head<3>().setZero();
-    out.Ji.row(k).template tail<3>() = angleRow<SI>(ai.G, c);
-    out.Jj.row(k).template head<3>().setZero();
-    out.Jj.row(k).template tail<3>() = -angleRow<SJ>(aj.G, c);
+    const Vec3 c = cross(ai.a, aj.a);
+    setRow3(out.Ji, k, 0, Vec3(0.0, 0.0, 0.0));
+    setRow3(out.Ji, k, 3, angleRow<SI>(ai.G, c));
+    setRow3(out.Jj, k, 0, Vec3(0.0, 0.0, 0.0));
+    setRow3(out.Jj, k, 3, negated(angleRow<SJ>(aj.G, c)));
   }
   if (flags & kEvalNu) out.nu[k] = 0.0;
-  if (flags & kEvalGamma) out.gamma[k] = -(ai.b.dot(aj.a) + 2.0 * ai.ad.dot(aj.ad) + ai.a.dot(aj.b));
+  if (flags & kEvalGamma) out.gamma[k] = -(dot(ai.b, aj.a) + 2.0 * dot(ai.ad, aj.ad) + dot(ai.a, aj.b));
 }
 
 /// \brief Writes row \p k of a dot-2 condition \f$a_i^T d_{ij} = 0\f$, \f$d_{ij} = P_j - P_i\f$ (Haug 1989, eqs. 9.4.4-6).
@@ -221,49 +230,55 @@ void dot1Row(ConstraintRows<M>& out, int k, const VectorTerms<SI>& ai, const Vec
 template <int M, class SI, class SJ>
 void dot2Row(ConstraintRows<M>& out, int k, const VectorTerms<SI>& ai, const PointTerms<SI>& pi, const PointTerms<SJ>& pj,
              unsigned flags) {
-  const Vec3 d = pj.P - pi.P;
-  if (flags & kEvalPhi) out.phi[k] = ai.a.dot(d);
+  const Vec3 d = sub(pj.P, pi.P);
+  if (flags & kEvalPhi) out.phi[k] = dot(ai.a, d);
   if (flags & kEvalJacobian) {
-    out.Ji.row(k).template head<3>() = -ai.a.transpose();
-    out.Ji.row(k).template tail<3>() = angleRow<SI>(ai.G, ai.a.cross(d + pi.s));
-    out.Jj.row(k).template head<3>() = ai.a.transpose();
-    out.Jj.row(k).template tail<3>() = angleRow<SJ>(pj.G, pj.s.cross(ai.a));
+    setRow3(out.Ji, k, 0, negated(ai.a));
+    setRow3(out.Ji, k, 3, angleRow<SI>(ai.G, cross(ai.a, add(d, pi.s))));
+    setRow3(out.Jj, k, 0, ai.a);
+    setRow3(out.Jj, k, 3, angleRow<SJ>(pj.G, cross(pj.s, ai.a)));
   }
   if (flags & kEvalNu) out.nu[k] = 0.0;
   if (flags & kEvalGamma) {
-    const Vec3 dd = pj.Pd - pi.Pd;
-    out.gamma[k] = -(ai.b.dot(d) + 2.0 * ai.ad.dot(dd) + ai.a.dot(pj.b - pi.b));
+    const Vec3 dd = sub(pj.Pd, pi.Pd);
+    out.gamma[k] = -(dot(ai.b, d) + 2.0 * dot(ai.ad, dd) + dot(ai.a, sub(pj.b, pi.b)));
   }
 }
 
 /// \brief Writes rows k..k+2 of the spherical condition \f$d_{ij} = P_j - P_i = 0\f$ (Haug 1989, Sect. 9.4).
 template <int M, class SI, class SJ>
 void sphericalRows(ConstraintRows<M>& out, int k, const PointTerms<SI>& pi, const PointTerms<SJ>& pj, unsigned flags) {
-  if (flags & kEvalPhi) out.phi.template segment<3>(k) = pj.P - pi.P;
+  if (flags & kEvalPhi)
+    for (int r = 0; r < 3; ++r) out.phi[k + r] = pj.P[r] - pi.P[r];
   if (flags & kEvalJacobian) {
     Mat3 ji, jj;
     jacobianOf<SI>(pi.s, pi.G, ji);
     jacobianOf<SJ>(pj.s, pj.G, jj);
-    out.Ji.template block<3, 3>(k, 0) = -Mat3::Identity();
-    out.Ji.template block<3, 3>(k, 3) = -ji;
-    out.Jj.template block<3, 3>(k, 0) = Mat3::Identity();
-    out.Jj.template block<3, 3>(k, 3) = jj;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) {
+        out.Ji(k + r, c) = r == c ? -1.0 : 0.0;
+        out.Ji(k + r, 3 + c) = -ji(r, c);
+        out.Jj(k + r, c) = r == c ? 1.0 : 0.0;
+        out.Jj(k + r, 3 + c) = jj(r, c);
+      }
   }
-  if (flags & kEvalNu) out.nu.template segment<3>(k).setZero();
-  if (flags & kEvalGamma) out.gamma.template segment<3>(k) = pi.b - pj.b;
+  if (flags & kEvalNu)
+    for (int r = 0; r < 3; ++r) out.nu[k + r] = 0.0;
+  if (flags & kEvalGamma)
+    for (int r = 0; r < 3; ++r) out.gamma[k + r] = pi.b[r] - pj.b[r];
 }
 
 /// \brief Throws ModelError unless every entry of \p v is finite.
 inline void requireFinite(const Vec3& v, const std::string& what, const char* kind) {
-  if (!v.allFinite()) throw ModelError(std::string("mbkin::") + kind + ": " + what + " has a non-finite entry");
+  if (!(std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]))) throw ModelError(std::string("mbkin::") + kind + ": " + what + " has a non-finite entry");
 }
 
 /// \brief Returns \p v normalized; throws ModelError for a zero-length or non-finite axis.
 inline Vec3 unitAxis(const Vec3& v, const std::string& what, const char* kind) {
   requireFinite(v, what, kind);
-  const double n = v.norm();
+  const double n = std::sqrt(dot(v, v));
   if (!(n > 1e-12)) throw ModelError(std::string("mbkin::") + kind + ": " + what + " has zero length");
-  return v / n;
+  return Vec3(v[0] / n, v[1] / n, v[2] / n);
 }
 
 }  // namespace detail

@@ -126,20 +126,21 @@ MBKIN_NOINLINE inline std::string lengthRangeMessage(double l, double lo, double
 template <int M, class SI, class SJ>
 void distanceRow(ConstraintRows<M>& out, int k, const PointTerms<SI>& pi, const PointTerms<SJ>& pj, const TimeValue& l,
                  unsigned flags) {
-  const Vec3 d = pj.P - pi.P;
-  if ((flags & kEvalJacobian) && !(d.squaredNorm() > 0.0))
+  const Vec3 d = sub(pj.P, pi.P);
+  const double dd2 = dot(d, d);
+  if ((flags & kEvalJacobian) && !(dd2 > 0.0))
     throw DomainError("the two points coincide (d = 0), where the distance constraint is degenerate");
-  if (flags & kEvalPhi) out.phi[k] = d.dot(d) - l.f * l.f;
+  if (flags & kEvalPhi) out.phi[k] = dd2 - l.f * l.f;
   if (flags & kEvalJacobian) {
-    out.Ji.row(k).template head<3>() = -2.0 * d.transpose();
-    out.Ji.row(k).template tail<3>() = -2.0 * angleRow<SI>(pi.G, pi.s.cross(d));
-    out.Jj.row(k).template head<3>() = 2.0 * d.transpose();
-    out.Jj.row(k).template tail<3>() = 2.0 * angleRow<SJ>(pj.G, pj.s.cross(d));
+    setRow3(out.Ji, k, 0, scale(-2.0, d));
+    setRow3(out.Ji, k, 3, scale(-2.0, angleRow<SI>(pi.G, cross(pi.s, d))));
+    setRow3(out.Jj, k, 0, scale(2.0, d));
+    setRow3(out.Jj, k, 3, scale(2.0, angleRow<SJ>(pj.G, cross(pj.s, d))));
   }
   if (flags & kEvalNu) out.nu[k] = 2.0 * l.f * l.df;
   if (flags & kEvalGamma) {
-    const Vec3 dd = pj.Pd - pi.Pd;
-    out.gamma[k] = -2.0 * dd.dot(dd) - 2.0 * d.dot(pj.b - pi.b) + 2.0 * (l.df * l.df + l.f * l.ddf);
+    const Vec3 dd = sub(pj.Pd, pi.Pd);
+    out.gamma[k] = -2.0 * dot(dd, dd) - 2.0 * dot(d, sub(pj.b, pi.b)) + 2.0 * (l.df * l.df + l.f * l.ddf);
   }
 }
 
@@ -157,14 +158,16 @@ void rotationRow(ConstraintRows<M>& out, int k, const VectorTerms<SI>& f, const 
   dot1Row(d, 1, f, fj, flags | kEvalPhi);
   if (flags & kEvalPhi) out.phi[k] = c * d.phi[0] - s * d.phi[1];
   if (flags & kEvalJacobian) {
-    out.Ji.row(k) = c * d.Ji.row(0) - s * d.Ji.row(1);
-    out.Jj.row(k) = c * d.Jj.row(0) - s * d.Jj.row(1);
+    for (int col = 0; col < 6; ++col) {
+      out.Ji(k, col) = c * d.Ji(0, col) - s * d.Ji(1, col);
+      out.Jj(k, col) = c * d.Jj(0, col) - s * d.Jj(1, col);
+    }
   }
   if (flags & kEvalNu) out.nu[k] = -(cd * d.phi[0] - sd * d.phi[1]);
   if (flags & kEvalGamma) {
     // Phi'' = c D0'' + 2 c' D0' + c'' D0 - (s D1'' + 2 s' D1' + s'' D1); D' = a_i'.a_j + a_i.a_j'
-    const double d0dot = g.ad.dot(fj.a) + g.a.dot(fj.ad);
-    const double d1dot = f.ad.dot(fj.a) + f.a.dot(fj.ad);
+    const double d0dot = dot(g.ad, fj.a) + dot(g.a, fj.ad);
+    const double d1dot = dot(f.ad, fj.a) + dot(f.a, fj.ad);
     out.gamma[k] = c * d.gamma[0] - s * d.gamma[1] - 2.0 * cd * d0dot + 2.0 * sd * d1dot - cdd * d.phi[0] +
                    sdd * d.phi[1];
   }
@@ -195,8 +198,8 @@ class RowWriter {
   Sided<PointTerms<SJ>, 1> point(BodyJSide, Vec3 S::*m) const { return {bj_, s_.*m, flags_}; }
   Sided<VectorTerms<SI>, 0> vector(BodyISide, Vec3 S::*m) const { return {bi_, s_.*m, flags_}; }
   Sided<VectorTerms<SJ>, 1> vector(BodyJSide, Vec3 S::*m) const { return {bj_, s_.*m, flags_}; }
-  Sided<VectorTerms<SI>, 0> vector(BodyISide, Mat3 S::*m, int c) const { return {bi_, (s_.*m).col(c), flags_}; }
-  Sided<VectorTerms<SJ>, 1> vector(BodyJSide, Mat3 S::*m, int c) const { return {bj_, (s_.*m).col(c), flags_}; }
+  Sided<VectorTerms<SI>, 0> vector(BodyISide, Mat3 S::*m, int c) const { return {bi_, column(s_.*m, c), flags_}; }
+  Sided<VectorTerms<SJ>, 1> vector(BodyJSide, Mat3 S::*m, int c) const { return {bj_, column(s_.*m, c), flags_}; }
   CoordinateTerm<0> coordinate(BodyISide, int S::*k) const { return {coordinateOf(bi_, s_.*k), s_.*k}; }
   CoordinateTerm<1> coordinate(BodyJSide, int S::*k) const { return {coordinateOf(bj_, s_.*k), s_.*k}; }
   template <int K>
@@ -244,8 +247,7 @@ class RowWriter {
     const int k = next(1);
     if (flags_ & kEvalPhi) out_.phi[k] = sumTerms(terms...) - v.f;
     if (flags_ & kEvalJacobian) {
-      out_.Ji.row(k).setZero();
-      out_.Jj.row(k).setZero();
+      for (int col = 0; col < 6; ++col) out_.Ji(k, col) = out_.Jj(k, col) = 0.0;
       addColumns(k, terms...);
     }
     if (flags_ & kEvalNu) out_.nu[k] = v.df;

@@ -31,7 +31,7 @@ struct Revolute {
     detail::requireFinite(sj, "point s_j", kKind);
     const Vec3 h = detail::unitAxis(hi, "axis h_i", kKind);
     fi = perpendicular(h);
-    gi = h.cross(fi);
+    gi = cross(h, fi);
   }
   static const char* equationName(int k) {
     static const char* const names[] = {"spherical x", "spherical y", "spherical z", "dot-1 f_i.h_j",
@@ -81,7 +81,7 @@ struct AxisLine {
     detail::requireFinite(sj_, "point s_j", kind);
     const Vec3 h = detail::unitAxis(hi, "axis h_i", kind);
     fi = perpendicular(h);
-    gi = h.cross(fi);
+    gi = cross(h, fi);
   }
   static const char* equationName(int k) {
     static const char* const names[] = {"dot-1 f_i.h_j", "dot-1 g_i.h_j", "dot-2 f_i.d_ij", "dot-2 g_i.d_ij"};
@@ -120,9 +120,9 @@ struct Translational : AxisLine {
     const Vec3 h = detail::unitAxis(hi, "axis h_i", kKind);
     const Vec3 r = detail::unitAxis(ri, "reference r_i", kKind);
     rj = detail::unitAxis(rj_, "reference r_j", kKind);
-    const Vec3 g = h.cross(r);
-    if (!(g.norm() > 1e-9)) throw ModelError("mbkin::Translational: reference r_i is parallel to axis h_i");
-    gStop = g.normalized();
+    const Vec3 g = cross(h, r);
+    if (!(norm(g) > 1e-9)) throw ModelError("mbkin::Translational: reference r_i is parallel to axis h_i");
+    gStop = normalized(g);
   }
   static const char* equationName(int k) { return k < 4 ? AxisLine::equationName(k) : "dot-1 g_i.r_j"; }
   /// \brief The axis line, then the rotation stop.
@@ -143,9 +143,20 @@ struct Fixed {
   Fixed(const Vec3& si_, const Vec3& sj_, const Mat3& Ci_, const Mat3& Cj_) : si(si_), sj(sj_), Ci(Ci_), Cj(Cj_) {
     detail::requireFinite(si, "point s_i", kKind);
     detail::requireFinite(sj, "point s_j", kKind);
-    if (!Ci.allFinite() || !Cj.allFinite() || (Ci.transpose() * Ci - Mat3::Identity()).norm() > 1e-9 ||
-        (Cj.transpose() * Cj - Mat3::Identity()).norm() > 1e-9)
+    if (!orthonormal(Ci) || !orthonormal(Cj))
       throw ModelError("mbkin::Fixed: the joint triads must be finite orthonormal matrices");
+  }
+  /// \brief Finite, with \f$|M^T M - I|_F \le 10^{-9}\f$.
+  static bool orthonormal(const Mat3& m) {
+    const Mat3 p = mulT(m, m);
+    double sum = 0.0;
+    for (int c = 0; c < 3; ++c)
+      for (int r = 0; r < 3; ++r) {
+        if (!std::isfinite(m(r, c))) return false;
+        const double e = p(r, c) - (r == c ? 1.0 : 0.0);
+        sum += e * e;
+      }
+    return std::sqrt(sum) <= 1e-9;
   }
   static const char* equationName(int k) {
     static const char* const names[] = {"spherical x", "spherical y", "spherical z",
@@ -171,7 +182,7 @@ struct Planar {
     detail::requireFinite(si, "point s_i", kKind);
     detail::requireFinite(sj, "point s_j", kKind);
     fi = perpendicular(hi);
-    gi = hi.cross(fi);
+    gi = cross(hi, fi);
   }
   static const char* equationName(int k) {
     static const char* const names[] = {"dot-1 f_i.h_j", "dot-1 g_i.h_j", "dot-2 h_i.d_ij"};
@@ -294,7 +305,7 @@ template <class BI, class BJ>
 class Fixed : public Described<Fixed<BI, BJ>, BI, BJ, shapes::Fixed> {
  public:
   /// \brief The joint triads are the body frames: locked where the two body frames are parallel.
-  Fixed(BI bi, BJ bj, const Vec3& si, const Vec3& sj) : Fixed(bi, bj, si, sj, Mat3::Identity(), Mat3::Identity()) {}
+  Fixed(BI bi, BJ bj, const Vec3& si, const Vec3& sj) : Fixed(bi, bj, si, sj, diagonalMatrix(1.0), diagonalMatrix(1.0)) {}
   /// \param Ci,Cj orientation of the joint triad in body i and in body j (columns u, v, w; orthonormal)
   Fixed(BI, BJ, const Vec3& si, const Vec3& sj, const Mat3& Ci, const Mat3& Cj)
       : Fixed::Described(shapes::Fixed(si, sj, Ci, Cj)) {}

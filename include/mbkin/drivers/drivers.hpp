@@ -29,8 +29,8 @@ struct RotationDriver {
   Vec3 fi, gi, fj;                                        ///< the references of i (f_i, g_i = h_i x f_i) and of j
   RotationDriver(const Vec3& hi, const Vec3& fi_, const Vec3& fj_, F th) : theta(std::move(th)) {
     const Vec3 h = detail::unitAxis(hi, "axis h_i", kKind);
-    fi = detail::unitAxis(fi_ - fi_.dot(h) * h, "reference f_i (its part perpendicular to h_i)", kKind);
-    gi = h.cross(fi);
+    fi = detail::unitAxis(sub(fi_, scale(dot(fi_, h), h)), "reference f_i (its part perpendicular to h_i)", kKind);
+    gi = cross(h, fi);
     fj = detail::unitAxis(fj_, "reference f_j", kKind);
   }
   static const char* equationName(int /*k*/) { return "rotation angle"; }

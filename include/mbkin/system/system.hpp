@@ -354,18 +354,18 @@ class System {
   template <std::size_t... Ids>
   static void setBodies(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>* qd,
                         Data& data, std::index_sequence<Ids...>) {
-    (positionOf<SequenceOf<static_cast<int>(Ids)>>(data.bodies[Ids], q.template segment<6>(6 * Ids).data()), ...);
+    (positionOf<SequenceOf<static_cast<int>(Ids)>>(data.bodies[Ids], q.data() + 6 * Ids), ...);
     if (qd) setBodyVelocities(*qd, data, std::index_sequence<Ids...>{});
   }
 
   template <std::size_t... Ids>
   static void setBodiesNear(const Eigen::Ref<const Eigen::VectorXd>& q, Data& data, std::index_sequence<Ids...>) {
-    (positionNear<SequenceOf<static_cast<int>(Ids)>>(data.bodies[Ids], q.template segment<6>(6 * Ids).data()), ...);
+    (positionNear<SequenceOf<static_cast<int>(Ids)>>(data.bodies[Ids], q.data() + 6 * Ids), ...);
   }
 
   template <std::size_t... Ids>
   static void setBodyVelocities(const Eigen::Ref<const Eigen::VectorXd>& qd, Data& data, std::index_sequence<Ids...>) {
-    (velocityOf<SequenceOf<static_cast<int>(Ids)>>(data.bodies[Ids], qd.template segment<6>(6 * Ids).data()), ...);
+    (velocityOf<SequenceOf<static_cast<int>(Ids)>>(data.bodies[Ids], qd.data() + 6 * Ids), ...);
   }
 
   // q, qd: the body's six coordinates (contiguous: Eigen::Ref<const VectorXd> has unit inner stride)
@@ -438,18 +438,18 @@ class System {
     // evaluating it.
     constexpr unsigned nuOff = C::kIsDriver ? ~0u : ~unsigned(kEvalNu);
     constexpr unsigned G = (targets ? ((F & ~unsigned(kEvalJacobianTargets)) | kEvalJacobian) : F) & nuOff;
-    if constexpr (!C::kIsDriver && (F & kEvalNu) != 0u) data.nu.template segment<M>(off).setZero();
+    if constexpr (!C::kIsDriver && (F & kEvalNu) != 0u) std::fill_n(data.nu.data() + off, M, 0.0);
     if constexpr (G != 0u) {
       ConstraintRows<M> rows(G);  // only what this evaluation asks for is cleared
       C::evaluate(c, bi, bj, t, G, rows, data.inputs);
       if constexpr (targets)
         writeTargets<C>(rows, data.jacobianTargets, entryOff, std::make_index_sequence<static_cast<std::size_t>(M) * 6>{});
-      if constexpr ((G & kEvalPhi) != 0u) data.phi.template segment<M>(off) = rows.phi;
-      if constexpr ((G & kEvalNu) != 0u) data.nu.template segment<M>(off) = rows.nu;
-      if constexpr ((G & kEvalGamma) != 0u) data.gamma.template segment<M>(off) = rows.gamma;
+      if constexpr ((G & kEvalPhi) != 0u) copyRows<M>(data.phi.data() + off, rows.phi);
+      if constexpr ((G & kEvalNu) != 0u) copyRows<M>(data.nu.data() + off, rows.nu);
+      if constexpr ((G & kEvalGamma) != 0u) copyRows<M>(data.gamma.data() + off, rows.gamma);
       if constexpr (!targets && (G & kEvalJacobian) != 0u) {
-        if constexpr (!kIsGround<typename C::BodyI>) data.J.template block<M, 6>(off, colI) = rows.Ji;
-        if constexpr (!kIsGround<typename C::BodyJ>) data.J.template block<M, 6>(off, colJ) = rows.Jj;
+        if constexpr (!kIsGround<typename C::BodyI>) copyBlock<M>(data.J, off, colI, rows.Ji);
+        if constexpr (!kIsGround<typename C::BodyJ>) copyBlock<M>(data.J, off, colJ, rows.Jj);
       }
     }
     (void)colI;
@@ -485,7 +485,7 @@ class System {
     // A joint does not depend on time (Haug's Phi^K(q)): its nu = -Phi_t is zero, known without
     // evaluating it. Only drivers are visited for nu alone.
     if constexpr (!C::kIsDriver) {
-      if (flags & kEvalNu) data.nu.template segment<M>(off).setZero();
+      if (flags & kEvalNu) std::fill_n(data.nu.data() + off, M, 0.0);
       flags &= ~unsigned(kEvalNu);
       if (flags == 0u) return;
     }
@@ -504,13 +504,27 @@ class System {
       writeTargets<C>(rows, data.jacobianTargets, kEntryOffsets[K], std::make_index_sequence<static_cast<std::size_t>(M) * 6>{});
       flags &= ~unsigned(kEvalJacobian);
     }
-    if (flags & kEvalPhi) data.phi.template segment<M>(off) = rows.phi;
-    if (flags & kEvalNu) data.nu.template segment<M>(off) = rows.nu;
-    if (flags & kEvalGamma) data.gamma.template segment<M>(off) = rows.gamma;
+    if (flags & kEvalPhi) copyRows<M>(data.phi.data() + off, rows.phi);
+    if (flags & kEvalNu) copyRows<M>(data.nu.data() + off, rows.nu);
+    if (flags & kEvalGamma) copyRows<M>(data.gamma.data() + off, rows.gamma);
     if (flags & kEvalJacobian) {
-      if constexpr (!kIsGround<BI>) data.J.template block<M, 6>(off, 6 * BI::kId) = rows.Ji;
-      if constexpr (!kIsGround<BJ>) data.J.template block<M, 6>(off, 6 * BJ::kId) = rows.Jj;
+      if constexpr (!kIsGround<BI>) copyBlock<M>(data.J, off, 6 * BI::kId, rows.Ji);
+      if constexpr (!kIsGround<BJ>) copyBlock<M>(data.J, off, 6 * BJ::kId, rows.Jj);
     }
+  }
+
+  // Copies of a constraint's rows into the system's vectors and its 6-column blocks into the dense
+  // Phi_q, coefficient by coefficient (no Eigen block expression per row count).
+  template <int M>
+  static void copyRows(double* to, const Eigen::Matrix<double, M, 1>& from) {
+    for (int r = 0; r < M; ++r) to[r] = from[r];
+  }
+  template <int M>
+  static void copyBlock(Eigen::MatrixXd& J, int row, int col, const Eigen::Matrix<double, M, 6>& b) {
+    const Eigen::Index ld = J.rows();
+    double* p = J.data() + col * ld + row;
+    for (int c = 0; c < 6; ++c)
+      for (int r = 0; r < M; ++r) p[c * ld + r] = b(r, c);
   }
 
   // The pattern entries of a constraint's rows, each to its target: entry n of the constraint (in
