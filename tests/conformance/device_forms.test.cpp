@@ -32,14 +32,6 @@ using mbkin::devtest::deviceFormSummary;
 
 namespace {
 
-/// A random vector at least 17 degrees from \p h (a usable reference for axis h).
-Vec3 notParallelTo(Random& rnd, const Vec3& h) {
-  Vec3 v;
-  do {
-    v = rnd.axis();
-  } while (v.normalized().cross(h.normalized()).norm() < 0.3);
-  return v;
-}
 
 /// theta(t) with theta', theta'' nonzero, so that every time term of nu and gamma is exercised.
 Harmonic randomAngle(Random& r) {
@@ -222,7 +214,7 @@ TEMPLATE_TEST_CASE("Device form: Translational", "[conformance][opencl]", MBKIN_
     {
       INFO("references given");
       const Vec3 si = rnd.vector(), sj = rnd.vector(), hi = rnd.axis(), hj = rnd.axis();
-      const Vec3 ri = notParallelTo(rnd, hi), rj = notParallelTo(rnd, hj);
+      const Vec3 ri = rnd.notParallelTo(hi), rj = rnd.notParallelTo(hj);
       checkDeviceForm(Translational(bi, bj, si, sj, hi, hj, ri, rj), rnd);
     }
   });
@@ -264,7 +256,7 @@ TEMPLATE_TEST_CASE("Device form: RotationDriver, every constructor", "[conforman
     }
     {
       INFO("axis and references given");
-      const Vec3 hi = rnd.axis(), fi = notParallelTo(rnd, hi), fj = rnd.axis();
+      const Vec3 hi = rnd.axis(), fi = rnd.notParallelTo(hi), fj = rnd.axis();
       checkDeviceForm(RotationDriver(bi, bj, hi, fi, fj, randomAngle(rnd)), rnd);
     }
   });
@@ -336,7 +328,7 @@ TEST_CASE("Device form: Cardan321 with Fixed, Dot2, DistanceDriver, RotationDriv
     }
     checkDistanceDriver(bi, bj, rnd, "harmonic", randomLength(rnd));
     {
-      const Vec3 hi = rnd.axis(), fi = notParallelTo(rnd, hi), fj = rnd.axis();
+      const Vec3 hi = rnd.axis(), fi = rnd.notParallelTo(hi), fj = rnd.axis();
       checkDeviceForm(RotationDriver(bi, bj, hi, fi, fj, randomAngle(rnd)), rnd);
     }
   });

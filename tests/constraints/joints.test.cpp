@@ -17,14 +17,6 @@ const double kNaN = std::numeric_limits<double>::quiet_NaN();
 const Vec3 kNaNVec(kNaN, 0.0, 1.0);
 const Vec3 kZero = Vec3::Zero();
 
-/// A random reference vector usable with axis \p h: at least 17 degrees from it.
-Vec3 referenceFor(Random& rnd, const Vec3& h) {
-  Vec3 r;
-  do {
-    r = rnd.axis();
-  } while (r.normalized().cross(h.normalized()).norm() < 0.3);
-  return r;
-}
 
 }  // namespace
 
@@ -69,7 +61,7 @@ TEMPLATE_TEST_CASE("Translational: derivatives match finite differences", "[cons
       INFO("references given");
       checkRandomConstraints(rnd, [&](Random& r) {
         const Vec3 hi = r.axis(), hj = r.axis();
-        const Vec3 ri = referenceFor(r, hi), rj = referenceFor(r, hj);
+        const Vec3 ri = r.notParallelTo(hi), rj = r.notParallelTo(hj);
         return Translational(bi, bj, r.vector(), r.vector(), hi, hj, ri, rj);
       });
     }

@@ -24,14 +24,6 @@ Harmonic randomAngle(Random& r) {
   return harmonic(r.uniform(0.3, 0.8), r.uniform(0.8, 1.6), r.uniform(-kPi, kPi), r.uniform(-kPi, kPi));
 }
 
-/// A random vector at least 17 degrees from \p h.
-Vec3 notParallelTo(Random& rnd, const Vec3& h) {
-  Vec3 v;
-  do {
-    v = rnd.axis();
-  } while (v.normalized().cross(h.normalized()).norm() < 0.3);
-  return v;
-}
 
 /// The rotation whose columns are \p f, \p h x f, \p h (f, h unit and perpendicular).
 Mat3 triad(const Vec3& f, const Vec3& h) {
@@ -95,7 +87,7 @@ TEMPLATE_TEST_CASE("RotationDriver: derivatives match finite differences", "[dri
       INFO("axis and references given");
       checkRandomConstraints(rnd, [&](Random& r) {
         const Vec3 hi = r.axis();
-        return RotationDriver(bi, bj, hi, notParallelTo(r, hi), r.axis(), randomAngle(r));
+        return RotationDriver(bi, bj, hi, r.notParallelTo(hi), r.axis(), randomAngle(r));
       });
     }
   });
@@ -121,7 +113,7 @@ TEMPLATE_TEST_CASE("RotationDriver: Phi = sin(alpha - theta) at a pose rotated b
       }
       {
         INFO("axis and references given");
-        const Vec3 hi = rnd.axis(), fi = notParallelTo(rnd, hi), fj = rnd.axis();
+        const Vec3 hi = rnd.axis(), fi = rnd.notParallelTo(hi), fj = rnd.axis();
         const Vec3 hiu = hi.normalized();
         // the driver uses the part of f_i perpendicular to h_i, and f_j as given (normalized)
         const Vec3 fiu = (fi - fi.dot(hiu) * hiu).normalized(), fju = fj.normalized();

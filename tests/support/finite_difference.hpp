@@ -99,6 +99,16 @@ class Random {
   /// \brief A random unit vector.
   Vec3 unit() { return axis().normalized(); }
 
+  /// \brief An axis() at least 17 degrees from \p h (|sin| >= 0.3): a usable reference vector for
+  ///        a joint or driver whose axis is \p h.
+  Vec3 notParallelTo(const Vec3& h) {
+    Vec3 v;
+    do {
+      v = axis();
+    } while (v.normalized().cross(h.normalized()).norm() < 0.3);
+    return v;
+  }
+
   /// \brief A random rotation matrix (built with Eigen, not with mbkin).
   Mat3 rotation() { return Eigen::AngleAxisd(uniform(-kPi, kPi), unit()).toRotationMatrix(); }
 

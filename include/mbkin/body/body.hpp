@@ -146,14 +146,14 @@ struct BodyState {
   }
 };
 
-/// \brief A short human-readable name of a body type, for error messages: "ground" or "body 3".
+/// \brief A short human-readable name of a body number, for error messages: "ground" (for -1, Ground's
+///        kId) or "body 3".
+inline std::string bodyName(int id) { return id < 0 ? std::string("ground") : "body " + std::to_string(id); }
+
+/// \brief The same for a body type.
 template <class B>
 std::string bodyName() {
-  if constexpr (kIsGround<B>) {
-    return "ground";
-  } else {
-    return "body " + std::to_string(B::kId);
-  }
+  return bodyName(B::kId);
 }
 
 }  // namespace mbkin

@@ -268,6 +268,28 @@ void sphericalRows(ConstraintRows<M>& out, int k, const PointTerms<SI>& pi, cons
     for (int r = 0; r < 3; ++r) out.gamma[k + r] = pi.b[r] - pj.b[r];
 }
 
+/// \brief "Revolute 'boom pin' (ground - body 0)": a constraint's label from its kind, name and body
+///        numbers (-1 for ground); the one text every constraint type's label() is (written once, not
+///        compiled again for every type).
+inline std::string constraintLabel(const char* kind, const std::string& name, int bodyI, int bodyJ) {
+  std::string s = kind;
+  if (!name.empty()) s += " '" + name + "'";
+  return s + " (" + bodyName(bodyI) + " - " + bodyName(bodyJ) + ")";
+}
+
+/// \brief "body 2 phi3": coordinate \p index of a q of \p coordinates entries ("no coordinate" outside).
+inline std::string coordinateName(int index, int coordinates) {
+  static const char* const names[] = {"x", "y", "z", "phi1", "phi2", "phi3"};
+  if (index < 0 || index >= coordinates) return "no coordinate";
+  return "body " + std::to_string(index / 6) + " " + names[index % 6];
+}
+
+/// \brief "<label>, equation 4 of 5 (dot-1 f_i.h_j)".
+inline std::string equationLabel(const std::string& label, int local, int equations, const char* equationName) {
+  return label + ", equation " + std::to_string(local + 1) + " of " + std::to_string(equations) + " (" + equationName +
+         ")";
+}
+
 /// \brief Throws ModelError unless every entry of \p v is finite.
 inline void requireFinite(const Vec3& v, const std::string& what, const char* kind) {
   if (!(std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]))) throw ModelError(std::string("mbkin::") + kind + ": " + what + " has a non-finite entry");
@@ -321,11 +343,7 @@ class ConstraintBase {
   }
 
   /// \brief "Revolute 'boom pin' (ground - body 0)": the kind, the name and the bodies.
-  std::string label() const {
-    std::string s = Derived::kKind;
-    if (!name_.empty()) s += " '" + name_ + "'";
-    return s + " (" + bodyName<BodyI_>() + " - " + bodyName<BodyJ_>() + ")";
-  }
+  std::string label() const { return detail::constraintLabel(Derived::kKind, name_, BodyI_::kId, BodyJ_::kId); }
 
  private:
   std::string name_;

@@ -17,6 +17,16 @@
 
 namespace mbkin {
 
+namespace detail {
+/// \brief The numbers of a coupling in a fixed ratio (Gear, RackPinion): a finite ratio other than zero
+///        (\p law says what it relates) and a finite phase; otherwise a ModelError naming \p kind.
+inline void checkCoupling(double ratio, double phase, const char* kind, const char* law) {
+  if (!std::isfinite(ratio) || ratio == 0.0)
+    throw ModelError(std::string("mbkin::") + kind + ": the ratio must be finite and not zero (" + law + ")");
+  if (!std::isfinite(phase)) throw ModelError(std::string("mbkin::") + kind + ": the phase must be finite");
+}
+}  // namespace detail
+
 namespace shapes {
 
 /// \brief Revolute: spherical (3) at the joint point, and dot-1 of the references f_i, g_i of i
@@ -205,9 +215,7 @@ struct Gear {
   static constexpr const char* kKind = "Gear";  ///< kind, for messages
   double ratio, minusRatio, phase;              ///< rho, -rho (the coefficient of phi_3 of i), c
   Gear(double ratio_, double phase_) : ratio(ratio_), minusRatio(-ratio_), phase(phase_) {
-    if (!std::isfinite(ratio) || ratio == 0.0)
-      throw ModelError("mbkin::Gear: the ratio must be finite and not zero (theta_j = ratio theta_i)");
-    if (!std::isfinite(phase)) throw ModelError("mbkin::Gear: the phase must be finite");
+    detail::checkCoupling(ratio, phase, kKind, "theta_j = ratio theta_i");
   }
   static const char* equationName(int /*k*/) { return "gear phi3_j - ratio phi3_i - phase"; }
   /// \brief One linear row in the two spin angles.
@@ -228,9 +236,7 @@ struct RackPinion {
   double ratio, minusRatio, phase;                    ///< rho, -rho, c
   RackPinion(double ratio_, const Vec3& u_, double phase_)
       : u(detail::unitAxis(u_, "direction u", kKind)), ratio(ratio_), minusRatio(-ratio_), phase(phase_) {
-    if (!std::isfinite(ratio) || ratio == 0.0)
-      throw ModelError("mbkin::RackPinion: the ratio must be finite and not zero (travel = ratio theta)");
-    if (!std::isfinite(phase)) throw ModelError("mbkin::RackPinion: the phase must be finite");
+    detail::checkCoupling(ratio, phase, kKind, "travel = ratio theta");
   }
   static const char* equationName(int /*k*/) { return "rack u.r_j - ratio phi3_i - phase"; }
   /// \brief One linear row: the rack's travel and the pinion's spin angle.

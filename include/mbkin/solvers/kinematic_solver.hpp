@@ -23,12 +23,20 @@
 namespace mbkin {
 
 namespace detail {
+/// \brief The structural pattern of \f$\Phi_q\f$ as the solver core hands it to a policy: a range of
+///        JacobianEntry (System::kJacobianEntries).
+struct PatternSpan {
+  const JacobianEntry* first = nullptr;  ///< the first entry
+  std::size_t count = 0;                 ///< how many
+  const JacobianEntry* begin() const { return first; }
+  const JacobianEntry* end() const { return first + count; }
+  std::size_t size() const { return count; }
+};
 /// \brief Detects a policy that takes the block pattern of \f$\Phi_q\f$ (a sparse one).
-template <class P, class Sys, class = void>
+template <class P, class = void>
 struct TakesPattern : std::false_type {};
-template <class P, class Sys>
-struct TakesPattern<P, Sys,
-                    std::void_t<decltype(std::declval<P&>().setPattern(0, Sys::kJacobianEntries))>>
+template <class P>
+struct TakesPattern<P, std::void_t<decltype(std::declval<P&>().setPattern(0, std::declval<const PatternSpan&>()))>>
     : std::true_type {};
 /// \brief A policy whose factorization costs about as little as a solve (a sparse one) says so with
 ///        `static constexpr bool kCheapFactorization = true;`: the solver then refactorizes at the
@@ -134,43 +142,79 @@ struct SimulationResult {
   const std::string& error() const { return report.message; }
 };
 
-/// \brief Kinematic analysis of a System: position analysis by Newton-Raphson, velocity analysis
-///        \f$\Phi_q\dot q = \nu\f$, acceleration analysis \f$\Phi_q\ddot q = \gamma\f$, and
-///        simulation over a time grid.
+namespace detail {
+
+/// \brief A system as the solver core sees it: its size, its pattern, and its evaluations and names
+///        through plain function pointers. One table per system type (SystemTableOf); a system
+///        built at run time can fill one of its own.
+struct SystemTable {
+  int size = 0;         ///< coordinates (= equations)
+  PatternSpan pattern;  ///< the structural pattern of Phi_q
+  /// evaluate(system, q, qd or null, t, flags, near, data): System::evaluate (with qd), or
+  /// System::evaluateNear when \p near
+  void (*evaluate)(const void*, const Eigen::VectorXd&, const Eigen::VectorXd*, double, unsigned, bool,
+                   SystemBuffers&) = nullptr;
+  void (*evaluateAt)(const void*, double, unsigned, SystemBuffers&) = nullptr;  ///< System::evaluateAt
+  void (*setVelocities)(const Eigen::VectorXd&, SystemBuffers&) = nullptr;      ///< System::setVelocities
+  std::string (*describeEquation)(const void*, int) = nullptr;                  ///< System::describeEquation
+  std::string (*describeCoordinate)(int) = nullptr;                             ///< System::describeCoordinate
+};
+
+/// \brief The SystemTable of system type \p Sys (its workspace is a Sys::Data).
+template <class Sys>
+struct SystemTableOf {
+  static void evaluate(const void* sys, const Eigen::VectorXd& q, const Eigen::VectorXd* qd, double t, unsigned flags,
+                       bool near, SystemBuffers& d) {
+    const Sys& s = *static_cast<const Sys*>(sys);
+    auto& data = static_cast<typename Sys::Data&>(d);
+    if (qd)
+      s.evaluate(q, *qd, t, flags, data);
+    else if (near)
+      s.evaluateNear(q, t, flags, data);
+    else
+      s.evaluate(q, t, flags, data);
+  }
+  static void evaluateAt(const void* sys, double t, unsigned flags, SystemBuffers& d) {
+    static_cast<const Sys*>(sys)->evaluateAt(t, flags, static_cast<typename Sys::Data&>(d));
+  }
+  static void setVelocities(const Eigen::VectorXd& qd, SystemBuffers& d) {
+    Sys::setVelocities(qd, static_cast<typename Sys::Data&>(d));
+  }
+  static std::string describeEquation(const void* sys, int row) {
+    return static_cast<const Sys*>(sys)->describeEquation(row);
+  }
+  static std::string describeCoordinate(int index) { return Sys::describeCoordinate(index); }
+  static constexpr SystemTable kTable{Sys::kCoordinates,
+                                      PatternSpan{Sys::kJacobianEntries.data(), Sys::kJacobianEntries.size()},
+                                      &evaluate,
+                                      &evaluateAt,
+                                      &setVelocities,
+                                      &describeEquation,
+                                      &describeCoordinate};
+};
+
+/// \brief Everything of KinematicSolver that does not depend on the system type: the Newton
+///        iteration, the linear solves, the simulation loop and the messages, compiled once per
+///        policy rather than once per system and policy (docs/design.md, "Compile time").
 ///
-/// All linear algebra goes through the policy (EigenPolicy, ClassicalPolicy, ...). The solver owns
-/// its workspace; it is cheap to construct and not meant to be shared between threads (make one
-/// per thread). The library never prints: results carry status and messages.
-///
-/// \tparam Sys a System<...>
-/// \tparam Policy a linear-algebra policy
-template <class Sys, class Policy = EigenPolicy>
-class KinematicSolver {
+/// It works on the system through a SystemTable and on a workspace (SystemBuffers) that the
+/// derived KinematicSolver owns and binds.
+template <class Policy>
+class SolverCore {
  public:
-  /// \brief The system type.
-  using SystemType = Sys;
   /// \brief The policy type.
   using PolicyType = Policy;
-  /// \brief Number of coordinates (and equations).
-  static constexpr int kSize = Sys::kCoordinates;
-  static_assert(Sys::kDetermined, "mbkin: KinematicSolver needs a square (kinematically determined) system; "
-                                  "solve a redundant one with mbkin::solvePositionLeastSquares");
 
-  /// \brief A solver for \p system (kept by reference: it must outlive the solver).
-  explicit KinematicSolver(const Sys& system, SolverOptions options = {})
-      : sys_(system), opt_(options), policy_() {
-    preparePolicy();
-    dq_.setZero(kSize);
-    tmp_.setZero(kSize);
-    rhs_.setZero(kSize);
-  }
-  /// \brief A solver with a policy object that is already set up (an OpenCL device, say).
-  KinematicSolver(const Sys& system, Policy policy, SolverOptions options = {})
-      : sys_(system), opt_(options), policy_(std::move(policy)) {
-    preparePolicy();
-    dq_.setZero(kSize);
-    tmp_.setZero(kSize);
-    rhs_.setZero(kSize);
+  SolverCore(const void* system, const SystemTable* table, SolverOptions options, Policy policy)
+      : system_(system), table_(table), opt_(options), policy_(std::move(policy)) {
+    const int n = table_->size;
+    if constexpr (TakesPattern<Policy>::value)
+      policy_.setPattern(n, table_->pattern);
+    else
+      policy_.resize(n);
+    dq_.setZero(n);
+    tmp_.setZero(n);
+    rhs_.setZero(n);
   }
 
   /// \brief Position analysis: solves \f$\Phi(q, t) = 0\f$ by Newton-Raphson from the guess in \p q.
@@ -192,13 +236,13 @@ class KinematicSolver {
       // predicted pose of a simulation step; the last iterate's after that): its trigonometry is an
       // update of the last one's where the angles moved little (System::evaluateNear)
       if (!evaluate(q, nullptr, t, flags, rep, true)) return rep;
-      rep.residual = maxAbs(data_.phi, rep.worstEquation);
+      rep.residual = maxAbs(data_->phi, rep.worstEquation);
       if (!std::isfinite(rep.residual)) return failNonFinite(rep, "residual");
       if (rep.residual <= opt_.residualTolerance && lastStep <= opt_.stepTolerance) return rep;
       if (k == opt_.maxIterations) {
         return fail(rep, Status::NoConvergence,
                     "no convergence after " + std::to_string(k) + " iterations: residual " + num(rep.residual) +
-                        " in " + sys_.describeEquation(rep.worstEquation));
+                        " in " + describeEquation(rep.worstEquation));
       }
       // A kept inverse that stopped contracting the residual is refreshed before it is used again.
       if (opt_.step == NewtonStep::InverseJacobian && k > 0 && rep.residual > lastResidual) inverseStale_ = true;
@@ -218,7 +262,7 @@ class KinematicSolver {
     SolveReport rep = begin(Analysis::Velocity, t);
     if (!checkVector(q, "the position q", rep)) return rep;
     if (!evaluate(q, nullptr, t, kEvalJacobian | kEvalNu, rep)) return rep;
-    return linearSolve(data_.nu, qd, "nu", rep);
+    return linearSolve(data_->nu, qd, "nu", rep);
   }
 
   /// \brief Acceleration analysis: solves \f$\Phi_q\ddot q = \gamma\f$ at a solved position and velocity.
@@ -226,7 +270,7 @@ class KinematicSolver {
     SolveReport rep = begin(Analysis::Acceleration, t);
     if (!checkVector(q, "the position q", rep) || !checkVector(qd, "the velocity qd", rep)) return rep;
     if (!evaluate(q, &qd, t, kEvalJacobian | kEvalGamma, rep)) return rep;
-    return linearSolve(data_.gamma, qdd, "gamma", rep);
+    return linearSolve(data_->gamma, qdd, "gamma", rep);
   }
 
   /// \brief Position, velocity and acceleration at time \p t, from the guess in \p s.q; sets s.t.
@@ -244,14 +288,14 @@ class KinematicSolver {
     if (opt_.step != NewtonStep::LUSolve && !evaluateAt(t, kEvalJacobian | kEvalNu, v)) return v;
     // Cheap factorizations are redone at the converged q: one refactorization instead of a refinement
     // step (a solve and a product) in each of the velocity and acceleration solves.
-    if constexpr (detail::CheapFactorization<Policy>::value)
+    if constexpr (CheapFactorization<Policy>::value)
       if (opt_.step == NewtonStep::LUSolve && !factorsFresh_ && !refresh(v)) return v;
-    v = linearSolve(data_.nu, s.qd, "nu", v);
+    v = linearSolve(data_->nu, s.qd, "nu", v);
     if (!v) return v;
     SolveReport a = begin(Analysis::Acceleration, t);
-    Sys::setVelocities(s.qd, data_);  // qd is the velocity solve's, checked finite there
+    table_->setVelocities(s.qd, *data_);  // qd is the velocity solve's, checked finite there
     if (!evaluateAt(t, kEvalGamma, a)) return a;  // Phi_q is the one the velocity solve used
-    a = linearSolve(data_.gamma, s.qdd, "gamma", a);
+    a = linearSolve(data_->gamma, s.qdd, "gamma", a);
     if (!a) return a;
     rep.factorizations += v.factorizations + a.factorizations;
     // the estimate of the last factorization made: acceleration, velocity, else position
@@ -279,8 +323,8 @@ class KinematicSolver {
     }
     State s;
     s.q = guess;
-    s.qd.setZero(kSize);
-    s.qdd.setZero(kSize);
+    s.qd.setZero(table_->size);
+    s.qdd.setZero(table_->size);
     for (int k = 0; k < n; ++k) {
       const double t = grid.time(k);
       if (k > 0) {
@@ -310,30 +354,12 @@ class KinematicSolver {
     return out;
   }
 
-  /// \brief The system.
-  const Sys& system() const { return sys_; }
   /// \brief The options.
   const SolverOptions& options() const { return opt_; }
   /// \brief Changes the options (the kept factors stay valid).
   void setOptions(const SolverOptions& o) { opt_ = o; }
   /// \brief The policy (for example to query an OpenCL device).
   Policy& policy() { return policy_; }
-  /// \brief The buffers of the last evaluation: \f$\Phi\f$, \f$\Phi_q\f$, \f$\nu\f$, \f$\gamma\f$.
-  ///
-  /// With a policy that takes \f$\Phi_q\f$ into its factors (SparseLUPolicy), the Newton
-  /// iterations write no dense \f$\Phi_q\f$; the dense J here is then evaluated when asked for,
-  /// at the body states of the last evaluation.
-  const typename Sys::Data& data() const {
-    if (denseJacobianStale_) {
-      denseJacobianStale_ = false;
-      pointInputs();
-      try {
-        sys_.evaluateAt(jacobianTime_, kEvalJacobian, data_);
-      } catch (const EvaluationError&) {  // cannot happen where the same evaluation just succeeded
-      }
-    }
-    return data_;
-  }
   /// \brief Makes \p values (\p count slots, with their \p rates and second rates \p accelerations,
   ///        or null for zero) the input values that the Input time functions of the system's drivers
   ///        read in this solver's solves, until setInputs() or clearInputs() is called again.
@@ -345,18 +371,18 @@ class KinematicSolver {
   /// gives its fallback.
   void setInputs(const double* values, int count, const double* rates = nullptr,
                  const double* accelerations = nullptr) {
-    inputs_ = detail::InputFrame{values, rates, accelerations, count};
+    inputs_ = InputFrame{values, rates, accelerations, count};
     haveInputs_ = true;
     pointInputs();
   }
   /// \brief Solves without input values again: every Input gives its fallback.
   void clearInputs() {
-    inputs_ = detail::InputFrame{};
+    inputs_ = InputFrame{};
     haveInputs_ = false;
     pointInputs();
   }
   /// \brief The input values set by setInputs(), or null when none are set.
-  const detail::InputFrame* inputs() const { return haveInputs_ ? &inputs_ : nullptr; }
+  const InputFrame* inputs() const { return haveInputs_ ? &inputs_ : nullptr; }
 
   /// \brief Forgets kept factors and the kept inverse (the next solve factorizes afresh).
   void reset() {
@@ -365,14 +391,29 @@ class KinematicSolver {
     factorsFresh_ = false;
   }
 
- private:
-  // A policy that can use the compile-time pattern of Phi_q gets it; others just the size.
-  void preparePolicy() {
-    if constexpr (detail::TakesPattern<Policy, Sys>::value)
-      policy_.setPattern(kSize, Sys::kJacobianEntries);
-    else
-      policy_.resize(kSize);
+ protected:
+  /// \brief Points the core at its workspace (the derived solver's, after construction and copies).
+  void bind(SystemBuffers& data) {
+    data_ = &data;
+    pointInputs();
   }
+
+  /// \brief With a policy that takes \f$\Phi_q\f$ into its factors (SparseLUPolicy), the Newton
+  ///        iterations write no dense \f$\Phi_q\f$: this evaluates it, at the body states of the
+  ///        last evaluation, when the dense one is asked for.
+  void refreshDenseJacobian() const {
+    if (denseJacobianStale_) {
+      denseJacobianStale_ = false;
+      pointInputs();
+      try {
+        table_->evaluateAt(system_, jacobianTime_, kEvalJacobian, *data_);
+      } catch (const EvaluationError&) {  // cannot happen where the same evaluation just succeeded
+      }
+    }
+  }
+
+ private:
+  std::string describeEquation(int row) const { return table_->describeEquation(system_, row); }
 
   SolveReport begin(Analysis a, double t) const {
     SolveReport r;
@@ -408,25 +449,26 @@ class KinematicSolver {
 
   SolveReport& failNonFinite(SolveReport& rep, const char* what) const {
     int row = -1;
-    for (int i = 0; i < data_.phi.size() && row < 0; ++i)
-      if (!std::isfinite(what[0] == 'r' ? data_.phi[i] : tmp_[i])) row = i;
+    for (int i = 0; i < data_->phi.size() && row < 0; ++i)
+      if (!std::isfinite(what[0] == 'r' ? data_->phi[i] : tmp_[i])) row = i;
     rep.worstEquation = row;
     return fail(rep, Status::InvalidInput,
-                std::string("non-finite ") + what + " in " + sys_.describeEquation(row) +
+                std::string("non-finite ") + what + " in " + describeEquation(row) +
                     " (check the model's parameters and the drivers' values)");
   }
 
   bool checkVector(const Eigen::VectorXd& v, const char* what, SolveReport& rep) const {
-    if (v.size() != kSize) {
+    const int n = table_->size;
+    if (v.size() != n) {
       fail(rep, Status::InvalidInput,
            std::string(what) + " has " + std::to_string(v.size()) + " entries, the system has " +
-               std::to_string(kSize) + " coordinates");
+               std::to_string(n) + " coordinates");
       return false;
     }
-    if (detail::probablyAllFinite(v)) return true;
-    for (int i = 0; i < kSize; ++i)
+    if (probablyAllFinite(v)) return true;
+    for (int i = 0; i < n; ++i)
       if (!std::isfinite(v[i])) {
-        fail(rep, Status::InvalidInput, std::string(what) + " is not finite at " + Sys::describeCoordinate(i));
+        fail(rep, Status::InvalidInput, std::string(what) + " is not finite at " + table_->describeCoordinate(i));
         return false;
       }
     return true;
@@ -437,12 +479,7 @@ class KinematicSolver {
     prepareTargets(flags);
     pointInputs();
     try {
-      if (qd)
-        sys_.evaluate(q, *qd, t, flags, data_);
-      else if (near)
-        sys_.evaluateNear(q, t, flags, data_);
-      else
-        sys_.evaluate(q, t, flags, data_);
+      table_->evaluate(system_, q, qd, t, flags, near, *data_);
     } catch (const EvaluationError& e) {
       fail(rep, Status::InvalidInput, e.what());
       return false;
@@ -469,14 +506,16 @@ class KinematicSolver {
 
   // Points the workspace at this solver's input values (again before each evaluation, so that a copy
   // of the solver reads its own frame, not the original's).
-  void pointInputs() const { data_.inputs = haveInputs_ ? &inputs_ : nullptr; }
+  void pointInputs() const {
+    if (data_) data_->inputs = haveInputs_ ? &inputs_ : nullptr;
+  }
 
   // Points the next evaluation's Phi_q at the policy's factor storage, when \p flags writes it there.
   void prepareTargets(unsigned flags) {
-    if constexpr (detail::FactorsInPlace<Policy>::value) {
+    if constexpr (FactorsInPlace<Policy>::value) {
       if (flags & kEvalJacobianTargets) {
         const auto slots = policy_.jacobianSlots();
-        data_.jacobianTargets = JacobianTargets{slots.first, slots.second};
+        data_->jacobianTargets = JacobianTargets{slots.first, slots.second};
       }
     } else {
       (void)flags;
@@ -487,7 +526,7 @@ class KinematicSolver {
     prepareTargets(flags);
     pointInputs();
     try {
-      sys_.evaluateAt(t, flags, data_);
+      table_->evaluateAt(system_, t, flags, *data_);
     } catch (const EvaluationError& e) {
       fail(rep, Status::InvalidInput, e.what());
       return false;
@@ -510,24 +549,24 @@ class KinematicSolver {
     return m;
   }
 
-  // Factorizes (or inverts) the Jacobian in data_.J; reports a singular one.
+  // Factorizes (or inverts) the Jacobian in data_->J; reports a singular one.
   bool refresh(SolveReport& rep) {
     double rc = 0.0;
     if (opt_.step != NewtonStep::LUSolve) {
-      rc = policy_.invert(data_.J);
+      rc = policy_.invert(data_->J);
     } else if (jacobianInTargets_) {
-      if constexpr (detail::FactorsInPlace<Policy>::value) {
+      if constexpr (FactorsInPlace<Policy>::value) {
         jacobianInTargets_ = false;  // from here on the storage holds factors, not Phi_q
         rc = policy_.factorizeInPlace();
         if (rc == Policy::kNeedsMatrix) {  // the policy needs the dense Phi_q: at the same body states
           if (!evaluateAt(jacobianTime_, kEvalJacobian, rep)) return false;
-          rc = policy_.factorize(data_.J);
+          rc = policy_.factorize(data_->J);
         }
       }
     } else {
       // a Phi_q that went into the factors and was factorized already: the dense one, to refactorize
       if (denseJacobianStale_ && !evaluateAt(jacobianTime_, kEvalJacobian, rep)) return false;
-      rc = policy_.factorize(data_.J);
+      rc = policy_.factorize(data_->J);
     }
     ++rep.factorizations;
     rep.reciprocalCondition = rc;
@@ -559,8 +598,8 @@ class KinematicSolver {
       if (!evaluateAt(t, kEvalJacobian, rep)) return false;  // the body states are those of q
       if (!refresh(rep)) return false;
     }
-    applyKept(data_.phi, dq_);
-    if (!detail::allFinite(dq_)) {
+    applyKept(data_->phi, dq_);
+    if (!allFinite(dq_)) {
       tmp_ = dq_;
       failNonFinite(rep, "Newton correction");
       return false;
@@ -568,17 +607,17 @@ class KinematicSolver {
     return true;
   }
 
-  // Solves Phi_q x = b for the Jacobian now in data_.J. The kept factors (or inverse) may belong to a
+  // Solves Phi_q x = b for the Jacobian now in data_->J. The kept factors (or inverse) may belong to a
   // nearby q; iterative refinement against the exact Jacobian removes that error. Refinement stops
   // at round-off: when the residual is below kRefineTolerance |b|, or when it no longer halves. A
   // stall with stale factors refreshes them at this q; a stall with fresh ones is round-off itself.
   SolveReport& linearSolve(const Eigen::VectorXd& b, Eigen::VectorXd& x, const char* what, SolveReport& rep) {
-    if (!detail::allFinite(b)) {
+    if (!allFinite(b)) {
       int row = 0;
       while (row < b.size() && std::isfinite(b[row])) ++row;
       rep.worstEquation = row;
       return fail(rep, Status::InvalidInput,
-                  std::string("non-finite ") + what + " in " + sys_.describeEquation(row));
+                  std::string("non-finite ") + what + " in " + describeEquation(row));
     }
     double target = -1.0;  // the refinement's goal, kRefineTolerance |b|: needed only with stale factors
     for (int attempt = 0; attempt < 2; ++attempt) {
@@ -591,13 +630,13 @@ class KinematicSolver {
       // Fresh LU factors of this very Phi_q (threshold pivoting, growth checked) give a backward-stable
       // solution: refinement would only redo the same arithmetic. Only a non-finite result is caught.
       if (fresh && opt_.step == NewtonStep::LUSolve) {
-        if (detail::allFinite(x)) return rep;
+        if (allFinite(x)) return rep;
         break;
       }
       if (target < 0.0) target = kRefineTolerance * b.template lpNorm<Eigen::Infinity>();
       double last = std::numeric_limits<double>::infinity();
       for (int m = 0; m <= kMaxRefinements; ++m) {
-        policy_.multiply(data_.J, x, tmp_);
+        policy_.multiply(data_->J, x, tmp_);
         rhs_ = b - tmp_;
         const double r = rhs_.template lpNorm<Eigen::Infinity>();
         rep.residual = r;
@@ -619,23 +658,86 @@ class KinematicSolver {
 
   // How full Newton asks for Phi_q: into the policy's factors when it takes them there.
   static constexpr unsigned kJacobianFlag =
-      detail::FactorsInPlace<Policy>::value ? unsigned(kEvalJacobianTargets) : unsigned(kEvalJacobian);
+      FactorsInPlace<Policy>::value ? unsigned(kEvalJacobianTargets) : unsigned(kEvalJacobian);
   static constexpr int kMaxRefinements = 6;
   static constexpr double kRefineTolerance = 1e-14;
 
-  const Sys& sys_;
+  const void* system_;        // the system (a Sys, as table_ knows)
+  const SystemTable* table_;  // its evaluations
   SolverOptions opt_;
   Policy policy_;
-  mutable typename Sys::Data data_;  // mutable: data() evaluates a dense Phi_q when asked for it
+  SystemBuffers* data_ = nullptr;  // the workspace, bound by the derived solver
   Eigen::VectorXd dq_, tmp_, rhs_;
   bool haveFactors_ = false;
   bool inverseStale_ = true;
   bool factorsFresh_ = false;  // the kept factors are those of the Phi_q now in data_
   bool jacobianInTargets_ = false;           // the last Phi_q went into the policy's factor storage
-  mutable bool denseJacobianStale_ = false;  // ... and data_.J is not that Phi_q
+  mutable bool denseJacobianStale_ = false;  // ... and data_->J is not that Phi_q
   double jacobianTime_ = 0.0;                // the time of that evaluation
-  detail::InputFrame inputs_{};              // the input values of setInputs() (the arrays are the caller's)
+  InputFrame inputs_{};                      // the input values of setInputs() (the arrays are the caller's)
   bool haveInputs_ = false;                  // setInputs() was called (and not clearInputs())
+};
+
+}  // namespace detail
+
+/// \brief Kinematic analysis of a System: position analysis by Newton-Raphson, velocity analysis
+///        \f$\Phi_q\dot q = \nu\f$, acceleration analysis \f$\Phi_q\ddot q = \gamma\f$, and
+///        simulation over a time grid.
+///
+/// All linear algebra goes through the policy (EigenPolicy, ClassicalPolicy, ...). The solver owns
+/// its workspace; it is cheap to construct and not meant to be shared between threads (make one
+/// per thread). The library never prints: results carry status and messages. The analyses
+/// themselves (solvePosition, solveVelocity, solveAcceleration, solve, simulate, the options, the
+/// policy and the inputs) come from detail::SolverCore, which does not depend on the system type.
+///
+/// \tparam Sys a System<...>
+/// \tparam Policy a linear-algebra policy
+template <class Sys, class Policy = EigenPolicy>
+class KinematicSolver : public detail::SolverCore<Policy> {
+  using Core = detail::SolverCore<Policy>;
+
+ public:
+  /// \brief The system type.
+  using SystemType = Sys;
+  /// \brief Number of coordinates (and equations).
+  static constexpr int kSize = Sys::kCoordinates;
+  static_assert(Sys::kDetermined, "mbkin: KinematicSolver needs a square (kinematically determined) system; "
+                                  "solve a redundant one with mbkin::solvePositionLeastSquares");
+
+  /// \brief A solver for \p system (kept by reference: it must outlive the solver).
+  explicit KinematicSolver(const Sys& system, SolverOptions options = {})
+      : Core(&system, &detail::SystemTableOf<Sys>::kTable, options, Policy()), sys_(system) {
+    this->bind(data_);
+  }
+  /// \brief A solver with a policy object that is already set up (an OpenCL device, say).
+  KinematicSolver(const Sys& system, Policy policy, SolverOptions options = {})
+      : Core(&system, &detail::SystemTableOf<Sys>::kTable, options, std::move(policy)), sys_(system) {
+    this->bind(data_);
+  }
+  /// \brief A copy solves with its own workspace (and the same system).
+  KinematicSolver(const KinematicSolver& o) : Core(o), sys_(o.sys_), data_(o.data_) { this->bind(data_); }
+  KinematicSolver(KinematicSolver&& o) noexcept(std::is_nothrow_move_constructible_v<Policy>)
+      : Core(std::move(o)), sys_(o.sys_), data_(std::move(o.data_)) {
+    this->bind(data_);
+  }
+  KinematicSolver& operator=(const KinematicSolver&) = delete;  // the system is held by reference
+  KinematicSolver& operator=(KinematicSolver&&) = delete;
+
+  /// \brief The system.
+  const Sys& system() const { return sys_; }
+  /// \brief The buffers of the last evaluation: \f$\Phi\f$, \f$\Phi_q\f$, \f$\nu\f$, \f$\gamma\f$.
+  ///
+  /// With a policy that takes \f$\Phi_q\f$ into its factors (SparseLUPolicy), the Newton
+  /// iterations write no dense \f$\Phi_q\f$; the dense J here is then evaluated when asked for,
+  /// at the body states of the last evaluation.
+  const typename Sys::Data& data() const {
+    this->refreshDenseJacobian();
+    return data_;
+  }
+
+ private:
+  const Sys& sys_;
+  mutable typename Sys::Data data_;  // mutable: data() evaluates a dense Phi_q when asked for it
 };
 
 }  // namespace mbkin

@@ -305,22 +305,16 @@ class System {
   std::string describeEquation(int row) const {
     if (row < 0 || row >= kEquations) return "no equation";
     const int k = constraintOfRow(row);
-    std::string s;
-    visit(k, [&](const auto& c, int offset) {
-      using C = std::decay_t<decltype(c)>;
-      const int local = row - offset;
-      s = c.label() + ", equation " + std::to_string(local + 1) + " of " + std::to_string(C::kEquations) + " (" +
-          C::equationName(local) + ")";
-    });
-    return s;
+    if (k < 0) return "no equation";
+    const int local = row - kRowOffsets[static_cast<std::size_t>(k)];
+    const char* name = "";
+    visit(k, [&](const auto& c, int) { name = std::decay_t<decltype(c)>::equationName(local); });
+    return detail::equationLabel(label(k), local,
+                                 kRowOffsets[static_cast<std::size_t>(k) + 1] - kRowOffsets[static_cast<std::size_t>(k)], name);
   }
 
   /// \brief Names coordinate \p index of q: "body 2 phi3".
-  static std::string describeCoordinate(int index) {
-    static const char* const names[] = {"x", "y", "z", "phi1", "phi2", "phi3"};
-    if (index < 0 || index >= kCoordinates) return "no coordinate";
-    return "body " + std::to_string(index / 6) + " " + names[index % 6];
-  }
+  static std::string describeCoordinate(int index) { return detail::coordinateName(index, kCoordinates); }
 
   /// \brief Sets the position-level state of every body (A, G: the trigonometry) from q.
   static void setPositions(const Eigen::Ref<const Eigen::VectorXd>& q, Data& data) {
@@ -382,21 +376,33 @@ class System {
     b.template setVelocity<S>(Vec3(qd[0], qd[1], qd[2]), Vec3(qd[3], qd[4], qd[5]));
   }
 
-  // The flag sets the solvers use get kernels of their own (evaluateKernel): each constraint's
-  // evaluation with the flags a constant, so that the branches on the flags fold away and only the
-  // asked-for quantities are computed (docs/design.md, "Evaluation kernels"). Any other set takes
-  // the general path.
+  // Four flag sets get kernels of their own (evaluateKernel): each constraint's evaluation with the
+  // flags a constant, so that the branches on the flags fold away (docs/design.md, "Evaluation
+  // kernels"). They are the sets the solvers' hot paths ask for: Phi (a Newton iteration with a kept
+  // inverse), gamma (the acceleration of a solved step), and Phi, Phi_q and nu together, into the
+  // dense Phi_q or into a sparse policy's factors (a full Newton iteration). Any other set is served
+  // by those kernels that cover it: its position-level part by the Phi kernel or the Phi, Phi_q, nu
+  // kernel (which then also writes what was not asked for, at the same pose and time), its gamma
+  // by the gamma kernel. Fewer kernels are less code to compile for every system type.
   template <std::size_t... Ks>
   void evaluateAll(double t, unsigned flags, Data& data, std::index_sequence<Ks...> seq) const {
+    constexpr unsigned kDense = kEvalPhi | kEvalJacobian | kEvalNu;
+    constexpr unsigned kTargets = kEvalPhi | kEvalJacobianTargets | kEvalNu;
     switch (flags) {
       case kEvalPhi: return evaluateFixed<kEvalPhi>(t, data, seq);
-      case kEvalPhi | kEvalJacobian: return evaluateFixed<kEvalPhi | kEvalJacobian>(t, data, seq);
       case kEvalGamma: return evaluateFixed<kEvalGamma>(t, data, seq);
-      case kEvalPhi | kEvalJacobian | kEvalNu: return evaluateFixed<kEvalPhi | kEvalJacobian | kEvalNu>(t, data, seq);
-      case kEvalPhi | kEvalJacobianTargets | kEvalNu:
-        return evaluateFixed<kEvalPhi | kEvalJacobianTargets | kEvalNu>(t, data, seq);
-      default: (evaluateOne<Ks>(t, flags, data), ...);
+      case kDense: return evaluateFixed<kDense>(t, data, seq);
+      case kTargets: return evaluateFixed<kTargets>(t, data, seq);
+      default: break;
     }
+    const unsigned position = flags & ~unsigned(kEvalGamma);
+    if (position == kEvalPhi)
+      evaluateFixed<kEvalPhi>(t, data, seq);
+    else if (position & kEvalJacobianTargets)
+      evaluateFixed<kTargets>(t, data, seq);
+    else if (position != 0u)
+      evaluateFixed<kDense>(t, data, seq);
+    if (flags & kEvalGamma) evaluateFixed<kEvalGamma>(t, data, seq);
   }
   template <unsigned F, std::size_t... Ks>
   void evaluateFixed(double t, Data& data, std::index_sequence<Ks...>) const {
@@ -420,7 +426,7 @@ class System {
       evaluateKernel<F, typename detail::KernelOf<C>::type>(kernelOf<K>(), stateOf<BI>(data), stateOf<BJ>(data), t, data,
                                                             kRowOffsets[K], kEntryOffsets[K], colI, colJ);
     } catch (const std::exception& e) {
-      rethrowWithLabel<K>(e, t);
+      rethrowWithLabel(static_cast<int>(K), e, t);
     }
   }
   // One constraint's evaluation and its writes into \p data with the flags a constant, out of line:
@@ -468,49 +474,10 @@ class System {
   }
 
   // The cold path of the evaluations, kept out of line.
-  template <std::size_t K>
-  [[noreturn]] MBKIN_NOINLINE void rethrowWithLabel(const std::exception& e, double t) const {
+  [[noreturn]] MBKIN_NOINLINE void rethrowWithLabel(int k, const std::exception& e, double t) const {
     std::ostringstream msg;
-    msg << std::get<K>(constraints_).label() << " at t = " << t << " s: " << e.what();
-    throw EvaluationError(static_cast<int>(K), msg.str());
-  }
-
-  template <std::size_t K>
-  void evaluateOne(double t, unsigned flags, Data& data) const {
-    using C = std::tuple_element_t<K, std::tuple<Cs...>>;
-    using BI = typename C::BodyI;
-    using BJ = typename C::BodyJ;
-    constexpr int M = C::kEquations;
-    constexpr int off = kRowOffsets[K];
-    // A joint does not depend on time (Haug's Phi^K(q)): its nu = -Phi_t is zero, known without
-    // evaluating it. Only drivers are visited for nu alone.
-    if constexpr (!C::kIsDriver) {
-      if (flags & kEvalNu) std::fill_n(data.nu.data() + off, M, 0.0);
-      flags &= ~unsigned(kEvalNu);
-      if (flags == 0u) return;
-    }
-    const bool targets = (flags & kEvalJacobianTargets) != 0u;
-    if (targets) flags = (flags & ~unsigned(kEvalJacobianTargets)) | kEvalJacobian;
-    ConstraintRows<M> rows(flags);  // only what this evaluation asks for is cleared
-    try {
-      if constexpr (detail::IsDescribed<C>::value)
-        std::get<K>(constraints_).evaluate(stateOf<BI>(data), stateOf<BJ>(data), t, flags, rows, data.inputs);
-      else  // a hand-written type reads no input values
-        std::get<K>(constraints_).evaluate(stateOf<BI>(data), stateOf<BJ>(data), t, flags, rows);
-    } catch (const std::exception& e) {
-      rethrowWithLabel<K>(e, t);
-    }
-    if (targets) {
-      writeTargets<C>(rows, data.jacobianTargets, kEntryOffsets[K], std::make_index_sequence<static_cast<std::size_t>(M) * 6>{});
-      flags &= ~unsigned(kEvalJacobian);
-    }
-    if (flags & kEvalPhi) copyRows<M>(data.phi.data() + off, rows.phi);
-    if (flags & kEvalNu) copyRows<M>(data.nu.data() + off, rows.nu);
-    if (flags & kEvalGamma) copyRows<M>(data.gamma.data() + off, rows.gamma);
-    if (flags & kEvalJacobian) {
-      if constexpr (!kIsGround<BI>) copyBlock<M>(data.J, off, 6 * BI::kId, rows.Ji);
-      if constexpr (!kIsGround<BJ>) copyBlock<M>(data.J, off, 6 * BJ::kId, rows.Jj);
-    }
+    msg << label(k) << " at t = " << t << " s: " << e.what();
+    throw EvaluationError(k, msg.str());
   }
 
   // Copies of a constraint's rows into the system's vectors and its 6-column blocks into the dense
@@ -569,21 +536,35 @@ class System {
   std::tuple<Cs...> constraints_;
 };
 
-/// \brief The buffers one evaluation of a System writes: body states, \f$\Phi\f$, \f$\Phi_q\f$
-///        (dense, entries outside the block pattern stay zero), \f$\nu\f$ and \f$\gamma\f$.
-template <class Sys>
-struct SystemData {
-  std::array<BodyState, static_cast<std::size_t>(Sys::kBodies)> bodies{};  ///< state of each moving body
-  Eigen::VectorXd phi = Eigen::VectorXd::Zero(Sys::kEquations);            ///< \f$\Phi\f$
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(Sys::kEquations, Sys::kCoordinates);  ///< \f$\Phi_q\f$
-  Eigen::VectorXd nu = Eigen::VectorXd::Zero(Sys::kEquations);             ///< \f$\nu\f$
-  Eigen::VectorXd gamma = Eigen::VectorXd::Zero(Sys::kEquations);          ///< \f$\gamma\f$
+/// \brief What every system's evaluation workspace holds, whatever the system: \f$\Phi\f$, \f$\Phi_q\f$
+///        (dense, entries outside the block pattern stay zero), \f$\nu\f$, \f$\gamma\f$, where \f$\Phi_q\f$
+///        goes entry by entry, and the pose's input values. The solvers work on this part alone
+///        (SystemData adds the body states of one system type).
+struct SystemBuffers {
+  Eigen::VectorXd phi;    ///< \f$\Phi\f$
+  Eigen::MatrixXd J;      ///< \f$\Phi_q\f$
+  Eigen::VectorXd nu;     ///< \f$\nu\f$
+  Eigen::VectorXd gamma;  ///< \f$\gamma\f$
   /// Where evaluations with kEvalJacobianTargets write \f$\Phi_q\f$ (set by the solver before each).
   JacobianTargets jacobianTargets{};
   /// The input values of the pose being solved, read by the Input time functions of the drivers
   /// (null: none, an Input gives its fallback). Set by KinematicSolver::setInputs and, pose by pose,
   /// by the batch solvers; the frame and its arrays belong to the one who sets it.
   const detail::InputFrame* inputs = nullptr;
+
+  /// \brief Zero buffers for \p equations equations in \p coordinates coordinates.
+  SystemBuffers(int equations, int coordinates)
+      : phi(Eigen::VectorXd::Zero(equations)),
+        J(Eigen::MatrixXd::Zero(equations, coordinates)),
+        nu(Eigen::VectorXd::Zero(equations)),
+        gamma(Eigen::VectorXd::Zero(equations)) {}
+};
+
+/// \brief The buffers one evaluation of a System writes: SystemBuffers and the body states.
+template <class Sys>
+struct SystemData : SystemBuffers {
+  std::array<BodyState, static_cast<std::size_t>(Sys::kBodies)> bodies{};  ///< state of each moving body
+  SystemData() : SystemBuffers(Sys::kEquations, Sys::kCoordinates) {}
 };
 
 /// \brief Composes joints and drivers into a System; their order is the row order of \f$\Phi\f$.
