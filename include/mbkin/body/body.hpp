@@ -102,8 +102,8 @@ struct BodyState {
   /// that rounding cannot accumulate; larger changes take the exact path.
   template <class S>
   void setPositionNear(const Vec3& r0, const Vec3& angles) {
-    const Vec3 d = sub(angles, phi);
-    const double largest = std::max(std::max(std::abs(d[0]), std::abs(d[1])), std::abs(d[2]));
+    const Vec3 d = angles - phi;
+    const double largest = d.cwiseAbs().maxCoeff();
     if (increments >= kMaxIncrements || !(largest <= kIncrementLimit)) {
       setPosition<S>(r0, angles);
       return;

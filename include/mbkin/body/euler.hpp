@@ -74,11 +74,10 @@ struct EulerSequence {
   /// \brief M <- M R_axis: the rotation by the angle of cosine \p c and sine \p s.
   static void rotateColumns(Mat3& M, int axis, double c, double s) {
     const int a = (axis + 1) % 3, b = (axis + 2) % 3;
-    for (int r = 0; r < 3; ++r) {
-      const double ca = M(r, a), cb = M(r, b);
-      M(r, a) = c * ca + s * cb;
-      M(r, b) = c * cb - s * ca;
-    }
+    // both columns read before either is written, as the packet code Eigen's column expressions gave
+    const Vec3 ca = column(M, a), cb = column(M, b);
+    setColumn(M, a, Vec3(c * ca[0] + s * cb[0], c * ca[1] + s * cb[1], c * ca[2] + s * cb[2]));
+    setColumn(M, b, Vec3(c * cb[0] - s * ca[0], c * cb[1] - s * ca[1], c * cb[2] - s * ca[2]));
   }
 
   /// \brief The columns of G: the global directions of the three rotation axes.
