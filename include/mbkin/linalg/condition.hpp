@@ -16,21 +16,31 @@ namespace mbkin::detail {
 /// \return the estimate, or infinity when a solve produced a non-finite value
 template <class Solve, class SolveT>
 double inverseNorm1(Solve&& solve, SolveT&& solveT, Eigen::VectorXd& x, Eigen::VectorXd& y, Eigen::VectorXd& z) {
+  // plain loops over the vectors: a few Eigen reductions less to compile in every unit that solves
   const Eigen::Index n = x.size();
-  x.setConstant(1.0 / static_cast<double>(n));
+  for (Eigen::Index i = 0; i < n; ++i) x[i] = 1.0 / static_cast<double>(n);
   double est = 0.0;
   for (int it = 0; it < 5; ++it) {
     solve(x, y);
-    const double n1 = y.template lpNorm<1>();
+    double n1 = 0.0;
+    for (Eigen::Index i = 0; i < n; ++i) n1 += std::abs(y[i]);
     if (!std::isfinite(n1)) return INFINITY;
     if (it > 0 && n1 <= est) break;
     est = n1;
     for (Eigen::Index i = 0; i < n; ++i) y[i] = y[i] >= 0.0 ? 1.0 : -1.0;
     solveT(y, z);
     Eigen::Index j = 0;
-    const double zmax = z.cwiseAbs().maxCoeff(&j);
-    if (!(zmax > z.dot(x))) break;
-    x.setZero();
+    double zmax = -1.0, zx = 0.0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double a = std::abs(z[i]);
+      if (a > zmax) {
+        zmax = a;
+        j = i;
+      }
+      zx += z[i] * x[i];
+    }
+    if (!(zmax > zx)) break;
+    for (Eigen::Index i = 0; i < n; ++i) x[i] = 0.0;
     x[j] = 1.0;
   }
   return est;
