@@ -70,26 +70,14 @@ class BasicEigenPolicy {
   void multiply(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, Eigen::MatrixXd& C) const { C.noalias() = A * B; }
 
  private:
-  // x = J^{-T} b through the triangular factors (J = P^T L U, so J^T = U^T L^T P): U^T forward, L^T
-  // (unit diagonal) backward, then the permutation. Plain loops: lu_.transpose().solve() allocates,
-  // and Eigen's transposed triangular views compile to kernels of their own for an estimate that
-  // needs no more than a few digits.
+  // x = J^{-T} b through the triangular factors (J = P^T L U); lu_.transpose().solve() allocates.
+  // Eigen's blocked, vectorized triangular solves: plain loops compiled faster but took 2.7 % more
+  // instructions over the dense backhoe step (docs/performance-log.md).
   void solveTransposed(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
-    const Eigen::MatrixXd& f = lu_.matrixLU();
-    const Eigen::Index n = f.rows();
     w_ = b;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      double s = w_[i];
-      for (Eigen::Index k = 0; k < i; ++k) s -= f(k, i) * w_[k];
-      w_[i] = s / f(i, i);
-    }
-    for (Eigen::Index i = n - 1; i >= 0; --i) {
-      double s = w_[i];
-      for (Eigen::Index k = i + 1; k < n; ++k) s -= f(k, i) * w_[k];
-      w_[i] = s;
-    }
-    const auto& p = lu_.permutationP().indices();
-    for (Eigen::Index i = 0; i < n; ++i) x[i] = w_[p[i]];
+    lu_.matrixLU().template triangularView<Eigen::Upper>().transpose().solveInPlace(w_);
+    lu_.matrixLU().template triangularView<Eigen::UnitLower>().transpose().solveInPlace(w_);
+    x.noalias() = lu_.permutationP().transpose() * w_;
   }
 
   // Hager's estimate with the policy's own buffers (Eigen's rcond() allocates).
