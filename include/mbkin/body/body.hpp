@@ -2,7 +2,6 @@
 /// \file
 /// \brief Compile-time body handles and the per-body kinematic state that constraints read.
 
-#include <algorithm>
 #include <cmath>
 #include <string>
 #include <type_traits>

@@ -298,7 +298,7 @@ inline void requireFinite(const Vec3& v, const std::string& what, const char* ki
 /// \brief Returns \p v normalized; throws ModelError for a zero-length or non-finite axis.
 inline Vec3 unitAxis(const Vec3& v, const std::string& what, const char* kind) {
   requireFinite(v, what, kind);
-  const double n = std::sqrt(dot(v, v));
+  const double n = norm(v);
   if (!(n > 1e-12)) throw ModelError(std::string("mbkin::") + kind + ": " + what + " has zero length");
   return Vec3(v[0] / n, v[1] / n, v[2] / n);
 }

@@ -123,9 +123,7 @@ inline Vec3 perpendicular(const Vec3& a) {
   } else {
     e[2] = 1.0;
   }
-  const Vec3 c = cross(a, e);
-  const double n = std::sqrt(dot(c, c));
-  return Vec3(c[0] / n, c[1] / n, c[2] / n);
+  return normalized(cross(a, e));
 }
 
 }  // namespace mbkin
