@@ -16,6 +16,21 @@ include(Catch)
 
 set(MBKIN_TEST_WARNINGS
   $<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-Wall -Wextra -Wpedantic -Werror>)
+# The test units' optimization in the optimizing configurations (Release, RelWithDebInfo,
+# MinSizeRel), after the configuration's own flags: -O1 by default. The tests check results, not
+# speed, and at -O3 the optimizer's inlining and vectorization of each unit's many instantiated
+# mechanisms is most of the test build (docs/design.md, "Compile time"). The examples and the
+# benchmarks keep the configuration's flags: ctest runs the backhoe example as built (-O3 in
+# Release). Empty: the configuration's flags alone.
+set(MBKIN_TESTS_OPTIMIZATION "-O1" CACHE STRING "Optimization flags of the test units in optimizing configurations (empty: the configuration's own)")
+set(MBKIN_TEST_OPTIONS ${MBKIN_TEST_WARNINGS}
+  "$<$<CONFIG:Release,RelWithDebInfo,MinSizeRel>:${MBKIN_TESTS_OPTIMIZATION}>")
+# The folders whose tests run long mechanisms (the backhoe's 10,001-step cycles, which take minutes
+# unoptimized under the sanitizers) get MBKIN_TESTS_LONG_RUNNING_OPTIMIZATION in every
+# configuration, after all other flags, when it is set: the sanitizer job compiles the tests at -O0,
+# which with the sanitizers' checks compiles in a third of the time of -O1, and these folders at -O1.
+set(MBKIN_TESTS_LONG_RUNNING_FOLDERS backhoe runtime CACHE STRING "Test folders that run long mechanisms, a ;-list")
+set(MBKIN_TESTS_LONG_RUNNING_OPTIMIZATION "" CACHE STRING "Optimization flags of the long-running test folders in every configuration (empty: as the other folders)")
 
 option(MBKIN_TESTS_PCH "Precompile the headers most tests share (Catch2, mbkin.hpp, Eigen) once for all test executables" ON)
 option(MBKIN_HEADER_CHECK "Compile every public header on its own (target header_selfcontained)" ON)
@@ -42,7 +57,7 @@ set(MBKIN_TESTS_EXCLUDE "" CACHE STRING "Test folders not to build, a ;-list (e.
 # tests include a few headers each, which compile faster than the large header loads; folders
 # linked to mbkin::opencl have other compile definitions, which a shared header must not see.
 # ----------------------------------------------------------------------------
-set(MBKIN_TESTS_PCH_FOLDERS analysis backhoe batch core performance solvers system)
+set(MBKIN_TESTS_PCH_FOLDERS analysis backhoe batch core performance runtime solvers system)
 file(GLOB_RECURSE MBKIN_TEST_SOURCES CONFIGURE_DEPENDS
      RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}"
      "${CMAKE_CURRENT_SOURCE_DIR}/*.test.cpp")
@@ -93,7 +108,7 @@ if(MBKIN_TESTS_PCH)
        @ONLY)
   add_library(mbkin_test_pch OBJECT "${_pch_stub}")
   target_link_libraries(mbkin_test_pch PRIVATE mbkin::mbkin Catch2::Catch2)
-  target_compile_options(mbkin_test_pch PRIVATE ${MBKIN_TEST_WARNINGS})
+  target_compile_options(mbkin_test_pch PRIVATE ${MBKIN_TEST_OPTIONS})
   target_compile_definitions(mbkin_test_pch PRIVATE MBKIN_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   target_precompile_headers(mbkin_test_pch PRIVATE
     <catch2/catch.hpp> <mbkin/mbkin.hpp> <Eigen/Dense>
@@ -122,12 +137,12 @@ foreach(group IN LISTS _mbkin_test_groups)
   set(target "test_${group}")
   add_executable(${target} ${_mbkin_group_sources_${group}})
   target_link_libraries(${target} PRIVATE mbkin::mbkin Catch2::Catch2WithMain)
-  target_compile_options(${target} PRIVATE ${MBKIN_TEST_WARNINGS})
+  target_compile_options(${target} PRIVATE ${MBKIN_TEST_OPTIONS})
   # Lets a test find data files next to it: MBKIN_TESTS_DIR "/path/to/tests".
   target_compile_definitions(${target} PRIVATE MBKIN_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-  # tests/backhoe, tests/batch and tests/gpu (batch_gpu) include the example's model header
-  # (examples/backhoe/backhoe_model.hpp) as "backhoe_model.hpp".
-  if(label MATCHES "^(backhoe|batch|gpu)$")
+  # tests/backhoe, tests/batch, tests/gpu (batch_gpu) and tests/runtime include the example's model
+  # header (examples/backhoe/backhoe_model.hpp) as "backhoe_model.hpp".
+  if(label MATCHES "^(backhoe|batch|gpu|runtime)$")
     target_include_directories(${target} PRIVATE "${PROJECT_SOURCE_DIR}/examples/backhoe")
   endif()
   set(_opencl_linked OFF)
@@ -145,7 +160,12 @@ foreach(group IN LISTS _mbkin_test_groups)
     target_compile_definitions(${target} PRIVATE MBKIN_CONFORMANCE_OPENCL=1)
     set(_opencl_linked ON)
   endif()
-  if(MBKIN_TESTS_PCH AND NOT _opencl_linked AND label IN_LIST MBKIN_TESTS_PCH_FOLDERS)
+  set(_own_optimization OFF)
+  if(NOT MBKIN_TESTS_LONG_RUNNING_OPTIMIZATION STREQUAL "" AND label IN_LIST MBKIN_TESTS_LONG_RUNNING_FOLDERS)
+    target_compile_options(${target} PRIVATE ${MBKIN_TESTS_LONG_RUNNING_OPTIMIZATION})
+    set(_own_optimization ON)  # a header precompiled with other optimization flags does not fit
+  endif()
+  if(MBKIN_TESTS_PCH AND NOT _opencl_linked AND NOT _own_optimization AND label IN_LIST MBKIN_TESTS_PCH_FOLDERS)
     target_precompile_headers(${target} REUSE_FROM mbkin_test_pch)
   endif()
 
@@ -222,7 +242,7 @@ if(MBKIN_HEADER_CHECK)
 
   add_library(header_selfcontained OBJECT ${_header_tus})
   target_link_libraries(header_selfcontained PRIVATE mbkin::mbkin)
-  target_compile_options(header_selfcontained PRIVATE ${MBKIN_TEST_WARNINGS})
+  target_compile_options(header_selfcontained PRIVATE ${MBKIN_TEST_OPTIONS})
 
   # The OpenCL headers get the same check in a unit linked to mbkin::opencl.
   if(TARGET mbkin::opencl)
@@ -240,7 +260,7 @@ if(MBKIN_HEADER_CHECK)
     endforeach()
     add_library(header_selfcontained_opencl OBJECT ${_opencl_tus})
     target_link_libraries(header_selfcontained_opencl PRIVATE mbkin::opencl)
-    target_compile_options(header_selfcontained_opencl PRIVATE ${MBKIN_TEST_WARNINGS})
+    target_compile_options(header_selfcontained_opencl PRIVATE ${MBKIN_TEST_OPTIONS})
   endif()
 
   # The target is part of ALL, so a broken header already fails the build; this
