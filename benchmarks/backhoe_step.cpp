@@ -4,8 +4,10 @@
 //   backhoe_step --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //                --benchmark_out=step.json --benchmark_out_format=json   (one command line)
 //
-// Names: step/<policy>/<lu|inverse>. Each benchmark iteration advances the digging cycle by 1 ms from
-// the last solved state (wrapping round at the end of the cycle), exactly as a simulation does.
+// Names: step/<policy>/<lu|inverse>; step/runtime-<policy>/<lu|inverse> solve the same constraints as
+// a RuntimeSystem (toRuntimeSystem), the path of a model loaded at run time. Each benchmark iteration
+// advances the digging cycle by 1 ms from the last solved state (wrapping round at the end of the
+// cycle), exactly as a simulation does.
 // step/sparse-structural/lu is the sparse policy held to the compile-time pattern (useNumericZeros
 // off): what a model without numeric zeros (a truly spatial one) would get. step/klu/lu and
 // step/klu-structural/lu (built when SuiteSparse KLU is found) are the same steps with KLU behind the
@@ -19,6 +21,8 @@
 #include <benchmark/benchmark.h>
 
 #include <mbkin/mbkin.hpp>
+#include <mbkin/system/runtime_system.hpp>
+#include <type_traits>
 
 #include "backhoe_model.hpp"
 #ifdef MBKIN_HAVE_KLU
@@ -32,12 +36,22 @@ namespace {
 
 using namespace mbkin;
 
-template <class Policy>
+// The backhoe as the compile-time system, or (Sys = RuntimeSystem) as the run-time system of the
+// same constraints (toRuntimeSystem).
+template <class Sys>
+Sys backhoeSystem() {
+  if constexpr (std::is_same_v<Sys, RuntimeSystem>)
+    return toRuntimeSystem(backhoe::makeDiggingBackhoe());
+  else
+    return backhoe::makeDiggingBackhoe();
+}
+
+template <class Policy, class Sys = backhoe::DiggingBackhoe>
 void fullStep(benchmark::State& st, NewtonStep stepKind, Policy policy = Policy()) {
-  const auto sys = backhoe::makeDiggingBackhoe();
+  const Sys sys = backhoeSystem<Sys>();
   SolverOptions opt;
   opt.step = stepKind;
-  KinematicSolver<backhoe::DiggingBackhoe, Policy> solver(sys, std::move(policy), opt);
+  KinematicSolver<Sys, Policy> solver(sys, std::move(policy), opt);
   constexpr double h = 1e-3;
   const int steps = static_cast<int>(backhoe::kCycleDuration / h);
   State start;
@@ -134,6 +148,13 @@ void registerAll() {
         ->Unit(benchmark::kMicrosecond);
     benchmark::RegisterBenchmark((std::string("step/sparse/") + name).c_str(),
                                  [k](benchmark::State& st) { fullStep<SparseLUPolicy>(st, k); })
+        ->Unit(benchmark::kMicrosecond);
+    // the same constraints as a RuntimeSystem (a model loaded at run time)
+    benchmark::RegisterBenchmark((std::string("step/runtime-sparse/") + name).c_str(),
+                                 [k](benchmark::State& st) { fullStep<SparseLUPolicy, RuntimeSystem>(st, k); })
+        ->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark((std::string("step/runtime-eigen/") + name).c_str(),
+                                 [k](benchmark::State& st) { fullStep<EigenPolicy, RuntimeSystem>(st, k); })
         ->Unit(benchmark::kMicrosecond);
   }
   benchmark::RegisterBenchmark("step/sparse-structural/lu", [](benchmark::State& st) {

@@ -25,6 +25,7 @@
 #include <mbkin/body/body.hpp>
 #include <mbkin/constraints/constraint_base.hpp>
 #include <mbkin/constraints/description.hpp>
+#include <mbkin/system/runtime_system.hpp>
 #include <random>
 #include <string>
 #include <type_traits>
@@ -272,6 +273,17 @@ void checkConstraint(const C& c, Random& rnd) {
       CHECK(K::columnMaskI(k) == C::columnMaskI(k));
       CHECK(K::columnMaskJ(k) == C::columnMaskJ(k));
     }
+    // What a RuntimeSystem evaluates through: the shape with bodies of unknown sequence, whose G is
+    // used as a full matrix; the products with its exact zeros and ones change no bit.
+    using RK = mbkin::detail::ShapeKernel<typename C::Shape, mbkin::detail::AnySequenceBody,
+                                          mbkin::detail::AnySequenceBody>;
+    Rows rr;
+    RK::evaluate(c.shape(), stateOf<BI>(mi, 0.0), stateOf<BJ>(mj, 0.0), t0, kEvalAll, rr);
+    CHECK(rr.phi == full.phi);
+    CHECK(rr.Ji == full.Ji);
+    CHECK(rr.Jj == full.Jj);
+    CHECK(rr.nu == full.nu);
+    CHECK(rr.gamma == full.gamma);
   }
 
   // Jacobian blocks, column by column, of the moving bodies (Ground's block is dropped by the system).

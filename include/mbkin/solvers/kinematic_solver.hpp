@@ -23,15 +23,6 @@
 namespace mbkin {
 
 namespace detail {
-/// \brief The structural pattern of \f$\Phi_q\f$ as the solver core hands it to a policy: a range of
-///        JacobianEntry (System::kJacobianEntries).
-struct PatternSpan {
-  const JacobianEntry* first = nullptr;  ///< the first entry
-  std::size_t count = 0;                 ///< how many
-  const JacobianEntry* begin() const { return first; }
-  const JacobianEntry* end() const { return first + count; }
-  std::size_t size() const { return count; }
-};
 /// \brief Detects a policy that takes the block pattern of \f$\Phi_q\f$ (a sparse one).
 template <class P, class = void>
 struct TakesPattern : std::false_type {};
@@ -144,22 +135,6 @@ struct SimulationResult {
 
 namespace detail {
 
-/// \brief A system as the solver core sees it: its size, its pattern, and its evaluations and names
-///        through plain function pointers. One table per system type (SystemTableOf); a system
-///        built at run time can fill one of its own.
-struct SystemTable {
-  int size = 0;         ///< coordinates (= equations)
-  PatternSpan pattern;  ///< the structural pattern of Phi_q
-  /// evaluate(system, q, qd or null, t, flags, near, data): System::evaluate (with qd), or
-  /// System::evaluateNear when \p near
-  void (*evaluate)(const void*, const Eigen::VectorXd&, const Eigen::VectorXd*, double, unsigned, bool,
-                   SystemBuffers&) = nullptr;
-  void (*evaluateAt)(const void*, double, unsigned, SystemBuffers&) = nullptr;  ///< System::evaluateAt
-  void (*setVelocities)(const Eigen::VectorXd&, SystemBuffers&) = nullptr;      ///< System::setVelocities
-  std::string (*describeEquation)(const void*, int) = nullptr;                  ///< System::describeEquation
-  std::string (*describeCoordinate)(int) = nullptr;                             ///< System::describeCoordinate
-};
-
 /// \brief The SystemTable of system type \p Sys (its workspace is a Sys::Data).
 template <class Sys>
 struct SystemTableOf {
@@ -177,13 +152,13 @@ struct SystemTableOf {
   static void evaluateAt(const void* sys, double t, unsigned flags, SystemBuffers& d) {
     static_cast<const Sys*>(sys)->evaluateAt(t, flags, static_cast<typename Sys::Data&>(d));
   }
-  static void setVelocities(const Eigen::VectorXd& qd, SystemBuffers& d) {
+  static void setVelocities(const void*, const Eigen::VectorXd& qd, SystemBuffers& d) {
     Sys::setVelocities(qd, static_cast<typename Sys::Data&>(d));
   }
   static std::string describeEquation(const void* sys, int row) {
     return static_cast<const Sys*>(sys)->describeEquation(row);
   }
-  static std::string describeCoordinate(int index) { return Sys::describeCoordinate(index); }
+  static std::string describeCoordinate(const void*, int index) { return Sys::describeCoordinate(index); }
   static constexpr SystemTable kTable{Sys::kCoordinates,
                                       PatternSpan{Sys::kJacobianEntries.data(), Sys::kJacobianEntries.size()},
                                       &evaluate,
@@ -191,6 +166,24 @@ struct SystemTableOf {
                                       &setVelocities,
                                       &describeEquation,
                                       &describeCoordinate};
+};
+
+/// \brief How KinematicSolver reaches a system type: a compile-time System through its static
+///        SystemTableOf and default-constructed workspace; a system with a table of its own
+///        (RuntimeSystem: `const SystemTable& table() const`, a `Data(const Sys&)` workspace) through those.
+template <class Sys, class = void>
+struct SystemAccess {
+  static constexpr int kSize = Sys::kCoordinates;
+  static constexpr bool kDetermined = Sys::kDetermined;
+  static const SystemTable* table(const Sys&) { return &SystemTableOf<Sys>::kTable; }
+  static typename Sys::Data data(const Sys&) { return typename Sys::Data(); }
+};
+template <class Sys>
+struct SystemAccess<Sys, std::void_t<decltype(std::declval<const Sys&>().table())>> {
+  static constexpr int kSize = -1;
+  static constexpr bool kDetermined = true;  // checked at run time, by table()
+  static const SystemTable* table(const Sys& s) { return &s.table(); }
+  static typename Sys::Data data(const Sys& s) { return typename Sys::Data(s); }
 };
 
 /// \brief Everything of KinematicSolver that does not depend on the system type: the Newton
@@ -293,7 +286,7 @@ class SolverCore {
     v = linearSolve(data_->nu, s.qd, "nu", v);
     if (!v) return v;
     SolveReport a = begin(Analysis::Acceleration, t);
-    table_->setVelocities(s.qd, *data_);  // qd is the velocity solve's, checked finite there
+    table_->setVelocities(system_, s.qd, *data_);  // qd is the velocity solve's, checked finite there
     if (!evaluateAt(t, kEvalGamma, a)) return a;  // Phi_q is the one the velocity solve used
     a = linearSolve(data_->gamma, s.qdd, "gamma", a);
     if (!a) return a;
@@ -468,7 +461,7 @@ class SolverCore {
     if (probablyAllFinite(v)) return true;
     for (int i = 0; i < n; ++i)
       if (!std::isfinite(v[i])) {
-        fail(rep, Status::InvalidInput, std::string(what) + " is not finite at " + table_->describeCoordinate(i));
+        fail(rep, Status::InvalidInput, std::string(what) + " is not finite at " + table_->describeCoordinate(system_, i));
         return false;
       }
     return true;
@@ -690,28 +683,31 @@ class SolverCore {
 /// themselves (solvePosition, solveVelocity, solveAcceleration, solve, simulate, the options, the
 /// policy and the inputs) come from detail::SolverCore, which does not depend on the system type.
 ///
-/// \tparam Sys a System<...>
+/// \tparam Sys a System<...>, or a RuntimeSystem (mbkin/system/runtime_system.hpp)
 /// \tparam Policy a linear-algebra policy
 template <class Sys, class Policy = EigenPolicy>
 class KinematicSolver : public detail::SolverCore<Policy> {
   using Core = detail::SolverCore<Policy>;
+  using Access = detail::SystemAccess<Sys>;
 
  public:
   /// \brief The system type.
   using SystemType = Sys;
-  /// \brief Number of coordinates (and equations).
-  static constexpr int kSize = Sys::kCoordinates;
-  static_assert(Sys::kDetermined, "mbkin: KinematicSolver needs a square (kinematically determined) system; "
-                                  "solve a redundant one with mbkin::solvePositionLeastSquares");
+  /// \brief Number of coordinates (and equations); Eigen::Dynamic (-1) for a RuntimeSystem.
+  static constexpr int kSize = Access::kSize;
+  static_assert(Access::kDetermined, "mbkin: KinematicSolver needs a square (kinematically determined) system; "
+                                     "solve a redundant one with mbkin::solvePositionLeastSquares");
 
-  /// \brief A solver for \p system (kept by reference: it must outlive the solver).
+  /// \brief A solver for \p system (kept by reference: it must outlive the solver, and a RuntimeSystem
+  ///        must not get bodies or constraints while a solver uses it).
+  /// \throws ModelError for a RuntimeSystem that is not kinematically determined
   explicit KinematicSolver(const Sys& system, SolverOptions options = {})
-      : Core(&system, &detail::SystemTableOf<Sys>::kTable, options, Policy()), sys_(system) {
+      : Core(&system, Access::table(system), options, Policy()), sys_(system), data_(Access::data(system)) {
     this->bind(data_);
   }
   /// \brief A solver with a policy object that is already set up (an OpenCL device, say).
   KinematicSolver(const Sys& system, Policy policy, SolverOptions options = {})
-      : Core(&system, &detail::SystemTableOf<Sys>::kTable, options, std::move(policy)), sys_(system) {
+      : Core(&system, Access::table(system), options, std::move(policy)), sys_(system), data_(Access::data(system)) {
     this->bind(data_);
   }
   /// \brief A copy solves with its own workspace (and the same system).

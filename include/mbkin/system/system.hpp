@@ -99,6 +99,36 @@ struct JacobianTargets {
 template <class Sys>
 struct SystemData;
 
+struct SystemBuffers;
+
+namespace detail {
+/// \brief The structural pattern of \f$\Phi_q\f$ as the solver core hands it to a policy: a range of
+///        JacobianEntry (System::kJacobianEntries).
+struct PatternSpan {
+  const JacobianEntry* first = nullptr;  ///< the first entry
+  std::size_t count = 0;                 ///< how many
+  const JacobianEntry* begin() const { return first; }
+  const JacobianEntry* end() const { return first + count; }
+  std::size_t size() const { return count; }
+};
+/// \brief A system as the solver core sees it: its size, its pattern, and its evaluations and names
+///        through plain function pointers. One table per system type (SystemTableOf); a system
+///        built at run time can fill one of its own.
+struct SystemTable {
+  int size = 0;         ///< coordinates (= equations)
+  PatternSpan pattern;  ///< the structural pattern of Phi_q
+  /// evaluate(system, q, qd or null, t, flags, near, data): System::evaluate (with qd), or
+  /// System::evaluateNear when \p near
+  void (*evaluate)(const void*, const Eigen::VectorXd&, const Eigen::VectorXd*, double, unsigned, bool,
+                   SystemBuffers&) = nullptr;
+  void (*evaluateAt)(const void*, double, unsigned, SystemBuffers&) = nullptr;  ///< System::evaluateAt
+  void (*setVelocities)(const void*, const Eigen::VectorXd&, SystemBuffers&) = nullptr;  ///< System::setVelocities
+  std::string (*describeEquation)(const void*, int) = nullptr;                  ///< System::describeEquation
+  std::string (*describeCoordinate)(const void*, int) = nullptr;               ///< System::describeCoordinate
+};
+
+}  // namespace detail
+
 /// \brief Tag for makeRedundantSystem(): the system may have redundant (or missing) equations.
 struct AllowRedundant {};
 
