@@ -1,7 +1,9 @@
 // RuntimeSystem against independent oracles: the compile-time System of the same mechanism (the
 // backhoe's digging cycle, step by step, with both CPU policies; every label and name), the four-bar
-// built from shapes at run time against its closed form (Freudenstein) with every CPU policy, and
-// bad construction rejected by name.
+// built from shapes at run time against its closed form (Freudenstein) with every CPU policy, the
+// redundancy tools on an all-revolute four-bar against the compile-time report and the known count
+// (four revolutes, 20 equations, leave the planar loop 1 degree of freedom where the spatial
+// Gruebler count gives -2: 3 equations repeat), and bad construction rejected by name.
 
 #include <catch2/catch.hpp>
 
@@ -9,6 +11,7 @@
 #include <cmath>
 #include <string>
 
+#include <mbkin/analysis/redundancy.hpp>
 #include <mbkin/system/runtime_system.hpp>
 #include <mbkin/time/any_function.hpp>
 
@@ -165,4 +168,42 @@ TEST_CASE("RuntimeSystem: bad construction is rejected by name", "[runtime]") {
   RuntimeSystem::Data data(d);
   CHECK_THROWS_WITH(d.evaluate(Eigen::VectorXd::Zero(6), 0.5, kEvalPhi | kEvalJacobian, data),
                     Contains("DistanceDriver 'cylinder' (ground - piston) at t = 0.5 s") && Contains("coincide"));
+}
+
+TEST_CASE("RuntimeSystem: the redundancy tools name the repeated equations of an all-revolute four-bar",
+          "[runtime]") {
+  using namespace four_bar;
+  const FourBarGeometry g;
+  const auto fixed = makeRedundantSystem(
+      AllowRedundant{}, Revolute(ground, crank, {0, 0, 0}, {0, 0, 0}, axisZ, axisZ).named("crank pin"),
+      Revolute(crank, coupler, {g.a, 0, 0}, {0, 0, 0}, axisZ, axisZ).named("coupler pin"),
+      Revolute(coupler, rocker, {g.b, 0, 0}, {g.c, 0, 0}, axisZ, axisZ).named("rocker coupler pin"),
+      Revolute(ground, rocker, {g.d, 0, 0}, {0, 0, 0}, axisZ, axisZ).named("rocker pin"),
+      RotationDriver(ground, crank, axisZ, linear(0.3, 0.0)).named("crank drive"));
+  const RuntimeSystem rt = toRuntimeSystem(fixed);
+  REQUIRE(rt.equations() == 21);
+  REQUIRE_FALSE(rt.determined());
+  const double t = 0.0;
+  const Eigen::VectorXd exact = fourBarGuess(g, 0.3, 0.0, 0.0);  // the closed-form pose
+  const RedundancyReport a = checkRedundancy(fixed, exact, t);
+  const RedundancyReport b = checkRedundancy(rt, exact, t);
+  CAPTURE(b.message);
+  CHECK(b.rank == 18);  // 21 equations (20 of joints, 1 driver), 3 of them repeated
+  CHECK(b.rank == a.rank);
+  CHECK(b.jointRank == a.jointRank);
+  CHECK(b.degreesOfFreedom == 1);
+  CHECK(b.grueblerDegreesOfFreedom == a.grueblerDegreesOfFreedom);
+  CHECK(b.message == a.message);
+  REQUIRE(b.redundant.size() == a.redundant.size());
+  for (std::size_t k = 0; k < a.redundant.size(); ++k) {
+    CHECK(b.redundant[k].row == a.redundant[k].row);
+    CHECK(b.redundant[k].constraint == a.redundant[k].constraint);
+  }
+  // and the least-squares position analysis of the consistent redundant set lands on the closed form
+  Eigen::VectorXd q = fourBarGuess(g, 0.3);
+  const SolveReport rep = solvePositionLeastSquares(rt, q, t);
+  REQUIRE(rep);
+  const FourBarExact x = fourBarExact(g, TimeValue{0.3, 0.0, 0.0});
+  CHECK(std::abs(wrapAngle(q[11] - x.th3)) < 1e-10);
+  CHECK(std::abs(wrapAngle(q[17] - x.th4)) < 1e-10);
 }

@@ -106,17 +106,19 @@ inline std::vector<int> dependentRows(const Eigen::MatrixXd& J, int rows, double
 template <class Sys>
 RedundancyReport checkRedundancy(const Sys& sys, const Eigen::VectorXd& q, double t,
                                  const RedundancyOptions& options = {}) {
+  using Facts = detail::SystemFacts<Sys>;
+  const int n = Facts::coordinates(sys), m = Facts::equations(sys);
   RedundancyReport rep;
-  rep.coordinates = Sys::kCoordinates;
-  rep.driverEquations = Sys::kDriverEquations;
-  rep.jointEquations = Sys::kEquations - Sys::kDriverEquations;
-  rep.grueblerDegreesOfFreedom = Sys::kDegreesOfFreedom;
-  if (q.size() != Sys::kCoordinates || !q.allFinite()) {
-    rep.message = "redundancy check: q must be finite with " + std::to_string(Sys::kCoordinates) + " entries";
+  rep.coordinates = n;
+  rep.driverEquations = Facts::driverEquations(sys);
+  rep.jointEquations = m - rep.driverEquations;
+  rep.grueblerDegreesOfFreedom = n - rep.jointEquations;
+  if (q.size() != n || !q.allFinite()) {
+    rep.message = "redundancy check: q must be finite with " + std::to_string(n) + " entries";
     rep.residual = std::numeric_limits<double>::quiet_NaN();
     return rep;
   }
-  typename Sys::Data data;
+  auto data = Facts::data(sys);
   sys.evaluate(q, t, kEvalPhi | kEvalJacobian, data);
   rep.residual = data.phi.template lpNorm<Eigen::Infinity>();
   if (!data.J.allFinite()) {
@@ -125,14 +127,12 @@ RedundancyReport checkRedundancy(const Sys& sys, const Eigen::VectorXd& q, doubl
   }
 
   // Joint rows first: the drivers are at the end only by convention, so pick the rows by kind.
-  Eigen::MatrixXd ordered(Sys::kEquations, Sys::kCoordinates);
+  Eigen::MatrixXd ordered(m, n);
   std::vector<int> rowOf;
   for (int pass = 0; pass < 2; ++pass)
-    for (int k = 0; k < Sys::kConstraintCount; ++k) {
-      bool driver = false;
-      sys.visit(k, [&](const auto& c, int) { driver = std::decay_t<decltype(c)>::kIsDriver; });
-      if (driver != (pass == 1)) continue;
-      for (int r = Sys::kRowOffsets[k]; r < Sys::kRowOffsets[k + 1]; ++r) {
+    for (int k = 0; k < Facts::constraintCount(sys); ++k) {
+      if (Facts::isDriver(sys, k) != (pass == 1)) continue;
+      for (int r = Facts::rowOffset(sys, k); r < Facts::rowOffset(sys, k + 1); ++r) {
         ordered.row(static_cast<Eigen::Index>(rowOf.size())) = data.J.row(r);
         rowOf.push_back(r);
       }
@@ -157,14 +157,14 @@ RedundancyReport checkRedundancy(const Sys& sys, const Eigen::VectorXd& q, doubl
   rep.degreesOfFreedom = rep.coordinates - rep.jointRank;
 
   std::vector<int> independent;
-  const std::vector<int> dep = detail::dependentRows(ordered, Sys::kEquations, tol, &independent);
-  Eigen::MatrixXd basis(Sys::kCoordinates, static_cast<Eigen::Index>(independent.size()));
+  const std::vector<int> dep = detail::dependentRows(ordered, m, tol, &independent);
+  Eigen::MatrixXd basis(n, static_cast<Eigen::Index>(independent.size()));
   for (std::size_t k = 0; k < independent.size(); ++k) basis.col(static_cast<Eigen::Index>(k)) = ordered.row(independent[k]).transpose();
   const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(basis);
   for (int d : dep) {
     RedundantEquation e;
     e.row = rowOf[static_cast<std::size_t>(d)];
-    e.constraint = Sys::constraintOfRow(e.row);
+    e.constraint = Facts::constraintOfRow(sys, e.row);
     e.description = sys.describeEquation(e.row);
     // its weights on the earlier independent rows, to name what it repeats
     std::vector<std::pair<double, int>> w;
@@ -190,21 +190,21 @@ RedundancyReport checkRedundancy(const Sys& sys, const Eigen::VectorXd& q, doubl
   }
   std::sort(rep.redundant.begin(), rep.redundant.end(), [](const auto& a, const auto& b) { return a.row < b.row; });
 
-  std::ostringstream m;
-  m << Sys::kBodies << " bodies, " << rep.coordinates << " coordinates, " << rep.jointEquations
+  std::ostringstream msg;
+  msg << Facts::bodies(sys) << " bodies, " << rep.coordinates << " coordinates, " << rep.jointEquations
     << " joint equations and " << rep.driverEquations << " driver equations. Gruebler count: " << rep.coordinates
     << " - " << rep.jointEquations << " = " << rep.grueblerDegreesOfFreedom
     << " degrees of freedom; numerical rank of the joints' Phi_q " << rep.jointRank << ", so "
-    << rep.degreesOfFreedom << " degrees of freedom; rank of Phi_q " << rep.rank << " of " << Sys::kEquations
-    << " equations: " << (Sys::kEquations - rep.rank) << " redundant";
+    << rep.degreesOfFreedom << " degrees of freedom; rank of Phi_q " << rep.rank << " of " << m
+    << " equations: " << (m - rep.rank) << " redundant";
   if (rep.residual > 1e-8)
-    m << " (the pose is not assembled: residual " << detail::numberText(rep.residual) << ", ranks may differ at the solution)";
-  if (static_cast<int>(dep.size()) != Sys::kEquations - rep.rank)
-    m << " (" << dep.size() << " named in row order: a singular value lies near the tolerance "
+    msg << " (the pose is not assembled: residual " << detail::numberText(rep.residual) << ", ranks may differ at the solution)";
+  if (static_cast<int>(dep.size()) != m - rep.rank)
+    msg << " (" << dep.size() << " named in row order: a singular value lies near the tolerance "
       << detail::numberText(tol) << ")";
-  m << (rep.redundant.empty() ? "." : ":");
-  for (const RedundantEquation& e : rep.redundant) m << "\n  " << e.message;
-  rep.message = m.str();
+  msg << (rep.redundant.empty() ? "." : ":");
+  for (const RedundantEquation& e : rep.redundant) msg << "\n  " << e.message;
+  rep.message = msg.str();
   return rep;
 }
 
@@ -254,9 +254,10 @@ SolveReport solvePositionLeastSquares(const Sys& sys, Eigen::VectorXd& q, double
   rep.analysis = Analysis::Position;
   rep.t = t;
   if (!std::isfinite(t)) return detail::lsFail(rep, Status::InvalidInput, "the time is not finite");
-  if (!detail::lsCheck(q, Sys::kCoordinates, "the position guess q", rep)) return rep;
-  typename Sys::Data data;
-  Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(Sys::kEquations, Sys::kCoordinates);
+  using Facts = detail::SystemFacts<Sys>;
+  if (!detail::lsCheck(q, Facts::coordinates(sys), "the position guess q", rep)) return rep;
+  auto data = Facts::data(sys);
+  Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(Facts::equations(sys), Facts::coordinates(sys));
   double lastStep = std::numeric_limits<double>::infinity();
   for (int k = 0;; ++k) {
     try {
@@ -314,8 +315,8 @@ SolveReport solveVelocityLeastSquares(const Sys& sys, const Eigen::VectorXd& q, 
   SolveReport rep;
   rep.analysis = Analysis::Velocity;
   rep.t = t;
-  if (!detail::lsCheck(q, Sys::kCoordinates, "the position q", rep)) return rep;
-  typename Sys::Data data;
+  if (!detail::lsCheck(q, detail::SystemFacts<Sys>::coordinates(sys), "the position q", rep)) return rep;
+  auto data = detail::SystemFacts<Sys>::data(sys);
   try {
     sys.evaluate(q, t, kEvalJacobian | kEvalNu, data);
   } catch (const EvaluationError& e) {
@@ -331,10 +332,9 @@ SolveReport solveAccelerationLeastSquares(const Sys& sys, const Eigen::VectorXd&
   SolveReport rep;
   rep.analysis = Analysis::Acceleration;
   rep.t = t;
-  if (!detail::lsCheck(q, Sys::kCoordinates, "the position q", rep) ||
-      !detail::lsCheck(qd, Sys::kCoordinates, "the velocity qd", rep))
-    return rep;
-  typename Sys::Data data;
+  const int n = detail::SystemFacts<Sys>::coordinates(sys);
+  if (!detail::lsCheck(q, n, "the position q", rep) || !detail::lsCheck(qd, n, "the velocity qd", rep)) return rep;
+  auto data = detail::SystemFacts<Sys>::data(sys);
   try {
     sys.evaluate(q, qd, t, kEvalJacobian | kEvalGamma, data);
   } catch (const EvaluationError& e) {

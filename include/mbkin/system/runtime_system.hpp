@@ -329,8 +329,12 @@ class RuntimeSystem {
     const Entry& e = entries_.at(static_cast<std::size_t>(k));
     return {e.bodyI, e.bodyJ};
   }
-  /// \brief The first row of constraint \p k.
-  int rowOffset(int k) const { return entries_.at(static_cast<std::size_t>(k)).slot.row; }
+  /// \brief The first row of constraint \p k (the equation count for k = constraintCount()).
+  int rowOffset(int k) const {
+    return k == constraintCount() ? rows_ : entries_.at(static_cast<std::size_t>(k)).slot.row;
+  }
+  /// \brief True when constraint \p k is a driver.
+  bool isDriver(int k) const { return entries_.at(static_cast<std::size_t>(k)).kernel->isDriver; }
   /// \brief The shape of constraint \p k when it is one of type \p S, else null.
   template <class S>
   const S* shape(int k) const {
@@ -579,6 +583,22 @@ void addConstraintsOf(RuntimeSystem& r, const Sys& sys, std::index_sequence<Ks..
                    RuntimeSystem::BodyRef{std::decay_t<decltype(sys.template constraint<Ks>())>::BodyJ::kId}),
    ...);
 }
+}  // namespace detail
+
+namespace detail {
+/// \brief SystemFacts (system.hpp) of a RuntimeSystem: its numbers, for the analysis tools.
+template <>
+struct SystemFacts<RuntimeSystem> {
+  static int bodies(const RuntimeSystem& s) { return s.bodyCount(); }
+  static int coordinates(const RuntimeSystem& s) { return s.coordinates(); }
+  static int equations(const RuntimeSystem& s) { return s.equations(); }
+  static int driverEquations(const RuntimeSystem& s) { return s.driverEquations(); }
+  static int constraintCount(const RuntimeSystem& s) { return s.constraintCount(); }
+  static int rowOffset(const RuntimeSystem& s, int k) { return s.rowOffset(k); }
+  static int constraintOfRow(const RuntimeSystem& s, int row) { return s.constraintOfRow(row); }
+  static bool isDriver(const RuntimeSystem& s, int k) { return s.isDriver(k); }
+  static RuntimeSystem::Data data(const RuntimeSystem& s) { return RuntimeSystem::Data(s); }
+};
 }  // namespace detail
 
 /// \brief The RuntimeSystem of compile-time system \p sys: bodies "body 0", "body 1", ... with their

@@ -127,6 +127,27 @@ struct SystemTable {
   std::string (*describeCoordinate)(const void*, int) = nullptr;               ///< System::describeCoordinate
 };
 
+/// \brief The counts and row layout of a system that the analysis tools read: the compile-time
+///        constants of a System here; runtime_system.hpp specializes it for RuntimeSystem.
+template <class Sys>
+struct SystemFacts {
+  static int bodies(const Sys&) { return Sys::kBodies; }
+  static int coordinates(const Sys&) { return Sys::kCoordinates; }
+  static int equations(const Sys&) { return Sys::kEquations; }
+  static int driverEquations(const Sys&) { return Sys::kDriverEquations; }
+  static int constraintCount(const Sys&) { return Sys::kConstraintCount; }
+  /// the first row of constraint \p k (the equation count for k = constraintCount)
+  static int rowOffset(const Sys&, int k) { return Sys::kRowOffsets[static_cast<std::size_t>(k)]; }
+  static int constraintOfRow(const Sys&, int row) { return Sys::constraintOfRow(row); }
+  static bool isDriver(const Sys& s, int k) {
+    bool driver = false;
+    s.visit(k, [&](const auto& c, int) { driver = std::decay_t<decltype(c)>::kIsDriver; });
+    return driver;
+  }
+  /// an evaluation workspace for \p s
+  static typename Sys::Data data(const Sys&) { return typename Sys::Data(); }
+};
+
 }  // namespace detail
 
 /// \brief Tag for makeRedundantSystem(): the system may have redundant (or missing) equations.
