@@ -11,6 +11,7 @@
 #include <cmath>
 #include <string>
 
+#include <mbkin/analysis/assembly.hpp>
 #include <mbkin/analysis/redundancy.hpp>
 #include <mbkin/system/runtime_system.hpp>
 #include <mbkin/time/any_function.hpp>
@@ -206,4 +207,22 @@ TEST_CASE("RuntimeSystem: the redundancy tools name the repeated equations of an
   const FourBarExact x = fourBarExact(g, TimeValue{0.3, 0.0, 0.0});
   CHECK(std::abs(wrapAngle(q[11] - x.th3)) < 1e-10);
   CHECK(std::abs(wrapAngle(q[17] - x.th4)) < 1e-10);
+}
+
+TEST_CASE("RuntimeSystem: assembly from a rough guess lands where the compile-time system's does", "[runtime]") {
+  const FourBarGeometry g;
+  const auto fixed = makeFourBar(g, linear(0.3, 0.0));
+  const RuntimeSystem rt = toRuntimeSystem(fixed);
+  Eigen::VectorXd qa = fourBarGuess(g, 0.3, 0.25, 0.02), qb = qa;  // about 14 degrees and 2 cm off
+  const AssemblyReport a = assemble(fixed, qa, 0.0);
+  const AssemblyReport b = assemble(rt, qb, 0.0);
+  REQUIRE(a.report);
+  REQUIRE(b.report);
+  CHECK(qa == qb);  // the same doubles, step by step
+  CHECK(b.largestRotation == a.largestRotation);
+  CHECK(b.largestTranslation == a.largestTranslation);
+  const FourBarExact x = fourBarExact(g, TimeValue{0.3, 0.0, 0.0});
+  CHECK(std::abs(wrapAngle(qb[11] - x.th3)) < 1e-10);
+  CHECK(std::abs(wrapAngle(qb[17] - x.th4)) < 1e-10);
+  CHECK(detectAxisFlips(rt, fourBarGuess(g, 0.3, 0.0, 0.0), qb).empty());
 }

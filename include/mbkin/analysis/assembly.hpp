@@ -61,14 +61,6 @@ inline SolveReport& assemblyFail(SolveReport& rep, Status st, const std::string&
   return rep;
 }
 
-/// \brief The global rotation matrix of every body of \p Sys at \p q.
-template <class Sys, std::size_t... Ids>
-std::vector<Mat3> rotations(const Eigen::VectorXd& q, std::index_sequence<Ids...>) {
-  std::vector<Mat3> a;
-  (a.push_back(Sys::template SequenceOf<static_cast<int>(Ids)>::rotation(q.template segment<3>(6 * Ids + 3))), ...);
-  return a;
-}
-
 /// \brief The angle of the rotation \p R, rad (0 .. pi).
 inline double rotationAngle(const Mat3& R) {
   const double c = std::clamp(0.5 * (R.trace() - 1.0), -1.0, 1.0);
@@ -86,7 +78,8 @@ inline double rotationAngle(const Mat3& R) {
 /// iterate, and the report names the worst equation. Success always means max |Phi| <= tolerance.
 template <class Sys>
 AssemblyReport assemble(const Sys& sys, Eigen::VectorXd& q, double t, const AssemblyOptions& options = {}) {
-  constexpr int n = Sys::kCoordinates, m = Sys::kEquations;
+  using Facts = detail::SystemFacts<Sys>;
+  const int n = Facts::coordinates(sys), m = Facts::equations(sys);
   AssemblyReport out;
   SolveReport& rep = out.report;
   rep.analysis = Analysis::Position;
@@ -102,7 +95,7 @@ AssemblyReport assemble(const Sys& sys, Eigen::VectorXd& q, double t, const Asse
   }
   for (int i = 0; i < n; ++i)
     if (!std::isfinite(q[i])) {
-      detail::assemblyFail(rep, Status::InvalidInput, "the guess is not finite at " + Sys::describeCoordinate(i));
+      detail::assemblyFail(rep, Status::InvalidInput, "the guess is not finite at " + Facts::describeCoordinate(sys, i));
       return out;
     }
   if (!(options.maxTranslationStep > 0.0) || !(options.maxRotationStep > 0.0) || !(options.initialDamping >= 0.0)) {
@@ -110,7 +103,7 @@ AssemblyReport assemble(const Sys& sys, Eigen::VectorXd& q, double t, const Asse
     return out;
   }
   const Eigen::VectorXd guess = q;
-  typename Sys::Data data;
+  auto data = Facts::data(sys);
   const auto eval = [&](const Eigen::VectorXd& x, unsigned flags) -> bool {
     try {
       sys.evaluate(x, t, flags, data);
@@ -198,9 +191,9 @@ AssemblyReport assemble(const Sys& sys, Eigen::VectorXd& q, double t, const Asse
     }
   }
   // how far the bodies moved
-  const std::vector<Mat3> a0 = detail::rotations<Sys>(guess, std::make_index_sequence<Sys::kBodies>{});
-  const std::vector<Mat3> a1 = detail::rotations<Sys>(q, std::make_index_sequence<Sys::kBodies>{});
-  for (int bdy = 0; bdy < Sys::kBodies; ++bdy) {
+  const std::vector<Mat3> a0 = Facts::rotations(sys, guess);
+  const std::vector<Mat3> a1 = Facts::rotations(sys, q);
+  for (int bdy = 0; bdy < Facts::bodies(sys); ++bdy) {
     out.largestTranslation = std::max(out.largestTranslation, (q.segment<3>(6 * bdy) - guess.segment<3>(6 * bdy)).norm());
     out.largestRotation = std::max(out.largestRotation,
                                    detail::rotationAngle(a0[static_cast<std::size_t>(bdy)].transpose() * a1[static_cast<std::size_t>(bdy)]));
@@ -222,17 +215,17 @@ struct AxisFlip {
 ///        other way, a mirror assembly that satisfies every revolute joint (which holds the axes parallel,
 ///        not equally directed). \p bodyNames (optional) names the bodies.
 template <class Sys>
-std::vector<AxisFlip> detectAxisFlips(const Sys& /*sys*/, const Eigen::VectorXd& reference, const Eigen::VectorXd& solution,
+std::vector<AxisFlip> detectAxisFlips(const Sys& sys, const Eigen::VectorXd& reference, const Eigen::VectorXd& solution,
                                       double thresholdAngle = 0.5 * std::acos(-1.0),
                                       const std::vector<std::string>& bodyNames = {}) {
+  using Facts = detail::SystemFacts<Sys>;
   std::vector<AxisFlip> flips;
-  if (reference.size() != Sys::kCoordinates || solution.size() != Sys::kCoordinates || !reference.allFinite() ||
-      !solution.allFinite())
-    return flips;
-  const std::vector<Mat3> a0 = detail::rotations<Sys>(reference, std::make_index_sequence<Sys::kBodies>{});
-  const std::vector<Mat3> a1 = detail::rotations<Sys>(solution, std::make_index_sequence<Sys::kBodies>{});
+  const int n = Facts::coordinates(sys);
+  if (reference.size() != n || solution.size() != n || !reference.allFinite() || !solution.allFinite()) return flips;
+  const std::vector<Mat3> a0 = Facts::rotations(sys, reference);
+  const std::vector<Mat3> a1 = Facts::rotations(sys, solution);
   static const char* const axisName[] = {"x", "y", "z"};
-  for (int b = 0; b < Sys::kBodies; ++b) {
+  for (int b = 0; b < Facts::bodies(sys); ++b) {
     const Mat3 R = a0[static_cast<std::size_t>(b)].transpose() * a1[static_cast<std::size_t>(b)];
     const double angle = detail::rotationAngle(R);
     if (!(angle > thresholdAngle)) continue;

@@ -90,6 +90,7 @@ struct SequenceOps {
   void (*position)(BodyState&, const double* q);  ///< BodyState::setPosition
   void (*near)(BodyState&, const double* q);      ///< BodyState::setPositionNear
   void (*velocity)(BodyState&, const double* qd); ///< BodyState::setVelocity
+  Mat3 (*rotation)(const Vec3& angles);           ///< the sequence's rotation matrix
 };
 template <class S>
 struct SequenceOpsOf {
@@ -102,7 +103,8 @@ struct SequenceOpsOf {
   MBKIN_NOINLINE static void velocity(BodyState& b, const double* qd) {
     b.template setVelocity<S>(Vec3(qd[0], qd[1], qd[2]), Vec3(qd[3], qd[4], qd[5]));
   }
-  static constexpr SequenceOps kOps{&position, &near, &velocity};
+  static Mat3 rotation(const Vec3& angles) { return S::rotation(angles); }
+  static constexpr SequenceOps kOps{&position, &near, &velocity, &rotation};
 };
 /// \brief The updates of sequence number \p N = 9 first + 3 second + third, searched from \p code.
 template <int N>
@@ -401,6 +403,12 @@ class RuntimeSystem {
   void setVelocities(const Eigen::Ref<const Eigen::VectorXd>& qd, Data& data) const {
     for (std::size_t b = 0; b < bodies_.size(); ++b) bodies_[b].ops->velocity(data.bodies[b], qd.data() + 6 * b);
   }
+  /// \brief The global rotation matrix of every body at \p q.
+  std::vector<Mat3> rotations(const Eigen::VectorXd& q) const {
+    std::vector<Mat3> a;
+    for (std::size_t b = 0; b < bodies_.size(); ++b) a.push_back(bodies_[b].ops->rotation(q.segment<3>(6 * b + 3)));
+    return a;
+  }
   /// \brief Evaluates what \p flags asks for at the body states already in \p data.
   void evaluateAt(double t, unsigned flags, Data& data) const { evaluateAll(t, flags, data); }
 
@@ -598,6 +606,8 @@ struct SystemFacts<RuntimeSystem> {
   static int constraintOfRow(const RuntimeSystem& s, int row) { return s.constraintOfRow(row); }
   static bool isDriver(const RuntimeSystem& s, int k) { return s.isDriver(k); }
   static RuntimeSystem::Data data(const RuntimeSystem& s) { return RuntimeSystem::Data(s); }
+  static std::string describeCoordinate(const RuntimeSystem& s, int index) { return s.describeCoordinate(index); }
+  static std::vector<Mat3> rotations(const RuntimeSystem& s, const Eigen::VectorXd& q) { return s.rotations(q); }
 };
 }  // namespace detail
 

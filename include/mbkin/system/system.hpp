@@ -11,6 +11,7 @@
 #include <tuple>
 #include <type_traits>
 #include <utility>
+#include <vector>
 
 #include "../constraints/constraint_base.hpp"
 #include "../constraints/description.hpp"
@@ -146,6 +147,19 @@ struct SystemFacts {
   }
   /// an evaluation workspace for \p s
   static typename Sys::Data data(const Sys&) { return typename Sys::Data(); }
+  static std::string describeCoordinate(const Sys&, int index) { return Sys::describeCoordinate(index); }
+  /// the global rotation matrix of every body at \p q (6 coordinates per body)
+  static std::vector<Mat3> rotations(const Sys&, const Eigen::VectorXd& q) {
+    return rotationsOf(q, std::make_index_sequence<static_cast<std::size_t>(Sys::kBodies)>{});
+  }
+
+ private:
+  template <std::size_t... Ids>
+  static std::vector<Mat3> rotationsOf(const Eigen::VectorXd& q, std::index_sequence<Ids...>) {
+    std::vector<Mat3> a;
+    (a.push_back(Sys::template SequenceOf<static_cast<int>(Ids)>::rotation(q.template segment<3>(6 * Ids + 3))), ...);
+    return a;
+  }
 };
 
 }  // namespace detail
