@@ -12,6 +12,7 @@
 #include <string>
 
 #include <mbkin/analysis/assembly.hpp>
+#include <mbkin/analysis/monitor.hpp>
 #include <mbkin/analysis/redundancy.hpp>
 #include <mbkin/system/runtime_system.hpp>
 #include <mbkin/time/any_function.hpp>
@@ -225,4 +226,39 @@ TEST_CASE("RuntimeSystem: assembly from a rough guess lands where the compile-ti
   CHECK(std::abs(wrapAngle(qb[11] - x.th3)) < 1e-10);
   CHECK(std::abs(wrapAngle(qb[17] - x.th4)) < 1e-10);
   CHECK(detectAxisFlips(rt, fourBarGuess(g, 0.3, 0.0, 0.0), qb).empty());
+}
+
+TEST_CASE("RuntimeSystem: the monitor finds the slider-crank's dead centre and a 3-1-3 body's singularity",
+          "[runtime]") {
+  const SliderCrankGeometry g;  // r = 0.05, l = 0.2: dead centre at x = l + r = 0.25, reached at t = 0.5 s
+  const auto fixed = makeSliderDrivenSliderCrank(g, linear(0.2, 0.1));
+  const RuntimeSystem rt = toRuntimeSystem(fixed);
+  const double th0 = std::acos((0.2 * 0.2 + g.r * g.r - g.l * g.l) / (2 * 0.2 * g.r));
+  const TimeGrid grid{0.0, 1.0, 0.01};
+  MonitorOptions mo;
+  mo.bodyNames = {"crank", "rod", "slider"};
+  KinematicSolver<decltype(fixed), SparseLUPolicy> a(fixed);
+  KinematicSolver<RuntimeSystem, SparseLUPolicy> b(rt);
+  const MonitoredRun ra = simulateMonitored(a, sliderCrankGuess(g, th0), grid, mo);
+  const MonitoredRun rb = simulateMonitored(b, sliderCrankGuess(g, th0), grid, mo);
+  INFO(rb.report.message);
+  REQUIRE(rb.report.status == Status::LockUp);
+  CHECK(rb.lockUp.t >= 0.45);
+  CHECK(rb.lockUp.t <= 0.52);
+  CHECK(rb.lockUp.t == ra.lockUp.t);
+  CHECK(rb.report.message == ra.report.message);
+  CHECK(rb.lockUp.bodies == ra.lockUp.bodies);
+  CHECK(rb.lockUp.joints == ra.lockUp.joints);
+
+  // a 3-1-3 body whose middle angle is 0.01 rad from 0: |det G| = |sin phi2|
+  RuntimeSystem w;
+  w.addBody("wheel", EulerAxes::parse("Euler313"));
+  w.addBody("arm", EulerAxes::parse("Cardan123"));
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(12);
+  q[4] = 0.01;
+  q[10] = 0.3;
+  const EulerSingularity e = nearestEulerSingularity(w, q, {"wheel", "arm"});
+  CHECK(e.body == 0);
+  CHECK(std::abs(e.measure - std::sin(0.01)) < 1e-15);
+  CHECK_THAT(e.message, Catch::Matchers::Contains("3-1-3"));
 }

@@ -40,44 +40,43 @@ inline std::string bodyLabel(int id, const std::vector<std::string>& names) {
   return s;
 }
 
-template <class S>
-void considerEuler(int id, const Eigen::VectorXd& q, const std::vector<std::string>& names, EulerSingularity& worst) {
+// body id of sequence a, whose |det G| at its angles in q is m
+inline void considerEuler(int id, const Eigen::VectorXd& q, const std::vector<std::string>& names,
+                          EulerSingularity& worst, const EulerAxes& a, double m) {
   const Vec3 phi = q.template segment<3>(6 * id + 3);
-  const double m = S::singularityMeasure(phi);
   if (worst.body >= 0 && !(m < worst.measure)) return;
   const double pi = std::acos(-1.0);
   worst.body = id;
   worst.bodyName = bodyLabel(id, names);
   worst.measure = m;
   worst.middleAngle = phi[1];
-  worst.singularAngle = S::kProper ? pi * std::round(phi[1] / pi) : pi * std::round((phi[1] - pi / 2) / pi) + pi / 2;
+  const bool proper = a.first == a.third;
+  worst.singularAngle = proper ? pi * std::round(phi[1] / pi) : pi * std::round((phi[1] - pi / 2) / pi) + pi / 2;
   std::ostringstream s;
   s.precision(4);
-  s << worst.bodyName << ": the middle angle of its " << S::kFirst + 1 << "-" << S::kSecond + 1 << "-" << S::kThird + 1
+  s << worst.bodyName << ": the middle angle of its " << a.first + 1 << "-" << a.second + 1 << "-" << a.third + 1
     << " sequence is phi2 = " << phi[1] << " rad, " << std::abs(phi[1] - worst.singularAngle)
     << " rad from its singular value " << worst.singularAngle << " rad (|det G| = " << m
     << "); choose a sequence whose middle axis the body does not turn about";
   worst.message = s.str();
 }
 
-template <class Sys, std::size_t... Ids>
-void considerAll(const Eigen::VectorXd& q, const std::vector<std::string>& names, EulerSingularity& w,
-                 std::index_sequence<Ids...>) {
-  (considerEuler<typename Sys::template SequenceOf<static_cast<int>(Ids)>>(static_cast<int>(Ids), q, names, w), ...);
-}
 }  // namespace detail
 
 /// \brief The body of \p sys whose Euler angles in \p q are nearest their singularity (smallest
 ///        singularityMeasure), named with \p bodyNames when given (indexed by body number).
 template <class Sys>
-EulerSingularity nearestEulerSingularity(const Sys& /*sys*/, const Eigen::VectorXd& q,
+EulerSingularity nearestEulerSingularity(const Sys& sys, const Eigen::VectorXd& q,
                                          const std::vector<std::string>& bodyNames = {}) {
+  using Facts = detail::SystemFacts<Sys>;
   EulerSingularity w;
-  if (q.size() != Sys::kCoordinates) {
+  if (q.size() != Facts::coordinates(sys)) {
     w.message = "q has the wrong size";
     return w;
   }
-  detail::considerAll<Sys>(q, bodyNames, w, std::make_index_sequence<Sys::kBodies>{});
+  for (int b = 0; b < Facts::bodies(sys); ++b)
+    detail::considerEuler(b, q, bodyNames, w, Facts::sequence(sys, b),
+                          Facts::singularityMeasure(sys, b, q.template segment<3>(6 * b + 3)));
   return w;
 }
 
@@ -171,9 +170,10 @@ struct MonitoredRun {
 template <class Sys>
 LockUp explainSingularity(const Sys& sys, const Eigen::VectorXd& q, double t, const MonitorOptions& options = {},
                           const detail::InputFrame* inputs = nullptr) {
+  using Facts = detail::SystemFacts<Sys>;
   LockUp out;
   out.t = t;
-  typename Sys::Data data;
+  auto data = Facts::data(sys);
   data.inputs = inputs;
   try {
     sys.evaluate(q, t, kEvalJacobian, data);
@@ -191,12 +191,12 @@ LockUp explainSingularity(const Sys& sys, const Eigen::VectorXd& q, double t, co
   out.conditionRatio = sv[0] > 0 ? sv[last] / sv[0] : 0.0;
   const Eigen::VectorXd u = svd.matrixU().col(last), v = svd.matrixV().col(last);
   std::vector<std::pair<double, int>> js, bs;
-  for (int k = 0; k < Sys::kConstraintCount; ++k) {
-    const int r0 = Sys::kRowOffsets[k], n = Sys::kRowOffsets[k + 1] - r0;
+  for (int k = 0; k < Facts::constraintCount(sys); ++k) {
+    const int r0 = Facts::rowOffset(sys, k), n = Facts::rowOffset(sys, k + 1) - r0;
     const double share = u.segment(r0, n).squaredNorm();
     if (share >= options.involvedShare) js.emplace_back(share, k);
   }
-  for (int b = 0; b < Sys::kBodies; ++b) {
+  for (int b = 0; b < Facts::bodies(sys); ++b) {
     const double share = v.segment(6 * b, 6).squaredNorm();
     if (share >= options.involvedShare) bs.emplace_back(share, b);
   }
@@ -246,8 +246,8 @@ MonitoredRun simulateMonitored(Solver& solver, const Eigen::VectorXd& guess, con
   }
   State s, good;
   s.q = guess;
-  s.qd.setZero(Sys::kCoordinates);
-  s.qdd.setZero(Sys::kCoordinates);
+  s.qd.setZero(detail::SystemFacts<Sys>::coordinates(sys));
+  s.qdd.setZero(detail::SystemFacts<Sys>::coordinates(sys));
   double lastRc = -1.0;
   bool haveGood = false;
   const auto lockUpAt = [&](double t, const State& at) {

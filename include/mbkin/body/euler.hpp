@@ -2,9 +2,12 @@
 /// \file
 /// \brief Euler-angle sequences: rotation matrix, angular-velocity maps and their rates.
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 #include <type_traits>
 
+#include "../core/error.hpp"
 #include "../core/math.hpp"
 
 namespace mbkin {
@@ -148,5 +151,49 @@ template <class T>
 struct IsEulerSequence : std::false_type {};
 template <int I, int J, int K>
 struct IsEulerSequence<EulerSequence<I, J, K>> : std::true_type {};
+
+/// \brief An Euler-angle sequence at run time: the axes (0 = x, 1 = y, 2 = z) of the three rotations.
+struct EulerAxes {
+  int first = 2;   ///< axis of the first rotation
+  int second = 0;  ///< axis of the second rotation
+  int third = 2;   ///< axis of the third rotation (Euler 3-1-3 by default, as Body's)
+
+  /// \brief The axes of compile-time sequence \p S (Euler313, Cardan123, ...).
+  template <class S>
+  static constexpr EulerAxes of() {
+    return EulerAxes{S::kFirst, S::kSecond, S::kThird};
+  }
+  /// \brief True for a sequence of axes 0..2 whose consecutive rotations differ.
+  constexpr bool valid() const {
+    return first >= 0 && first < 3 && second >= 0 && second < 3 && third >= 0 && third < 3 && first != second &&
+           second != third;
+  }
+  /// \brief "Euler313" for a proper sequence (first axis = last), "Cardan123" otherwise (axes 1-based).
+  std::string name() const {
+    std::string s = first == third ? "Euler" : "Cardan";
+    for (int a : {first, second, third}) s += static_cast<char>('1' + a);
+    return s;
+  }
+  /// \brief The sequence named \p text: "Euler313", "Cardan123" (as name() writes them), or the bare
+  ///        digits "313"; throws ModelError, naming the accepted forms, for anything else.
+  static EulerAxes parse(const std::string& text) {
+    std::string digits = text;
+    if (text.rfind("Euler", 0) == 0 || text.rfind("Cardan", 0) == 0) digits = text.substr(text[0] == 'E' ? 5 : 6);
+    EulerAxes a{-1, -1, -1};
+    if (digits.size() == 3 && std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '1' && c <= '3'; }))
+      a = EulerAxes{digits[0] - '1', digits[1] - '1', digits[2] - '1'};
+    const bool named = text == digits || text == a.name();
+    if (!a.valid() || !named)
+      throw ModelError("mbkin: '" + text +
+                       "' is not an Euler sequence: write \"Euler313\", \"Euler323\", ... for a proper sequence, "
+                       "\"Cardan123\", \"Cardan321\", ... for a Cardan (Tait-Bryan) one, or the three axes "
+                       "as digits (1 = x, 2 = y, 3 = z) with consecutive axes different");
+    return a;
+  }
+  friend constexpr bool operator==(const EulerAxes& a, const EulerAxes& b) {
+    return a.first == b.first && a.second == b.second && a.third == b.third;
+  }
+  friend constexpr bool operator!=(const EulerAxes& a, const EulerAxes& b) { return !(a == b); }
+};
 
 }  // namespace mbkin

@@ -38,50 +38,6 @@
 
 namespace mbkin {
 
-/// \brief An Euler-angle sequence at run time: the axes (0 = x, 1 = y, 2 = z) of the three rotations.
-struct EulerAxes {
-  int first = 2;   ///< axis of the first rotation
-  int second = 0;  ///< axis of the second rotation
-  int third = 2;   ///< axis of the third rotation (Euler 3-1-3 by default, as Body's)
-
-  /// \brief The axes of compile-time sequence \p S (Euler313, Cardan123, ...).
-  template <class S>
-  static constexpr EulerAxes of() {
-    return EulerAxes{S::kFirst, S::kSecond, S::kThird};
-  }
-  /// \brief True for a sequence of axes 0..2 whose consecutive rotations differ.
-  constexpr bool valid() const {
-    return first >= 0 && first < 3 && second >= 0 && second < 3 && third >= 0 && third < 3 && first != second &&
-           second != third;
-  }
-  /// \brief "Euler313" for a proper sequence (first axis = last), "Cardan123" otherwise (axes 1-based).
-  std::string name() const {
-    std::string s = first == third ? "Euler" : "Cardan";
-    for (int a : {first, second, third}) s += static_cast<char>('1' + a);
-    return s;
-  }
-  /// \brief The sequence named \p text: "Euler313", "Cardan123" (as name() writes them), or the bare
-  ///        digits "313"; throws ModelError, naming the accepted forms, for anything else.
-  static EulerAxes parse(const std::string& text) {
-    std::string digits = text;
-    if (text.rfind("Euler", 0) == 0 || text.rfind("Cardan", 0) == 0) digits = text.substr(text[0] == 'E' ? 5 : 6);
-    EulerAxes a{-1, -1, -1};
-    if (digits.size() == 3 && std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '1' && c <= '3'; }))
-      a = EulerAxes{digits[0] - '1', digits[1] - '1', digits[2] - '1'};
-    const bool named = text == digits || text == a.name();
-    if (!a.valid() || !named)
-      throw ModelError("mbkin: '" + text +
-                       "' is not an Euler sequence: write \"Euler313\", \"Euler323\", ... for a proper sequence, "
-                       "\"Cardan123\", \"Cardan321\", ... for a Cardan (Tait-Bryan) one, or the three axes "
-                       "as digits (1 = x, 2 = y, 3 = z) with consecutive axes different");
-    return a;
-  }
-  friend constexpr bool operator==(const EulerAxes& a, const EulerAxes& b) {
-    return a.first == b.first && a.second == b.second && a.third == b.third;
-  }
-  friend constexpr bool operator!=(const EulerAxes& a, const EulerAxes& b) { return !(a == b); }
-};
-
 namespace detail {
 
 /// \brief The body-state updates of one Euler sequence, as System makes them (one out-of-line
@@ -91,6 +47,7 @@ struct SequenceOps {
   void (*near)(BodyState&, const double* q);      ///< BodyState::setPositionNear
   void (*velocity)(BodyState&, const double* qd); ///< BodyState::setVelocity
   Mat3 (*rotation)(const Vec3& angles);           ///< the sequence's rotation matrix
+  double (*singularityMeasure)(const Vec3& angles);  ///< |det G| (EulerSequence::singularityMeasure)
 };
 template <class S>
 struct SequenceOpsOf {
@@ -104,7 +61,8 @@ struct SequenceOpsOf {
     b.template setVelocity<S>(Vec3(qd[0], qd[1], qd[2]), Vec3(qd[3], qd[4], qd[5]));
   }
   static Mat3 rotation(const Vec3& angles) { return S::rotation(angles); }
-  static constexpr SequenceOps kOps{&position, &near, &velocity, &rotation};
+  static double singularityMeasure(const Vec3& angles) { return S::singularityMeasure(angles); }
+  static constexpr SequenceOps kOps{&position, &near, &velocity, &rotation, &singularityMeasure};
 };
 /// \brief The updates of sequence number \p N = 9 first + 3 second + third, searched from \p code.
 template <int N>
@@ -403,6 +361,11 @@ class RuntimeSystem {
   void setVelocities(const Eigen::Ref<const Eigen::VectorXd>& qd, Data& data) const {
     for (std::size_t b = 0; b < bodies_.size(); ++b) bodies_[b].ops->velocity(data.bodies[b], qd.data() + 6 * b);
   }
+  /// \brief \f$|\det G|\f$ of body \p b at Euler angles \p angles: how far they are from the
+  ///        sequence's singularity (EulerSequence::singularityMeasure).
+  double singularityMeasure(int b, const Vec3& angles) const {
+    return bodies_.at(static_cast<std::size_t>(b)).ops->singularityMeasure(angles);
+  }
   /// \brief The global rotation matrix of every body at \p q.
   std::vector<Mat3> rotations(const Eigen::VectorXd& q) const {
     std::vector<Mat3> a;
@@ -608,6 +571,10 @@ struct SystemFacts<RuntimeSystem> {
   static RuntimeSystem::Data data(const RuntimeSystem& s) { return RuntimeSystem::Data(s); }
   static std::string describeCoordinate(const RuntimeSystem& s, int index) { return s.describeCoordinate(index); }
   static std::vector<Mat3> rotations(const RuntimeSystem& s, const Eigen::VectorXd& q) { return s.rotations(q); }
+  static EulerAxes sequence(const RuntimeSystem& s, int b) { return s.sequence(b); }
+  static double singularityMeasure(const RuntimeSystem& s, int b, const Vec3& angles) {
+    return s.singularityMeasure(b, angles);
+  }
 };
 }  // namespace detail
 

@@ -152,8 +152,29 @@ struct SystemFacts {
   static std::vector<Mat3> rotations(const Sys&, const Eigen::VectorXd& q) {
     return rotationsOf(q, std::make_index_sequence<static_cast<std::size_t>(Sys::kBodies)>{});
   }
+  /// the Euler sequence of body \p b
+  static EulerAxes sequence(const Sys&, int b) {
+    EulerAxes a;
+    eachBody(b, [&](auto s) { a = EulerAxes::of<decltype(s)>(); });
+    return a;
+  }
+  /// \f$|\det G|\f$ of body \p b at Euler angles \p angles
+  static double singularityMeasure(const Sys&, int b, const Vec3& angles) {
+    double m = 0.0;
+    eachBody(b, [&](auto s) { m = decltype(s)::singularityMeasure(angles); });
+    return m;
+  }
 
  private:
+  // f(sequence of body b), the sequence as a value of its type
+  template <class F>
+  static void eachBody(int b, F&& f) {
+    eachBodyOf(b, f, std::make_index_sequence<static_cast<std::size_t>(Sys::kBodies)>{});
+  }
+  template <class F, std::size_t... Ids>
+  static void eachBodyOf(int b, F& f, std::index_sequence<Ids...>) {
+    ((static_cast<int>(Ids) == b ? (f(typename Sys::template SequenceOf<static_cast<int>(Ids)>{}), 0) : 0), ...);
+  }
   template <std::size_t... Ids>
   static std::vector<Mat3> rotationsOf(const Eigen::VectorXd& q, std::index_sequence<Ids...>) {
     std::vector<Mat3> a;
