@@ -14,6 +14,7 @@
 #include <mbkin/analysis/assembly.hpp>
 #include <mbkin/analysis/monitor.hpp>
 #include <mbkin/analysis/redundancy.hpp>
+#include <mbkin/batch/batch_solver.hpp>
 #include <mbkin/system/runtime_system.hpp>
 #include <mbkin/time/any_function.hpp>
 
@@ -261,4 +262,67 @@ TEST_CASE("RuntimeSystem: the monitor finds the slider-crank's dead centre and a
   CHECK(e.body == 0);
   CHECK(std::abs(e.measure - std::sin(0.01)) < 1e-15);
   CHECK_THAT(e.message, Catch::Matchers::Contains("3-1-3"));
+}
+
+TEST_CASE("RuntimeSystem: the CPU batch solves poses and geometry variants as each solved alone", "[runtime]") {
+  const FourBarGeometry g;
+  const auto build = [&](double a, double b) {  // a four-bar of crank a and coupler b, driven to theta(t)
+    RuntimeSystem sys;
+    const auto crank = sys.addBody("crank", EulerAxes::parse("Cardan123"));
+    const auto coupler = sys.addBody("coupler", EulerAxes::parse("Cardan123"));
+    const auto rocker = sys.addBody("rocker", EulerAxes::parse("Cardan123"));
+    const auto ground = RuntimeSystem::ground();
+    const Vec3 o = Vec3::Zero();
+    sys.add(shapes::Revolute(o, o, axisZ, axisZ), ground, crank, "crank pin");
+    sys.add(shapes::Spherical(Vec3(a, 0, 0), o), crank, coupler, "coupler ball");
+    sys.add(shapes::Universal(Vec3(b, 0, 0), Vec3(g.c, 0, 0), axisY, axisZ), coupler, rocker, "rocker cross");
+    sys.add(shapes::Revolute(Vec3(g.d, 0, 0), o, axisZ, axisZ), ground, rocker, "rocker pin");
+    sys.add(shapes::RotationDriver<AnyTimeFunction>(axisZ, perpendicular(axisZ), perpendicular(axisZ),
+                                                     AnyTimeFunction(linear(0.2, 1.0))),
+            ground, crank, "crank drive");
+    return sys;
+  };
+  const RuntimeSystem base = build(g.a, g.b);
+  constexpr int N = 64;
+  BatchInputs in;
+  in.times = Eigen::VectorXd::LinSpaced(N, 0.0, 1.0);
+  in.guess = fourBarGuess(g, 0.5);
+  BatchOptions opt;
+  opt.threads = 2;
+  opt.guess = BatchGuess::Chain;
+  BatchSolver<RuntimeSystem> batch(base, opt);
+  CHECK(batch.size() == 18);
+  const BatchResult r = batch.solve(in);
+  REQUIRE(r.error.empty());
+  REQUIRE(r.succeeded() == N);
+  for (int k = 0; k < N; ++k) {
+    const FourBarExact x = fourBarExact(g, TimeValue{0.2 + in.times[k], 1.0, 0.0});
+    CHECK(std::abs(wrapAngle(r.q(17, k) - x.th4)) < 1e-10);
+    CHECK(std::abs(r.qd(17, k) - x.w4) < 1e-9);
+  }
+
+  // geometry variants: crank and coupler lengths perturbed, each pose against its variant alone
+  std::vector<RuntimeSystem> variants;
+  for (int k = 0; k < N; ++k) variants.push_back(build(g.a * (1.0 + 0.002 * std::sin(k)), g.b * (1.0 + 0.002 * std::cos(k))));
+  BatchInputs vin = in;
+  vin.times = Eigen::VectorXd::Constant(N, 0.3);
+  BatchOptions vopt;
+  vopt.threads = 2;
+  const BatchResult v = BatchSolver<RuntimeSystem>(base, vopt).solve(vin, variants);
+  REQUIRE(v.error.empty());
+  REQUIRE(v.succeeded() == N);
+  for (int k = 0; k < N; k += 7) {
+    KinematicSolver<RuntimeSystem, SparseLUPolicy> alone(variants[static_cast<std::size_t>(k)]);
+    State s;
+    s.q = vin.guess;
+    REQUIRE(alone.solve(s, 0.3));
+    CHECK((s.q - v.q.col(k)).lpNorm<Eigen::Infinity>() < 1e-12);
+  }
+  // a "variant" with another structure is refused pose by pose, by name
+  std::vector<RuntimeSystem> odd = variants;
+  odd[5] = toRuntimeSystem(makeFourBar(g, linear(0.3, 0.0)));  // its driver a RotationDriver<Linear>: another shape
+  const BatchResult o = BatchSolver<RuntimeSystem>(base, vopt).solve(vin, odd);
+  CHECK(o.succeeded() == N - 1);
+  CHECK(o.status[5] == Status::InvalidInput);
+  CHECK_THAT(o.messages[5], Catch::Matchers::Contains("other bodies or constraints"));
 }

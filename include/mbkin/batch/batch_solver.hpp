@@ -193,6 +193,14 @@ class BatchVariants {
 
 namespace detail {
 
+/// \brief True for a system type whose variants must be checked for the same structure
+///        (RuntimeSystem::sameStructure); a System's type is its structure.
+template <class Sys, class = void>
+struct HasStructure : std::false_type {};
+template <class Sys>
+struct HasStructure<Sys, std::void_t<decltype(std::declval<const Sys&>().sameStructure(std::declval<const Sys&>()))>>
+    : std::true_type {};
+
 /// \brief The number of poses: the length of the times, else the columns of the inputs, else the
 ///        number of geometry variants (\p variants, -1 when none are given).
 inline Eigen::Index batchSize(const BatchInputs& in, Eigen::Index variants) {
@@ -288,11 +296,15 @@ inline std::string checkBatchShape(const BatchInputs& in, int n, Eigen::Index va
 template <class Sys, class Policy = SparseLUPolicy>
 class BatchSolver {
  public:
-  /// \brief Number of coordinates of a pose.
-  static constexpr int kSize = Sys::kCoordinates;
+  /// \brief Number of coordinates of a pose (-1 for a RuntimeSystem: see size()).
+  static constexpr int kSize = detail::SystemAccess<Sys>::kSize;
 
   /// \brief A batch solver for \p system (kept by reference: it must outlive the solver).
-  explicit BatchSolver(const Sys& system, BatchOptions options = {}) : sys_(system), opt_(options) {}
+  explicit BatchSolver(const Sys& system, BatchOptions options = {})
+      : sys_(system), opt_(options), n_(detail::SystemFacts<Sys>::coordinates(system)) {}
+
+  /// \brief Number of coordinates of a pose.
+  int size() const { return n_; }
 
   /// \brief Solves every pose of \p in.
   BatchResult solve(const BatchInputs& in) {
@@ -315,14 +327,14 @@ class BatchSolver {
   ///        on the geometry \p variants when they are given.
   void solve(const BatchInputs& in, BatchResult& out, const BatchVariants<Sys>& variants = {}) {
     const Eigen::Index nv = variants.given() ? variants.size() : -1;
-    const std::string bad = detail::checkBatchShape(in, kSize, nv);
+    const std::string bad = detail::checkBatchShape(in, n_, nv);
     if (!bad.empty()) {
-      out.resize(kSize, 0);
+      out.resize(n_, 0);
       out.error = "mbkin::BatchSolver: " + bad;
       return;
     }
     const Eigen::Index N = detail::batchSize(in, nv);
-    out.resize(kSize, N);
+    out.resize(n_, N);
     if (N == 0) return;
     const int threads = threadsFor(N);
     ensureWorkers(threads, variants.given());
@@ -415,9 +427,9 @@ class BatchSolver {
     Worker& wk = workers_[static_cast<std::size_t>(worker)];
     KinematicSolver<Sys, Policy>& solver = var ? *wk.variantSolver : *wk.solver;
     State s;
-    s.q.resize(kSize);
-    s.qd.setZero(kSize);
-    s.qdd.setZero(kSize);
+    s.q.resize(n_);
+    s.qd.setZero(n_);
+    s.qdd.setZero(n_);
     Eigen::VectorXd last, lastQd, lastQdd;  // the solution of the pose before, for BatchGuess::Chain
     double lastT = 0.0;
     const bool chain = allowChain && opt_.guess == BatchGuess::Chain;
@@ -426,7 +438,7 @@ class BatchSolver {
     for (Eigen::Index i = b; i < e; ++i) {
       const Eigen::Index k = order ? order[i] : i;
       const double t = in.times.size() > 0 ? in.times[k] : 0.0;
-      if (chain && last.size() == kSize) {
+      if (chain && last.size() == n_) {
         s.q = last;
         if (predict) {
           const double h = t - lastT;
@@ -441,6 +453,10 @@ class BatchSolver {
       if (var) {
         try {
           var->assignTo(k, *wk.slot);
+          if constexpr (detail::HasStructure<Sys>::value)
+            if (!wk.slot->sameStructure(sys_))
+              throw ModelError("it has other bodies or constraints than the batch's system (a variant may change "
+                               "numbers only)");
         } catch (const std::exception& ex) {
           made = false;
           rep.status = Status::InvalidInput;
@@ -487,6 +503,7 @@ class BatchSolver {
 
   const Sys& sys_;
   BatchOptions opt_;
+  int n_;  // coordinates of a pose
   std::vector<Worker> workers_;
   std::vector<Eigen::Index> order_;
 };
@@ -503,7 +520,7 @@ template <class Sys>
 BatchResult solveBatch(const std::vector<Sys>& variants, const BatchInputs& in, const BatchOptions& options = {}) {
   if (variants.empty()) {
     BatchResult out;
-    out.resize(Sys::kCoordinates, 0);
+    out.resize(std::max(detail::SystemAccess<Sys>::kSize, 0), 0);
     out.error = "mbkin::solveBatch: no geometry variants given (the list is empty)";
     return out;
   }

@@ -196,6 +196,57 @@ class RuntimeSystem {
   /// \brief The fixed frame.
   static constexpr BodyRef ground() { return BodyRef{-1}; }
 
+  RuntimeSystem() = default;
+  /// \brief A copy shares the (immutable) shapes and has a table of its own.
+  RuntimeSystem(const RuntimeSystem& o)
+      : bodies_(o.bodies_), entries_(o.entries_), pattern_(o.pattern_), rows_(o.rows_), driverRows_(o.driverRows_) {
+    refreshTable();
+  }
+  RuntimeSystem(RuntimeSystem&& o) noexcept
+      : bodies_(std::move(o.bodies_)),
+        entries_(std::move(o.entries_)),
+        pattern_(std::move(o.pattern_)),
+        rows_(o.rows_),
+        driverRows_(o.driverRows_) {
+    refreshTable();
+  }
+  /// \brief Assignment keeps this system's table object, so that a solver bound to it stays
+  ///        bound (a batch's geometry variants are assigned into one system, sameStructure() as it).
+  RuntimeSystem& operator=(const RuntimeSystem& o) {
+    if (this != &o) {
+      bodies_ = o.bodies_;
+      entries_ = o.entries_;
+      pattern_ = o.pattern_;
+      rows_ = o.rows_;
+      driverRows_ = o.driverRows_;
+      refreshTable();
+    }
+    return *this;
+  }
+  RuntimeSystem& operator=(RuntimeSystem&& o) noexcept {
+    bodies_ = std::move(o.bodies_);
+    entries_ = std::move(o.entries_);
+    pattern_ = std::move(o.pattern_);
+    rows_ = o.rows_;
+    driverRows_ = o.driverRows_;
+    refreshTable();
+    return *this;
+  }
+
+  /// \brief True when \p o has the same bodies (sequences), the same constraint types on the same
+  ///        bodies in the same order, and so the same pattern: a geometry variant of this system,
+  ///        which a solver of this one can solve once it is assigned here.
+  bool sameStructure(const RuntimeSystem& o) const {
+    if (bodies_.size() != o.bodies_.size() || entries_.size() != o.entries_.size() || rows_ != o.rows_) return false;
+    for (std::size_t b = 0; b < bodies_.size(); ++b)
+      if (bodies_[b].sequence != o.bodies_[b].sequence) return false;
+    for (std::size_t k = 0; k < entries_.size(); ++k) {
+      const Entry &a = entries_[k], &c = o.entries_[k];
+      if (a.kernel != c.kernel || a.bodyI != c.bodyI || a.bodyJ != c.bodyJ) return false;
+    }
+    return true;
+  }
+
   /// \brief The buffers one evaluation writes: SystemBuffers and the body states.
   struct Data : SystemBuffers {
     std::vector<BodyState> bodies;  ///< state of each moving body
@@ -379,8 +430,7 @@ class RuntimeSystem {
   /// \throws ModelError when the system is not kinematically determined, with the counts
   const detail::SystemTable& table() const {
     if (!determined()) throw ModelError(countsMessage());
-    table_.size = coordinates();
-    table_.pattern = detail::PatternSpan{pattern_.data(), pattern_.size()};
+    refreshTable();
     return table_;
   }
 
@@ -406,6 +456,11 @@ class RuntimeSystem {
     std::string name;
     detail::RuntimeSlot slot;
   };
+
+  void refreshTable() const {
+    table_.size = coordinates();
+    table_.pattern = detail::PatternSpan{pattern_.data(), pattern_.size()};
+  }
 
   int findBody(const std::string& name) const {
     for (std::size_t k = 0; k < bodies_.size(); ++k)
