@@ -166,6 +166,9 @@ class Constant {
     return TimeValue{c_, 0.0, 0.0};
   }
 
+  /// \brief The constant c (for writing a model out).
+  double value() const { return c_; }
+
  private:
   double c_;
 };
@@ -191,6 +194,10 @@ class Linear {
     detail::requireFiniteTime("mbkin::Linear", t);
     return TimeValue{f0_ + rate_ * t, rate_, 0.0};
   }
+
+  /// \brief f0 and the rate (for writing a model out).
+  double f0() const { return f0_; }
+  double rate() const { return rate_; }
 
  private:
   double f0_;
@@ -236,6 +243,9 @@ class Polynomial {
     }
     return TimeValue{p, dp, 2.0 * halfDdp};
   }
+
+  /// \brief c_0, c_1, ..., lowest degree first (for writing a model out).
+  const std::vector<double>& coefficients() const { return coefficients_; }
 
  private:
   std::vector<double> coefficients_;
@@ -299,6 +309,12 @@ class SmoothStep {
                      rise * ddShape / (duration_ * duration_)};
   }
 
+  /// \brief The step's parameters (for writing a model out).
+  double t0() const { return t0_; }
+  double f0() const { return f0_; }
+  double t1() const { return t1_; }
+  double f1() const { return f1_; }
+
  private:
   double t0_;
   double f0_;
@@ -337,6 +353,12 @@ class Harmonic {
     return TimeValue{offset_ + amplitude_ * s, amplitude_ * omega_ * c,
                      -amplitude_ * omega_ * omega_ * s};
   }
+
+  /// \brief The parameters (for writing a model out).
+  double amplitude() const { return amplitude_; }
+  double omega() const { return omega_; }
+  double phase() const { return phase_; }
+  double offset() const { return offset_; }
 
  private:
   double amplitude_;
@@ -409,7 +431,7 @@ class CubicSpline {
   ///         that the second derivatives overflow.
   CubicSpline(std::vector<double> times, std::vector<double> values,
               SplineEnd end = SplineEnd::clamped())
-      : times_(std::move(times)), values_(std::move(values)) {
+      : times_(std::move(times)), values_(std::move(values)), end_(end) {
     validate();
     solveSecondDerivatives(end);
   }
@@ -456,6 +478,11 @@ class CubicSpline {
     const double ddf = a * m0 + b * m1;
     return TimeValue{f, df, ddf};
   }
+
+  /// \brief The knot times, the values there and the end conditions (for writing a model out).
+  const std::vector<double>& times() const { return times_; }
+  const std::vector<double>& values() const { return values_; }
+  const SplineEnd& end() const { return end_; }
 
  private:
   void validate() const {
@@ -548,6 +575,7 @@ class CubicSpline {
 
   std::vector<double> times_;
   std::vector<double> values_;
+  SplineEnd end_;
   std::vector<double> secondDerivatives_;
 };
 
