@@ -103,6 +103,26 @@ if(MBKIN_OPENCL)
 endif()
 
 # ----------------------------------------------------------------------------
+# Optional model-file layer: target mbkin::model (include/mbkin/model/, mechanisms read from JSON
+# files, docs/models.md) and the `mbkin` command (tools/mbkin). On when nlohmann_json is found;
+# off leaves the library as it is.
+# ----------------------------------------------------------------------------
+option(MBKIN_BUILD_TOOLS "Build the mbkin command (tools/mbkin) when nlohmann_json is found" ${PROJECT_IS_TOP_LEVEL})
+find_package(nlohmann_json 3.10 QUIET)
+if(nlohmann_json_FOUND)
+  add_library(mbkin_model INTERFACE)
+  add_library(mbkin::model ALIAS mbkin_model)
+  set_target_properties(mbkin_model PROPERTIES EXPORT_NAME model)
+  target_link_libraries(mbkin_model INTERFACE mbkin nlohmann_json::nlohmann_json)
+  message(STATUS "mbkin: nlohmann_json ${nlohmann_json_VERSION} found: target mbkin::model is on")
+  if(MBKIN_BUILD_TOOLS)
+    add_subdirectory(tools/mbkin)
+  endif()
+else()
+  message(STATUS "mbkin: nlohmann_json not found: target mbkin::model and the mbkin command are off")
+endif()
+
+# ----------------------------------------------------------------------------
 # Installation and package config.
 # ----------------------------------------------------------------------------
 if(MBKIN_INSTALL)

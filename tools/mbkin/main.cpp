@@ -1,0 +1,474 @@
+// The mbkin command: model files (docs/models.md) from the shell.
+//
+//   mbkin check model.json    loads the model, reports its counts and degrees of freedom, assembles
+//                             it at t0 from the file's guess and names dependent equations
+//   mbkin simulate model.json --t1 T --dt H --out DIR
+//                             kinematic simulation, trajectory.csv in DIR
+//
+// Exit codes: 0 the model is fine, 1 the analysis failed (no assembly, a singular Jacobian),
+// 2 bad input (unreadable or invalid file, bad arguments); messages go to stderr.
+
+#include <unistd.h>  // isatty
+
+#include <Eigen/QR>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <locale>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <mbkin/analysis/redundancy.hpp>
+#include <mbkin/linalg/classical_policy.hpp>
+#include <mbkin/linalg/eigen_policy.hpp>
+#include <mbkin/linalg/sparse_policy.hpp>
+#include <mbkin/model/model.hpp>
+#include <mbkin/solvers/kinematic_solver.hpp>
+#include <mbkin/version.hpp>
+
+namespace {
+
+constexpr int kOk = 0;
+constexpr int kAnalysisFailed = 1;
+constexpr int kBadInput = 2;
+
+const char* const kUsage =
+    "usage: mbkin <command> [arguments]\n"
+    "\n"
+    "Kinematic analysis of multibody systems described in model files (JSON, SI units;\n"
+    "see docs/models.md).\n"
+    "\n"
+    "commands:\n"
+    "  check MODEL.json   load the model, report its counts and degrees of freedom, and\n"
+    "                     assemble it at t0 from the file's guess\n"
+    "  simulate MODEL.json --t1 T --dt H --out DIR\n"
+    "                     kinematic simulation from t0 to T: trajectory.csv in DIR\n"
+    "\n"
+    "options:\n"
+    "  -h, --help         this text (mbkin <command> --help: the command's)\n"
+    "  --version          the version\n"
+    "\n"
+    "exit codes: 0 ok, 1 analysis failed (no assembly, singular Jacobian), 2 bad input\n";
+
+const char* const kCheckUsage =
+    "usage: mbkin check MODEL.json\n"
+    "\n"
+    "Loads MODEL.json and reports:\n"
+    "  - the model's name, bodies, coordinates and equations (of joints, of drivers),\n"
+    "  - its degrees of freedom (coordinates - joint equations),\n"
+    "  - whether it is kinematically determined (as many equations as coordinates),\n"
+    "  - the assembly at t0 from the file's \"position\"/\"angles\" guess (Newton-Raphson,\n"
+    "    sparse LU): residual and iterations, or why it failed,\n"
+    "  - the dependent (redundant or singular) equations when the Jacobian at the\n"
+    "    assembled (or last) pose is rank deficient.\n"
+    "\n"
+    "exit codes: 0 the model is fine, 1 no assembly or a singular Jacobian, 2 bad input\n"
+    "(unreadable or invalid file, bad arguments)\n";
+
+const char* const kSimulateUsage =
+    "usage: mbkin simulate MODEL.json --t1 T --dt H --out DIR [--t0 T0] [--policy NAME]\n"
+    "\n"
+    "Kinematic simulation of MODEL.json over the time grid T0, T0 + H, ..., T (T0: the file's\n"
+    "\"t0\", else 0; s): every step solved for positions, velocities and accelerations, each\n"
+    "seeded from the last (the first from the file's guess).\n"
+    "\n"
+    "options:\n"
+    "  --t0 SECONDS      start time (default: the file's t0)\n"
+    "  --t1 SECONDS      end time, after t0\n"
+    "  --dt SECONDS      time step, positive; at most 10,000,000 steps\n"
+    "  --out DIR         the output folder (created if missing)\n"
+    "  --policy NAME     linear algebra: sparse (default), eigen, classical\n"
+    "\n"
+    "Output in DIR: trajectory.csv, one row per step: t, then every coordinate (\"boom x\", ...,\n"
+    "\"boom phi3\"), then their velocities (\"d/dt ...\") and accelerations (\"d2/dt2 ...\").\n"
+    "It is written under a temporary name and renamed when complete; when a step fails, the\n"
+    "steps solved before it are written and the failure is reported. Progress goes to stderr\n"
+    "(redrawn on a terminal, a line per 10 % otherwise).\n"
+    "\n"
+    "exit codes: 0 every step solved, 1 a step failed or the output could not be written,\n"
+    "2 bad input (file, arguments)\n";
+
+bool isHelp(const std::string& a) { return a == "-h" || a == "--help"; }
+
+// A number argument: finite, all of the text read.
+bool parseSeconds(const std::string& text, double& x) {
+  std::istringstream in(text);
+  in.imbue(std::locale::classic());
+  in >> x;
+  return !in.fail() && in.peek() == std::char_traits<char>::eof() && std::isfinite(x);
+}
+
+// Writes rows of a simulation to a temporary file beside \p final, renamed over it by commit().
+class TrajectoryWriter {
+ public:
+  TrajectoryWriter(const std::filesystem::path& final, const mbkin::RuntimeSystem& sys)
+      : final_(final), temp_(final) {
+    temp_ += ".part-" + std::to_string(std::random_device{}());
+    out_.open(temp_, std::ios::binary | std::ios::trunc);
+    out_.imbue(std::locale::classic());
+    out_.precision(17);
+    out_ << "t";
+    for (const char* prefix : {"", "d/dt ", "d2/dt2 "})
+      for (int c = 0; c < sys.coordinates(); ++c) out_ << ',' << prefix << sys.describeCoordinate(c);
+    out_ << '\n';
+  }
+  ~TrajectoryWriter() {
+    if (!committed_) {
+      out_.close();
+      std::error_code ec;
+      std::filesystem::remove(temp_, ec);
+    }
+  }
+  bool good() const { return static_cast<bool>(out_); }
+  void row(const mbkin::State& s) {
+    out_ << s.t;
+    for (const Eigen::VectorXd* v : {&s.q, &s.qd, &s.qdd})
+      for (Eigen::Index k = 0; k < v->size(); ++k) out_ << ',' << (*v)[k];
+    out_ << '\n';
+    ++rows_;
+  }
+  long rows() const { return rows_; }
+  // flushes, closes and renames; false (the temporary removed) when any write failed
+  bool commit() {
+    out_.flush();
+    out_.close();
+    std::error_code ec;
+    if (!out_.good()) {
+      std::filesystem::remove(temp_, ec);
+      committed_ = true;
+      return false;
+    }
+    std::filesystem::rename(temp_, final_, ec);
+    committed_ = !ec;
+    if (ec) std::filesystem::remove(temp_, ec);
+    return committed_;
+  }
+
+ private:
+  std::filesystem::path final_, temp_;
+  std::ofstream out_;
+  long rows_ = 0;
+  bool committed_ = false;
+};
+
+// Progress on stderr: redrawn in place on a terminal, one line per tenth otherwise.
+class Progress {
+ public:
+  explicit Progress(int steps) : steps_(steps), tty_(isatty(fileno(stderr)) != 0) {}
+  void step(int k, double t) {
+    const int tenth = static_cast<int>(10LL * (k + 1) / std::max(steps_, 1));
+    if (tty_) {
+      if ((k & 255) == 0 || k + 1 == steps_)
+        std::fprintf(stderr, "\r  simulating: t = %.4g s, step %d of %d (%d %%)", t, k + 1, steps_,
+                     static_cast<int>(100LL * (k + 1) / std::max(steps_, 1)));
+    } else if (tenth > lastTenth_) {
+      std::fprintf(stderr, "  simulating: t = %.4g s, step %d of %d (%d %%)\n", t, k + 1, steps_, 10 * tenth);
+    }
+    lastTenth_ = tenth;
+  }
+  void done() {
+    if (tty_) std::fputc('\n', stderr);
+  }
+
+ private:
+  int steps_;
+  bool tty_;
+  int lastTenth_ = 0;
+};
+
+template <class Policy>
+int runSimulation(const std::string& path, const mbkin::Model& model, const mbkin::TimeGrid& grid,
+                  const std::filesystem::path& outDir, int steps) {
+  const mbkin::RuntimeSystem& sys = model.system;
+  mbkin::KinematicSolver<mbkin::RuntimeSystem, Policy> solver(sys);
+  TrajectoryWriter out(outDir / "trajectory.csv", sys);
+  if (!out.good()) {
+    std::cerr << "mbkin simulate: cannot write in " << outDir.string() << '\n';
+    return kAnalysisFailed;
+  }
+  Progress progress(steps);
+  int k = 0;
+  const mbkin::SolveReport rep = solver.simulate(model.guess, grid, [&](const mbkin::State& s) {
+    out.row(s);
+    progress.step(k++, s.t);
+    return out.good();
+  });
+  progress.done();
+  const bool written = out.commit();
+  if (!written) {
+    std::cerr << "mbkin simulate: writing " << (outDir / "trajectory.csv").string()
+              << " failed (a full disk?); nothing was left under that name\n";
+    return kAnalysisFailed;
+  }
+  if (!rep) {
+    std::cerr << "mbkin simulate: " << path << ": " << rep.message << '\n'
+              << "mbkin simulate: " << (outDir / "trajectory.csv").string() << " holds the " << out.rows()
+              << " step(s) solved before it\n";
+    return kAnalysisFailed;
+  }
+  std::cout << "simulated " << model.name << ": " << out.rows() << " steps from t = " << grid.t0 << " to "
+            << grid.t1 << " s, written to " << (outDir / "trajectory.csv").string() << '\n';
+  return kOk;
+}
+
+int simulate(const std::vector<std::string>& args) {
+  std::string file, outDir, policy = "sparse";
+  double t0 = 0.0, t1 = 0.0, dt = 0.0;
+  bool haveT0 = false, haveT1 = false, haveDt = false;
+  for (std::size_t k = 1; k < args.size(); ++k) {
+    const std::string& a = args[k];
+    const auto value = [&](const char* name) -> const std::string* {
+      if (k + 1 >= args.size()) {
+        std::cerr << "mbkin simulate: " << name << " needs a value\n";
+        return nullptr;
+      }
+      return &args[++k];
+    };
+    const auto seconds = [&](const char* name, double& x, bool& have) {
+      const std::string* v = value(name);
+      if (!v) return false;
+      if (!parseSeconds(*v, x)) {
+        std::cerr << "mbkin simulate: " << name << " '" << *v << "' is not a finite number of seconds\n";
+        return false;
+      }
+      have = true;
+      return true;
+    };
+    if (a == "--t0") {
+      if (!seconds("--t0", t0, haveT0)) return kBadInput;
+    } else if (a == "--t1") {
+      if (!seconds("--t1", t1, haveT1)) return kBadInput;
+    } else if (a == "--dt") {
+      if (!seconds("--dt", dt, haveDt)) return kBadInput;
+    } else if (a == "--out") {
+      const std::string* v = value("--out");
+      if (!v) return kBadInput;
+      outDir = *v;
+    } else if (a == "--policy") {
+      const std::string* v = value("--policy");
+      if (!v) return kBadInput;
+      policy = *v;
+    } else if (!a.empty() && a[0] == '-') {
+      std::cerr << "mbkin simulate: unknown option '" << a << "'\n" << kSimulateUsage;
+      return kBadInput;
+    } else if (file.empty()) {
+      file = a;
+    } else {
+      std::cerr << "mbkin simulate: one model file only ('" << file << "', then '" << a << "')\n";
+      return kBadInput;
+    }
+  }
+  if (file.empty() || !haveT1 || !haveDt || outDir.empty()) {
+    std::cerr << "mbkin simulate: needs a model file, --t1, --dt and --out\n" << kSimulateUsage;
+    return kBadInput;
+  }
+  if (policy != "sparse" && policy != "eigen" && policy != "classical") {
+    std::cerr << "mbkin simulate: unknown policy '" << policy << "': sparse, eigen or classical\n";
+    return kBadInput;
+  }
+  mbkin::Model model;
+  try {
+    model = mbkin::loadModel(file);
+  } catch (const mbkin::Error& e) {
+    std::cerr << "mbkin simulate: " << e.what() << '\n';
+    return kBadInput;
+  }
+  if (!haveT0) t0 = model.t0;
+  if (!(dt > 0.0) || !(t1 > t0)) {
+    std::cerr << "mbkin simulate: the grid needs dt > 0 and t1 > t0 (t0 = " << t0 << " s, t1 = " << t1
+              << " s, dt = " << dt << " s)\n";
+    return kBadInput;
+  }
+  const double count = std::floor((t1 - t0) / dt * (1.0 + 1e-12)) + 1.0;
+  constexpr double kMaxSteps = 1e7;
+  if (!(count <= kMaxSteps)) {
+    const double bytes = count * (1.0 + 3.0 * model.system.coordinates()) * 20.0;  // ~20 characters a number
+    std::cerr << "mbkin simulate: " << count << " steps (t0 = " << t0 << " s to t1 = " << t1 << " s at dt = " << dt
+              << " s) is more than " << kMaxSteps << ", about " << bytes / 1e9
+              << " GB of trajectory.csv: take a larger --dt or a shorter span\n";
+    return kBadInput;
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(outDir, ec);
+  if (ec || !std::filesystem::is_directory(outDir)) {
+    std::cerr << "mbkin simulate: cannot create the folder " << outDir << '\n';
+    return kAnalysisFailed;
+  }
+  mbkin::TimeGrid grid{t0, t1, dt};
+  const int steps = static_cast<int>(count);
+  try {
+    if (policy == "eigen") return runSimulation<mbkin::EigenPolicy>(file, model, grid, outDir, steps);
+    if (policy == "classical") return runSimulation<mbkin::ClassicalPolicy>(file, model, grid, outDir, steps);
+    return runSimulation<mbkin::SparseLUPolicy>(file, model, grid, outDir, steps);
+  } catch (const mbkin::Error& e) {
+    std::cerr << "mbkin simulate: " << file << ": " << e.what() << '\n';
+    return kBadInput;
+  }
+}
+
+std::string number(double x) {
+  std::ostringstream s;
+  s.precision(3);
+  s << x;
+  return s.str();
+}
+
+// Pivots of the QR below this fraction of the largest count as zero. Newton converges (slowly) even
+// onto a singular pose, where the pivot left is about the square root of the residual, so the
+// threshold sits far above round-off; a sound mechanism's smallest pivot is many orders larger.
+constexpr double kRankThreshold = 1e-6;
+
+// The equations of Phi_q that depend on the others at q: a column-pivoting QR of Phi_q^T puts
+// independent equations first; those after its rank are dependent. Returns the rank; \p smallest
+// is the smallest pivot relative to the largest.
+int dependentEquations(const mbkin::RuntimeSystem& sys, const Eigen::VectorXd& q, double t, std::vector<int>& rows,
+                       double& smallest) {
+  mbkin::RuntimeSystem::Data d(sys);
+  sys.evaluate(q, t, mbkin::kEvalPhi | mbkin::kEvalJacobian, d);
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(d.J.transpose());
+  qr.setThreshold(kRankThreshold);
+  const int rank = static_cast<int>(qr.rank());
+  const Eigen::Index n = std::min(qr.matrixR().rows(), qr.matrixR().cols());
+  smallest = n > 0 ? std::abs(qr.matrixR()(n - 1, n - 1)) / std::max(std::abs(qr.matrixR()(0, 0)), 1e-300) : 0.0;
+  rows.clear();
+  for (Eigen::Index k = rank; k < d.J.rows(); ++k) rows.push_back(qr.colsPermutation().indices()[k]);
+  return rank;
+}
+
+// A model whose equations do not match its coordinates is bad input: with too few, the drivers
+// missing are counted; with too many, the set is assembled by least squares from the file's guess
+// and its repeated equations are named (mbkin::checkRedundancy), for the designer to remove.
+int notDetermined(const std::string& path, const mbkin::Model& model) {
+  const mbkin::RuntimeSystem& sys = model.system;
+  const int missing = sys.coordinates() - sys.equations();
+  if (missing > 0 || sys.bodyCount() == 0) {
+    std::cerr << "mbkin check: " << path << ": the mechanism is not kinematically determined: " << sys.counts()
+              << (sys.bodyCount() == 0 ? std::string("; add bodies")
+                                       : "; " + std::to_string(missing) +
+                                             " more equation(s) are needed (a driver per degree of freedom)")
+              << '\n';
+    std::cout << "FAILED\n";
+    return kBadInput;
+  }
+  Eigen::VectorXd q = model.guess;
+  const mbkin::SolveReport ls = mbkin::solvePositionLeastSquares(sys, q, model.t0);
+  std::cout << "  least-squares assembly at t0 = " << model.t0 << " s: "
+            << (ls ? "converged" : "FAILED") << ", residual " << number(ls.residual) << '\n';
+  try {
+    const mbkin::RedundancyReport r = mbkin::checkRedundancy(sys, q, model.t0);
+    std::cout << "  " << r.message << '\n';
+  } catch (const mbkin::Error& e) {
+    std::cerr << "mbkin check: " << path << ": cannot evaluate the Jacobian: " << e.what() << '\n';
+  }
+  std::cerr << "mbkin check: " << path << ": the mechanism is not kinematically determined: " << sys.counts() << "; "
+            << -missing << " equation(s) too many: remove the repeated equations named above (a joint that "
+            << "repeats another's, or one of a weaker kind: a spherical for a revolute)\n";
+  std::cout << "FAILED\n";
+  return kBadInput;
+}
+
+int check(const std::string& path) {
+  mbkin::Model model;
+  try {
+    model = mbkin::loadModel(path, /*requireDetermined=*/false);  // the counts are reported below
+  } catch (const mbkin::Error& e) {
+    std::cerr << "mbkin check: " << e.what() << '\n';
+    return kBadInput;
+  }
+  const mbkin::RuntimeSystem& sys = model.system;
+  const int jointEquations = sys.equations() - sys.driverEquations();
+  std::cout << "model: " << model.name << " (" << path << ")\n"
+            << "  " << sys.counts() << ", " << sys.constraintCount() << " joints and drivers\n"
+            << "  degrees of freedom: " << sys.coordinates() - jointEquations << " (" << sys.coordinates()
+            << " coordinates - " << jointEquations << " joint equations), " << sys.driverEquations()
+            << " driven\n"
+            << "  kinematically determined: " << (sys.determined() ? "yes" : "no") << '\n';
+
+  if (!sys.determined()) return notDetermined(path, model);
+
+  int status = kOk;
+  Eigen::VectorXd q = model.guess;
+  try {
+    mbkin::KinematicSolver<mbkin::RuntimeSystem, mbkin::SparseLUPolicy> solver(sys);
+    const mbkin::SolveReport r = solver.solvePosition(q, model.t0);
+    if (r) {
+      std::cout << "  assembly at t0 = " << model.t0 << " s: converged in " << r.iterations << " iteration"
+                << (r.iterations == 1 ? "" : "s") << ", residual " << number(r.residual) << '\n';
+    } else {
+      std::cout << "  assembly at t0 = " << model.t0 << " s: FAILED after " << r.iterations << " iteration"
+                << (r.iterations == 1 ? "" : "s") << ", residual " << number(r.residual) << '\n';
+      std::cerr << "mbkin check: " << path << ": no assembly at t0 = " << model.t0 << " s: " << r.message << '\n';
+      status = kAnalysisFailed;
+    }
+  } catch (const mbkin::Error& e) {
+    std::cerr << "mbkin check: " << path << ": no assembly at t0 = " << model.t0 << " s: " << e.what() << '\n';
+    return kAnalysisFailed;
+  }
+
+  try {
+    std::vector<int> dependent;
+    double smallest = 0.0;
+    const int rank = dependentEquations(sys, q, model.t0, dependent, smallest);
+    const char* where = status == kOk ? "assembled pose" : "last pose";
+    if (dependent.empty()) {
+      std::cout << "  Jacobian at the " << where << ": full rank (" << rank << "), smallest relative pivot "
+                << number(smallest) << '\n';
+    } else {
+      std::cout << "  Jacobian at the " << where << ": rank " << rank << " of " << sys.equations()
+                << " (pivots below " << number(kRankThreshold) << " of the largest count as zero); "
+                << dependent.size() << " equation" << (dependent.size() == 1 ? " depends" : "s depend")
+                << " on the others:\n";
+      for (int row : dependent) std::cout << "    " << sys.describeEquation(row) << '\n';
+      std::cerr << "mbkin check: " << path << ": the Jacobian at the " << where << " is singular (rank " << rank
+                << " of " << sys.equations() << ")\n";
+      status = kAnalysisFailed;
+    }
+  } catch (const mbkin::Error& e) {
+    std::cerr << "mbkin check: " << path << ": cannot evaluate the Jacobian: " << e.what() << '\n';
+    status = kAnalysisFailed;
+  }
+  std::cout << (status == kOk ? "ok\n" : "FAILED\n");
+  return status;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty()) {
+    std::cerr << kUsage;
+    return kBadInput;
+  }
+  if (isHelp(args[0])) {
+    std::cout << kUsage;
+    return kOk;
+  }
+  if (args[0] == "--version") {
+    std::cout << "mbkin " << mbkin::kVersionString << '\n';
+    return kOk;
+  }
+  if (args[0] == "check") {
+    if (args.size() >= 2 && isHelp(args[1])) {
+      std::cout << kCheckUsage;
+      return kOk;
+    }
+    if (args.size() != 2 || (!args[1].empty() && args[1][0] == '-')) {
+      std::cerr << "mbkin check: expected one model file\n" << kCheckUsage;
+      return kBadInput;
+    }
+    return check(args[1]);
+  }
+  if (args[0] == "simulate") {
+    if (args.size() >= 2 && isHelp(args[1])) {
+      std::cout << kSimulateUsage;
+      return kOk;
+    }
+    return simulate(args);
+  }
+  std::cerr << "mbkin: unknown command '" << args[0] << "'\n" << kUsage;
+  return kBadInput;
+}
