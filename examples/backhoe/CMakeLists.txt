@@ -16,6 +16,11 @@ target_compile_features(backhoe PRIVATE cxx_std_17)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(backhoe PRIVATE -Wall -Wextra -Wpedantic)
 endif()
+# The sanitizer job builds everything at -O0 and the long-running tests with these flags: its CLI
+# checks run the whole cycle and the envelope sweep, 42 s at -O0 with the sanitizers' checks.
+if(DEFINED MBKIN_TESTS_LONG_RUNNING_OPTIMIZATION AND NOT MBKIN_TESTS_LONG_RUNNING_OPTIMIZATION STREQUAL "")
+  target_compile_options(backhoe PRIVATE ${MBKIN_TESTS_LONG_RUNNING_OPTIMIZATION})
+endif()
 
 # Command-line checks (label backhoe), when the mbkin tests are built: a bad option must give exit
 # status 2 and a message naming it; a short run must succeed and leave its files. Lists passed to
