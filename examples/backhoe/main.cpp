@@ -3,6 +3,8 @@
 ///        solved for positions, velocities and accelerations at every step, with CSV output, a
 ///        working-envelope sweep and gnuplot pictures. Run with --help for the options.
 
+#include <unistd.h>  // isatty
+
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -276,8 +278,11 @@ RunResult runCycle(const DiggingBackhoe& sys, const Options& opt) {
   RunResult r;
   r.steps.reserve(static_cast<std::size_t>(n));
   r.stepSeconds.reserve(static_cast<std::size_t>(n));
-  const bool progress = n >= 2000;  // a progress line for long runs, every 5 %
-  int nextPercent = 5;
+  const bool progress = n >= 2000;  // progress for long runs, every 5 %
+  // redrawn in place on a terminal; a plain line each 10 % when stderr is a file or a pipe
+  const bool terminal = isatty(fileno(stderr)) != 0;
+  const int every = terminal ? 5 : 10;
+  int nextPercent = every;
   using Clock = std::chrono::steady_clock;
   Clock::time_point last = Clock::now();
   r.report = solver.simulate(guess, grid, [&](const State& s) {
@@ -286,14 +291,14 @@ RunResult runCycle(const DiggingBackhoe& sys, const Options& opt) {
     r.steps.push_back(s);
     const int k = static_cast<int>(r.steps.size());
     if (progress && 100 * static_cast<long>(k) >= static_cast<long>(nextPercent) * n) {
-      std::fprintf(stderr, "\rbackhoe: step %d of %d (%3d %%), t = %6.3f s", k, n,
-                   static_cast<int>((100 * static_cast<long>(k)) / n), s.t);
+      std::fprintf(stderr, terminal ? "\rbackhoe: step %d of %d (%3d %%), t = %6.3f s" : "backhoe: step %d of %d (%3d %%), t = %6.3f s\n",
+                   k, n, static_cast<int>((100 * static_cast<long>(k)) / n), s.t);
       std::fflush(stderr);
-      while (100 * static_cast<long>(k) >= static_cast<long>(nextPercent) * n) nextPercent += 5;
+      while (100 * static_cast<long>(k) >= static_cast<long>(nextPercent) * n) nextPercent += every;
     }
     last = Clock::now();  // the observer's own work is not counted
   });
-  if (progress) std::fprintf(stderr, "\n");
+  if (progress && terminal) std::fprintf(stderr, "\n");
   return r;
 }
 

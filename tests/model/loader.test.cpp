@@ -256,6 +256,13 @@ TEST_CASE("model files: every joint and driver type gives the rows of its C++ cl
   REQUIRE(back.system.determined());
   for (unsigned seed : {1u, 3u, 5u}) requireCloseRows(back.system, cpp, 0.3 * seed, seed);
   for (int n = 0; n < 9; ++n) CHECK(back.system.sequence(n) == cpp.sequence(n));
+  // an input(k) law is written as the "input" law and reads back as one
+  const auto driven = makeSystem(Revolute(ground, a, {0, 0, 0}, {0, 0, 0}, axisZ, axisZ),
+                                 RotationDriver(ground, a, axisZ, input(2, 0.4)).named("motor"));
+  const nlohmann::ordered_json dj = modelJson(driven, Eigen::VectorXd());
+  CHECK(dj["drivers"][0]["law"] == nlohmann::ordered_json({{"type", "input"}, {"slot", 2}, {"fallback", 0.4}}));
+  const Model dm = parseModel(dj.dump(), "driven.json");
+  requireCloseRows(dm.system, toRuntimeSystem(driven), 0.5, 7u);
   // a law without a model-file form is refused by name
   const auto user = makeSystem(Revolute(ground, a, {0, 0, 0}, {0, 0, 0}, axisZ, axisZ),
                                RotationDriver(ground, a, axisZ, timeFunction([](double t) { return TimeValue{t, 1, 0}; })));
@@ -383,8 +390,8 @@ TEST_CASE("model files: unknown joint, driver and law types list the known ones"
   j = fourBarJson();
   j["drivers"][0]["law"]["type"] = "ramp";
   CHECK_THAT(errorOfJson(j).what(), Contains("/drivers/0/law/type: unknown law type \"ramp\"; the types are "
-                                         "\"constant\", \"linear\", \"polynomial\", \"smoothStep\", \"harmonic\" "
-                                         "and \"cubicSpline\""));
+                                         "\"constant\", \"linear\", \"polynomial\", \"smoothStep\", \"harmonic\", "
+                                         "\"cubicSpline\" and \"input\""));
 }
 
 TEST_CASE("model files: bodies by name", "[model]") {

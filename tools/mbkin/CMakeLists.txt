@@ -75,6 +75,8 @@ message(STATUS "${out}${err}")
   mbkin_cli_test(simulate_help 0 "usage: mbkin simulate MODEL.json" simulate --help)
   mbkin_cli_test(check_backhoe 0 "11 bodies \\(66 coordinates\\), 66 equations.*full rank \\(66\\)"
                  check "${_src}/models/backhoe.json")
+  mbkin_cli_test(check_stewart 0 "13 bodies \\(78 coordinates\\), 78 equations.*full rank \\(78\\)"
+                 check "${_src}/models/stewart.json")
   mbkin_cli_test(help 0 "usage: mbkin <command>" --help)
   mbkin_cli_test(check_help 0 "usage: mbkin check MODEL.json" check --help)
 endif()

@@ -26,6 +26,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <locale>
 #include <map>
 #include <set>
@@ -44,6 +45,7 @@
 #include "../drivers/drivers.hpp"
 #include "../system/runtime_system.hpp"
 #include "../time/any_function.hpp"
+#include "../time/input.hpp"
 #include "../time/time_functions.hpp"
 
 namespace mbkin {
@@ -290,7 +292,8 @@ inline const std::vector<TypeFields>& lawTypes() {
                                          {"polynomial", {"coefficients"}},
                                          {"smoothStep", {"t0", "f0", "t1", "f1"}},
                                          {"harmonic", {"amplitude", "omega", "phase", "offset"}},
-                                         {"cubicSpline", {"times", "values", "end", "slopes", "file", "time", "column"}}};
+                                         {"cubicSpline", {"times", "values", "end", "slopes", "file", "time", "column"}},
+                                         {"input", {"slot", "fallback"}}};
   return t;
 }
 inline std::vector<std::string> typeNames(const std::vector<TypeFields>& types) {
@@ -675,7 +678,7 @@ class Reader {
                               "; the types are " + quotedList(typeNames(lawTypes())));
     std::vector<std::string> known{"type"};
     known.insert(known.end(), t->fields.begin(), t->fields.end());
-    const std::string lawName = "a " + type + " law";
+    const std::string lawName = (type == "input" ? "an " : "a ") + type + " law";
     checkKeys(l, ptr, lawName, known);
     const auto need = [&](const char* key, const char* meaning) { return numberNeeded(l, key, ptr, lawName, meaning); };
     try {
@@ -697,6 +700,17 @@ class Reader {
         const double amplitude = need("amplitude", "the amplitude"), omega = need("omega", "the angular frequency, rad/s");
         return harmonic(amplitude, omega, numberOr(l, "phase", ptr, lawName + "'s \"phase\" (rad)", 0.0),
                         numberOr(l, "offset", ptr, lawName + "'s \"offset\"", 0.0));
+      }
+      if (type == "input") {
+        // input(slot, fallback): the value of the pose's input slot (KinematicSolver::setInputs)
+        const Json& s = required(l, "slot", ptr, lawName, "the input slot, 0-based");
+        // nlohmann reads a non-negative integer as unsigned; a negative one, 1.5 or 1e0 is not one
+        if (!s.is_number_unsigned() ||
+            s.get<Json::number_unsigned_t>() > static_cast<Json::number_unsigned_t>(std::numeric_limits<int>::max()))
+          fail(ptr + "/slot", lawName + "'s \"slot\" must be an integer 0 or more (the index of the pose's input "
+                                        "value), got " + shown(s));
+        const int slot = static_cast<int>(s.get<Json::number_unsigned_t>());
+        return input(slot, numberOr(l, "fallback", ptr, lawName + "'s \"fallback\" (the value without inputs)", 0.0));
       }
       return spline(l, ptr, lawName);
     } catch (const ModelFileError&) {

@@ -14,8 +14,7 @@
 /// Every built-in joint and driver is written with the fields its loader reads (the reference
 /// vectors a shape derived from its axes are written back as the axes: a revolute's h_i is
 /// f_i x g_i), and every built-in time function with its parameters. A constraint type or time
-/// function without a model-file form (a user's timeFunction(...), an input(k)) is a ModelError
-/// that names it.
+/// function without a model-file form (a user's timeFunction(...)) is a ModelError that names it.
 
 #include <cmath>
 #include <filesystem>
@@ -35,6 +34,7 @@
 #include "../core/error.hpp"
 #include "../drivers/drivers.hpp"
 #include "../system/system.hpp"
+#include "../time/input.hpp"
 #include "../time/time_functions.hpp"
 
 namespace mbkin {
@@ -81,10 +81,17 @@ inline Json law(const CubicSpline& f) {
   }
   return j;
 }
+inline Json law(const Input& f) {
+  const TimeValue& v = f.fallback();
+  if (v.df != 0.0 || v.ddf != 0.0)
+    throw ModelError("mbkin::modelJson: input(" + std::to_string(f.slot()) +
+                     ")'s fallback has rates, which a model file's \"fallback\" (a value) cannot hold");
+  return Json{{"type", "input"}, {"slot", f.slot()}, {"fallback", v.f}};
+}
 template <class F>
 Json law(const F&) {
-  throw ModelError("mbkin::modelJson: a driver's time function has no model-file form (a user's timeFunction(...) "
-                   "or an input(k)); give it as one of constant, linear, polynomial, smoothStep, harmonic, cubicSpline");
+  throw ModelError("mbkin::modelJson: a driver's time function has no model-file form (a user's timeFunction(...)); "
+                   "give it as one of constant, linear, polynomial, smoothStep, harmonic, cubicSpline, input(k)");
 }
 
 // ---- shapes: the type and the fields the loader reads ----

@@ -94,6 +94,8 @@ class Input {
   TimeValue operator()(double /*t*/) const { return fallback_; }
   /// \brief The slot number.
   int slot() const { return slot_; }
+  /// \brief The value (with rates) used when the pose has no inputs.
+  const TimeValue& fallback() const { return fallback_; }
 
  private:
   int slot_;
