@@ -217,6 +217,12 @@ foreach(group IN LISTS _mbkin_test_groups)
     VERBATIM)
 endforeach()
 
+# tests/model/outputs.test.cpp runs `mbkin simulate` and reads its outputs.csv back, when the command is built.
+if(TARGET test_model AND TARGET mbkin_cli)
+  target_compile_definitions(test_model PRIVATE "MBKIN_CLI=\"$<TARGET_FILE:mbkin_cli>\"")
+  add_dependencies(test_model mbkin_cli)
+endif()
+
 # The allocation test also counts malloc calls made from its own code: Eigen allocates with malloc,
 # not operator new, and being header-only its calls are all in that executable's code.
 if(TARGET test_performance_allocation)

@@ -30,6 +30,28 @@ Eigen::VectorXd startGuess() {
   return initialGuess(w0.boom, w0.arm, w0.bucket);
 }
 
+/// What examples/backhoe writes in bucket_tip.csv, as named outputs: the bucket tip, the three
+/// cylinders' pin-to-pin lengths (barrel origin to rod origin) and the boom, arm and bucket angles
+/// (about the pins; the angles of the joints "boom foot pin", "arm pin" and "bucket pin").
+Outputs exampleOutputs() {
+  const RuntimeSystem rt = toRuntimeSystem(makeDiggingBackhoe());
+  const auto joint = [&](const char* name) {
+    const int k = rt.findConstraint(name);
+    REQUIRE(k >= 0);
+    return k;
+  };
+  Outputs o;
+  o.addPoint("bucket tip", bucket.kId, inBody(geometry::kTip));
+  const Vec3 origin(0.0, 0.0, 0.0);
+  o.addDistance("boom cylinder length", boomBarrel.kId, origin, boomRod.kId, origin);
+  o.addDistance("arm cylinder length", armBarrel.kId, origin, armRod.kId, origin);
+  o.addDistance("bucket cylinder length", bucketBarrel.kId, origin, bucketRod.kId, origin);
+  o.addJointAngle("boom angle", rt, joint("boom foot pin"));
+  o.addJointAngle("arm angle", rt, joint("arm pin"));
+  o.addJointAngle("bucket angle", rt, joint("bucket pin"));
+  return o;
+}
+
 /// The backhoe example's system as a model file: what models/backhoe.json must hold.
 nlohmann::ordered_json writtenBackhoe() {
   ModelWriteOptions o;
@@ -41,6 +63,7 @@ nlohmann::ordered_json writtenBackhoe() {
       "the two agree). The chassis is ground.";
   o.bodyNames = {"boom",      "arm",           "bucket",     "boom barrel", "boom rod", "arm barrel",
                  "arm rod",   "bucket barrel", "bucket rod", "H-link",      "side link"};
+  o.outputs = exampleOutputs();
   return modelJson(makeDiggingBackhoe(), startGuess(), o);
 }
 
@@ -89,6 +112,31 @@ TEST_CASE("models/backhoe.json solves the digging cycle as the compile-time exam
   CHECK(dq <= 1e-12);
   CHECK(dqd <= 1e-12);
   CHECK(dqdd <= 1e-12);
+
+  // the file's named outputs are the example's bucket_tip.csv columns, computed by the example's own
+  // functions from the compile-time run
+  REQUIRE(m.outputs.size() == 7);
+  REQUIRE(m.outputs.columns() == 9 + 6 * 3);
+  double tip = 0.0, cylinders = 0.0, angles = 0.0;
+  std::vector<double> row(static_cast<std::size_t>(m.outputs.columns())), previous(row.size());
+  for (std::size_t k = 0; k < b.steps.size(); ++k) {
+    const State& s = b.steps[k];
+    m.outputs.evaluate(m.system, s.q, s.qd, s.qdd, row.data(), k ? previous.data() : nullptr);
+    const TipMotion x = tipMotion(a.steps[k]);
+    for (int c = 0; c < 3; ++c)
+      tip = std::max({tip, std::abs(row[c] - x.position[c]), std::abs(row[3 + c] - x.velocity[c]),
+                      std::abs(row[6 + c] - x.acceleration[c]) * 0.1});
+    const auto cyl = cylinderMotions(a.steps[k]);
+    for (int c = 0; c < 3; ++c)
+      cylinders = std::max({cylinders, std::abs(row[9 + 3 * c] - cyl[c].length), std::abs(row[10 + 3 * c] - cyl[c].rate)});
+    const JointAngles ja = jointAngles(a.steps[k].q);
+    angles = std::max({angles, std::abs(row[18] - ja.boom), std::abs(row[21] - ja.arm), std::abs(row[24] - ja.bucket)});
+    std::swap(row, previous);
+  }
+  CAPTURE(tip, cylinders, angles);
+  CHECK(tip <= 1e-11);
+  CHECK(cylinders <= 1e-12);
+  CHECK(angles <= 1e-12);
   // the cylinders' strokes came along: a length outside is refused by name
   RuntimeSystem::Data d(m.system);
   Eigen::VectorXd q = startGuess();

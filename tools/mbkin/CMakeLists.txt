@@ -58,11 +58,11 @@ message(STATUS "${out}${err}")
   mbkin_cli_test(check_no_file 2 "usage: mbkin check" check)
   mbkin_cli_test(unknown_command 2 "unknown command 'frob'" frob)
   set(_sim "${CMAKE_CURRENT_BINARY_DIR}/simulate-out")
-  mbkin_cli_test(simulate_fourbar 0 "simulated four-bar: 101 steps from t = 0 to 1 s"
+  mbkin_cli_test(simulate_fourbar 0 "simulated four-bar: 101 steps from t = 0 to 1 s.*trajectory.csv.*outputs.csv"
                  simulate "${_src}/models/fourbar.json" --t1 1 --dt 0.01 --out "${_sim}")
   mbkin_cli_test(simulate_eigen 0 "simulated four-bar: 11 steps"
                  simulate "${_src}/models/fourbar.json" --t1 0.1 --dt 0.01 --out "${_sim}" --policy eigen)
-  mbkin_cli_test(simulate_beyond_reach 1 "at t = 0\\.5.*holds the 5[01] step\\(s\\) solved before it"
+  mbkin_cli_test(simulate_beyond_reach 1 "at t = 0\\.5.*hold the 5[01] step\\(s\\) solved before it"
                  simulate "${_src}/tests/model/data/overreach.json" --t1 1 --dt 0.01 --out "${_sim}")
   mbkin_cli_test(simulate_too_many_steps 2 "more than 1e\\+07.*GB of trajectory.csv"
                  simulate "${_src}/models/fourbar.json" --t1 10 --dt 1e-7 --out "${_sim}")

@@ -11,17 +11,24 @@
 #include <unistd.h>  // isatty
 
 #include <Eigen/QR>
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <locale>
+#include <memory>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include <mbkin/analysis/outputs.hpp>
 #include <mbkin/analysis/redundancy.hpp>
 #include <mbkin/linalg/classical_policy.hpp>
 #include <mbkin/linalg/eigen_policy.hpp>
@@ -46,7 +53,8 @@ const char* const kUsage =
     "  check MODEL.json   load the model, report its counts and degrees of freedom, and\n"
     "                     assemble it at t0 from the file's guess\n"
     "  simulate MODEL.json --t1 T --dt H --out DIR\n"
-    "                     kinematic simulation from t0 to T: trajectory.csv in DIR\n"
+    "                     kinematic simulation from t0 to T: trajectory.csv, the named\n"
+    "                     outputs (outputs.csv) and their pictures in DIR\n"
     "\n"
     "options:\n"
     "  -h, --help         this text (mbkin <command> --help: the command's)\n"
@@ -70,7 +78,7 @@ const char* const kCheckUsage =
     "(unreadable or invalid file, bad arguments)\n";
 
 const char* const kSimulateUsage =
-    "usage: mbkin simulate MODEL.json --t1 T --dt H --out DIR [--t0 T0] [--policy NAME]\n"
+    "usage: mbkin simulate MODEL.json --t1 T --dt H --out DIR [--t0 T0] [--policy NAME] [--no-plots]\n"
     "\n"
     "Kinematic simulation of MODEL.json over the time grid T0, T0 + H, ..., T (T0: the file's\n"
     "\"t0\", else 0; s): every step solved for positions, velocities and accelerations, each\n"
@@ -82,10 +90,19 @@ const char* const kSimulateUsage =
     "  --dt SECONDS      time step, positive; at most 10,000,000 steps\n"
     "  --out DIR         the output folder (created if missing)\n"
     "  --policy NAME     linear algebra: sparse (default), eigen, classical\n"
+    "  --no-plots        no outputs.gp and no pictures\n"
     "\n"
-    "Output in DIR: trajectory.csv, one row per step: t, then every coordinate (\"boom x\", ...,\n"
-    "\"boom phi3\"), then their velocities (\"d/dt ...\") and accelerations (\"d2/dt2 ...\").\n"
-    "It is written under a temporary name and renamed when complete; when a step fails, the\n"
+    "Output in DIR:\n"
+    "  trajectory.csv    one row per step: t, then every coordinate (\"boom x\", ..., \"boom phi3\"),\n"
+    "                    then their velocities (\"d/dt ...\") and accelerations (\"d2/dt2 ...\")\n"
+    "  outputs.csv       when the file names outputs: t, then each output's columns (a point:\n"
+    "                    NAME.x, .y, .z, .vx, .vy, .vz, .ax, .ay, .az; a distance, angle or slide:\n"
+    "                    NAME, NAME.rate, NAME.acceleration), SI units (m, rad, s); angles are\n"
+    "                    continuous from step to step\n"
+    "  outputs.gp, NAME.png\n"
+    "                    a gnuplot script and, when gnuplot is on PATH, one picture per output:\n"
+    "                    its value, rate and second rate against time\n"
+    "Each file is written under a temporary name and renamed when complete; when a step fails, the\n"
     "steps solved before it are written and the failure is reported. Progress goes to stderr\n"
     "(redrawn on a terminal, a line per 10 % otherwise).\n"
     "\n"
@@ -102,32 +119,34 @@ bool parseSeconds(const std::string& text, double& x) {
   return !in.fail() && in.peek() == std::char_traits<char>::eof() && std::isfinite(x);
 }
 
-// Writes rows of a simulation to a temporary file beside \p final, renamed over it by commit().
-class TrajectoryWriter {
+// A CSV file written under a temporary name beside \p final and renamed over it by commit(): a
+// reader never sees half a file under the final name.
+class CsvWriter {
  public:
-  TrajectoryWriter(const std::filesystem::path& final, const mbkin::RuntimeSystem& sys)
-      : final_(final), temp_(final) {
+  CsvWriter(const std::filesystem::path& final, const std::vector<std::string>& header) : final_(final), temp_(final) {
     temp_ += ".part-" + std::to_string(std::random_device{}());
     out_.open(temp_, std::ios::binary | std::ios::trunc);
     out_.imbue(std::locale::classic());
     out_.precision(17);
-    out_ << "t";
-    for (const char* prefix : {"", "d/dt ", "d2/dt2 "})
-      for (int c = 0; c < sys.coordinates(); ++c) out_ << ',' << prefix << sys.describeCoordinate(c);
+    for (std::size_t k = 0; k < header.size(); ++k) out_ << (k ? "," : "") << header[k];
     out_ << '\n';
   }
-  ~TrajectoryWriter() {
+  ~CsvWriter() {
     if (!committed_) {
       out_.close();
       std::error_code ec;
       std::filesystem::remove(temp_, ec);
     }
   }
+  CsvWriter(const CsvWriter&) = delete;
+  CsvWriter& operator=(const CsvWriter&) = delete;
   bool good() const { return static_cast<bool>(out_); }
-  void row(const mbkin::State& s) {
-    out_ << s.t;
-    for (const Eigen::VectorXd* v : {&s.q, &s.qd, &s.qdd})
-      for (Eigen::Index k = 0; k < v->size(); ++k) out_ << ',' << (*v)[k];
+  const std::filesystem::path& path() const { return final_; }
+  // one row: t, then the values of each block
+  void row(double t, std::initializer_list<std::pair<const double*, std::size_t>> blocks) {
+    out_ << t;
+    for (const auto& b : blocks)
+      for (std::size_t k = 0; k < b.second; ++k) out_ << ',' << b.first[k];
     out_ << '\n';
     ++rows_;
   }
@@ -154,6 +173,125 @@ class TrajectoryWriter {
   long rows_ = 0;
   bool committed_ = false;
 };
+
+std::vector<std::string> trajectoryHeader(const mbkin::RuntimeSystem& sys) {
+  std::vector<std::string> h{"t"};
+  for (const char* prefix : {"", "d/dt ", "d2/dt2 "})
+    for (int c = 0; c < sys.coordinates(); ++c) h.push_back(prefix + sys.describeCoordinate(c));
+  return h;
+}
+
+std::vector<std::string> outputsHeader(const mbkin::Outputs& outputs) {
+  std::vector<std::string> h{"t"};
+  for (const std::string& c : outputs.columnNames()) h.push_back(c);
+  return h;
+}
+
+// ---- plots of the named outputs (gnuplot) ----
+
+// A file name made of an output's name: letters, digits, '-' and '_' kept, the rest '_'.
+std::string fileStem(const std::string& name) {
+  std::string s;
+  for (unsigned char c : name) s += (std::isalnum(c) || c == '-' || c == '_') ? static_cast<char>(c) : '_';
+  return s.empty() ? "output" : s;
+}
+
+// A gnuplot single-quoted string ('' for a quote inside).
+std::string gnuplotText(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("''") : std::string(1, c);
+  return q + "'";
+}
+
+std::string shellQuote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+bool gnuplotOnPath() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
+
+// The pictures' names, one per output, unique.
+std::vector<std::string> plotNames(const mbkin::Outputs& outputs) {
+  std::vector<std::string> names;
+  for (const mbkin::OutputQuantity& o : outputs.quantities()) {
+    std::string n = fileStem(o.name);
+    for (int k = 2; std::find(names.begin(), names.end(), n + ".png") != names.end(); ++k)
+      n = fileStem(o.name) + "-" + std::to_string(k);
+    names.push_back(n + ".png");
+  }
+  return names;
+}
+
+// outputs.gp: one picture per output, its value, rate and second rate against time in three panels
+// (a point: x, y and z in each), at most about 20,000 rows of outputs.csv plotted.
+void writePlotScript(const std::filesystem::path& path, const std::string& model, const mbkin::Outputs& outputs,
+                     long rows) {
+  std::ofstream g(path, std::ios::binary | std::ios::trunc);
+  g.imbue(std::locale::classic());
+  const long every = std::max(1L, rows / 20000);
+  g << "# The named outputs of " << model << " against time, one picture each. Run in this folder:\n"
+    << "#   gnuplot outputs.gp\n# (mbkin simulate passes -e \"suffix='.part'\" and renames the finished pictures).\n"
+    << "if (!exists(\"suffix\")) suffix = ''\n"
+    << "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
+    << "  set terminal pngcairo size 1000,900 enhanced font 'Sans,10' linewidth 1.2\n"
+    << "} else {\n  set terminal png size 1000,900\n}\n"
+    << "set datafile separator ','\nset grid lc rgb '#e4e4e4'\nset key outside right top\nset xlabel 't (s)'\n"
+    << "data = 'outputs.csv'\n";
+  const std::vector<std::string> files = plotNames(outputs), units = outputs.columnUnits();
+  int column = 2;  // 1 is t
+  std::size_t unit = 0;
+  for (std::size_t k = 0; k < outputs.quantities().size(); ++k) {
+    const mbkin::OutputQuantity& o = outputs.quantities()[k];
+    const bool point = o.type == mbkin::OutputQuantity::Type::Point;
+    const char* what = point ? "point" : o.type == mbkin::OutputQuantity::Type::Distance ? "distance"
+                                       : o.type == mbkin::OutputQuantity::Type::Angle  ? "angle" : "slide";
+    g << "\nset output '" << files[k] << "'.suffix\n"
+      << "set multiplot layout 3,1 title " << gnuplotText(o.name + " (" + what + ")" + (o.source.empty() ? "" : ", " + o.source)) << " noenhanced\n";
+    const char* panels[3] = {point ? "position" : "value", "rate", "second rate"};
+    for (int p = 0; p < 3; ++p) {
+      g << "set ylabel " << gnuplotText(std::string(panels[p]) + " (" + units[unit] + ")") << "\n";
+      const int n = point ? 3 : 1;
+      g << "plot ";
+      for (int x = 0; x < n; ++x) {
+        static const char* const axes[3] = {"x", "y", "z"};
+        g << (x ? ", " : "") << "data every " << every << "::1 using 1:" << column << " with lines lw 2 "
+          << (point ? "title " + gnuplotText(axes[x]) : std::string("notitle"));
+        ++column;
+        ++unit;
+      }
+      g << "\n";
+    }
+    g << "unset multiplot\n";
+  }
+}
+
+// Runs gnuplot on outputs.gp in \p dir and renames the finished pictures; the pictures made go to
+// \p made. Returns what to tell the user when some could not be made ("" when all were).
+std::string renderPlots(const std::filesystem::path& dir, const mbkin::Outputs& outputs,
+                        std::vector<std::filesystem::path>& made) {
+  const std::string manual = "cd " + shellQuote(dir.string()) + " && gnuplot outputs.gp";
+  if (!gnuplotOnPath()) return "gnuplot is not on PATH, so no pictures were drawn; to draw them: " + manual;
+  const std::string cmd = "cd " + shellQuote(dir.string()) + " && gnuplot -e \"suffix='.part'\" outputs.gp";
+  const int rc = std::system(cmd.c_str());
+  std::string missing;
+  for (const std::string& name : plotNames(outputs)) {
+    std::filesystem::path part = dir / name;
+    part += ".part";
+    std::error_code ec;
+    if (rc == 0 && std::filesystem::exists(part, ec) && std::filesystem::file_size(part, ec) > 0) {
+      std::filesystem::rename(part, dir / name, ec);
+      if (!ec) {
+        made.push_back(dir / name);
+        continue;
+      }
+    }
+    std::filesystem::remove(part, ec);
+    missing += (missing.empty() ? "" : ", ") + name;
+  }
+  if (!missing.empty()) return "gnuplot failed (status " + std::to_string(rc) + "; missing " + missing + "); try: " + manual;
+  return "";
+}
 
 // Progress on stderr: redrawn in place on a terminal, one line per tenth otherwise.
 class Progress {
@@ -182,43 +320,80 @@ class Progress {
 
 template <class Policy>
 int runSimulation(const std::string& path, const mbkin::Model& model, const mbkin::TimeGrid& grid,
-                  const std::filesystem::path& outDir, int steps) {
+                  const std::filesystem::path& outDir, int steps, bool plots) {
   const mbkin::RuntimeSystem& sys = model.system;
+  const mbkin::Outputs& outputs = model.outputs;
   mbkin::KinematicSolver<mbkin::RuntimeSystem, Policy> solver(sys);
-  TrajectoryWriter out(outDir / "trajectory.csv", sys);
-  if (!out.good()) {
-    std::cerr << "mbkin simulate: cannot write in " << outDir.string() << '\n';
+  CsvWriter trajectory(outDir / "trajectory.csv", trajectoryHeader(sys));
+  std::unique_ptr<CsvWriter> named;
+  if (!outputs.empty()) named = std::make_unique<CsvWriter>(outDir / "outputs.csv", outputsHeader(outputs));
+  if (!trajectory.good() || (named && !named->good())) {
+    std::cerr << "mbkin simulate: cannot write in " << outDir.string() << ": " << std::strerror(errno) << '\n';
     return kAnalysisFailed;
   }
+  const std::size_t columns = static_cast<std::size_t>(outputs.columns());
+  std::vector<double> row(columns), previous(columns);
+  bool first = true;
   Progress progress(steps);
   int k = 0;
+  std::string outputError;
   const mbkin::SolveReport rep = solver.simulate(model.guess, grid, [&](const mbkin::State& s) {
-    out.row(s);
+    trajectory.row(s.t, {{s.q.data(), static_cast<std::size_t>(s.q.size())},
+                         {s.qd.data(), static_cast<std::size_t>(s.qd.size())},
+                         {s.qdd.data(), static_cast<std::size_t>(s.qdd.size())}});
+    if (named) {
+      try {
+        outputs.evaluate(sys, s.q, s.qd, s.qdd, row.data(), first ? nullptr : previous.data());
+      } catch (const mbkin::Error& e) {
+        outputError = e.what();
+        return false;
+      }
+      named->row(s.t, {{row.data(), columns}});
+      std::swap(row, previous);
+      first = false;
+    }
     progress.step(k++, s.t);
-    return out.good();
+    return trajectory.good() && (!named || named->good());
   });
   progress.done();
-  const bool written = out.commit();
-  if (!written) {
-    std::cerr << "mbkin simulate: writing " << (outDir / "trajectory.csv").string()
-              << " failed (a full disk?); nothing was left under that name\n";
+  std::vector<CsvWriter*> files{&trajectory};
+  if (named) files.push_back(named.get());
+  std::vector<std::filesystem::path> written;
+  for (CsvWriter* f : files) {
+    if (!f->commit()) {
+      std::cerr << "mbkin simulate: writing " << f->path().string() << " failed (a full disk?); nothing was left "
+                << "under that name\n";
+      return kAnalysisFailed;
+    }
+    written.push_back(f->path());
+  }
+  if (!outputError.empty()) {
+    std::cerr << "mbkin simulate: " << path << ": an output cannot be evaluated: " << outputError << '\n';
     return kAnalysisFailed;
+  }
+  std::string plotNote;
+  if (named && plots && trajectory.rows() > 0) {
+    writePlotScript(outDir / "outputs.gp", model.name, outputs, named->rows());
+    written.push_back(outDir / "outputs.gp");
+    plotNote = renderPlots(outDir, outputs, written);
   }
   if (!rep) {
     std::cerr << "mbkin simulate: " << path << ": " << rep.message << '\n'
-              << "mbkin simulate: " << (outDir / "trajectory.csv").string() << " holds the " << out.rows()
+              << "mbkin simulate: the files in " << outDir.string() << " hold the " << trajectory.rows()
               << " step(s) solved before it\n";
     return kAnalysisFailed;
   }
-  std::cout << "simulated " << model.name << ": " << out.rows() << " steps from t = " << grid.t0 << " to "
-            << grid.t1 << " s, written to " << (outDir / "trajectory.csv").string() << '\n';
+  std::cout << "simulated " << model.name << ": " << trajectory.rows() << " steps from t = " << grid.t0 << " to "
+            << grid.t1 << " s; written:\n";
+  for (const std::filesystem::path& f : written) std::cout << "  " << f.string() << '\n';
+  if (!plotNote.empty()) std::cout << "  (" << plotNote << ")\n";
   return kOk;
 }
 
 int simulate(const std::vector<std::string>& args) {
   std::string file, outDir, policy = "sparse";
   double t0 = 0.0, t1 = 0.0, dt = 0.0;
-  bool haveT0 = false, haveT1 = false, haveDt = false;
+  bool haveT0 = false, haveT1 = false, haveDt = false, plots = true;
   for (std::size_t k = 1; k < args.size(); ++k) {
     const std::string& a = args[k];
     const auto value = [&](const char* name) -> const std::string* {
@@ -252,6 +427,8 @@ int simulate(const std::vector<std::string>& args) {
       const std::string* v = value("--policy");
       if (!v) return kBadInput;
       policy = *v;
+    } else if (a == "--no-plots") {
+      plots = false;
     } else if (!a.empty() && a[0] == '-') {
       std::cerr << "mbkin simulate: unknown option '" << a << "'\n" << kSimulateUsage;
       return kBadInput;
@@ -301,9 +478,9 @@ int simulate(const std::vector<std::string>& args) {
   mbkin::TimeGrid grid{t0, t1, dt};
   const int steps = static_cast<int>(count);
   try {
-    if (policy == "eigen") return runSimulation<mbkin::EigenPolicy>(file, model, grid, outDir, steps);
-    if (policy == "classical") return runSimulation<mbkin::ClassicalPolicy>(file, model, grid, outDir, steps);
-    return runSimulation<mbkin::SparseLUPolicy>(file, model, grid, outDir, steps);
+    if (policy == "eigen") return runSimulation<mbkin::EigenPolicy>(file, model, grid, outDir, steps, plots);
+    if (policy == "classical") return runSimulation<mbkin::ClassicalPolicy>(file, model, grid, outDir, steps, plots);
+    return runSimulation<mbkin::SparseLUPolicy>(file, model, grid, outDir, steps, plots);
   } catch (const mbkin::Error& e) {
     std::cerr << "mbkin simulate: " << file << ": " << e.what() << '\n';
     return kBadInput;

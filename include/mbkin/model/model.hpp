@@ -38,6 +38,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "../analysis/outputs.hpp"
 #include "../constraints/joints.hpp"
 #include "../constraints/primitives.hpp"
 #include "../core/error.hpp"
@@ -98,6 +99,7 @@ struct Model {
   RuntimeSystem system;   ///< bodies, joints and drivers, in the file's order
   Eigen::VectorXd guess;  ///< the assembly's starting guess, 6 coordinates per body
   double t0 = 0;          ///< the start time, s
+  Outputs outputs;        ///< the named outputs (points, distances, joint angles and slides), in the file's order
 };
 
 namespace detail {
@@ -311,7 +313,7 @@ class Reader {
   Model read(const Json& root) {
     Model m;
     requireObject(root, "", "a model file");
-    checkKeys(root, "", "the model", {"name", "units", "bodies", "joints", "drivers", "t0"});
+    checkKeys(root, "", "the model", {"name", "units", "bodies", "joints", "drivers", "outputs", "t0"});
     m.name = root.contains("name") ? text(root, "name", "", "the model") : defaultName();
     if (root.contains("units")) {
       const std::string units = text(root, "units", "", "the model");
@@ -351,6 +353,12 @@ class Reader {
         cause += "; " + std::to_string(-d) +
                  " equation(s) too many (a redundant joint set, or a driver on a locked motion)";
       fail("", cause);
+    }
+    // after the counts, which say more about a file whose outputs name a driver it lacks
+    if (root.contains("outputs")) {
+      const Json& items = root.at("outputs");
+      requireArray(items, "/outputs", "\"outputs\"");
+      for (std::size_t k = 0; k < items.size(); ++k) readOutput(items[k], "/outputs/" + std::to_string(k), m);
     }
     return m;
   }
@@ -463,7 +471,7 @@ class Reader {
 
   RuntimeSystem::BodyRef bodyRef(const Json& obj, const std::string& key, const std::string& ptr,
                                  const std::string& owner, const RuntimeSystem& sys) const {
-    required(obj, key, ptr, owner, key == "body" ? "the driven body's name" : "the name of body " + key + ", or \"ground\"");
+    required(obj, key, ptr, owner, key == "body" ? "the body's name" : "the name of body " + key + ", or \"ground\"");
     const std::string name = text(obj, key, ptr, owner);
     if (name == "ground") return RuntimeSystem::ground();
     std::vector<std::string> names;
@@ -509,6 +517,74 @@ class Reader {
     }
     for (int k = 0; k < 3; ++k) guess.push_back(r[k]);
     for (int k = 0; k < 3; ++k) guess.push_back(p[k]);
+  }
+
+  /// One named output: a point, a distance, a joint's angle or slide (mbkin::Outputs).
+  void readOutput(const Json& o, const std::string& ptr, Model& m) const {
+    requireObject(o, ptr, "an output");
+    required(o, "name", ptr, "an output", "its name, the first part of its column names");
+    const std::string name = text(o, "name", ptr, "an output");
+    if (name.empty() || name.find_first_of(",\"\r\n") != std::string::npos)
+      fail(ptr + "/name", "an output's name must be non-empty, without commas, quotes or line breaks (it heads CSV "
+                          "columns), got " + shown(o.at("name")));
+    for (const OutputQuantity& x : m.outputs.quantities())
+      if (x.name == name) fail(ptr + "/name", "there is already an output named \"" + name + "\": names must be unique");
+    const std::string owner = "output \"" + name + "\"";
+    required(o, "type", ptr, owner, "point, distance, angle or slide");
+    const std::string type = text(o, "type", ptr, owner);
+    const std::vector<std::string> types{"point", "distance", "angle", "slide"};
+    const RuntimeSystem& sys = m.system;
+    const auto point = [&](const char* key) { return vec3(o, key, ptr, owner, kPoint); };
+    const auto vector = [&](const char* key) { return vec3(o, key, ptr, owner, kDirection); };
+    // an angle or slide from a joint ("joint": its name), else from bodies and vectors
+    const auto joint = [&]() -> int {
+      const std::string j = text(o, "joint", ptr, owner);
+      const int k = sys.findConstraint(j);
+      if (k < 0) {
+        std::vector<std::string> names;
+        for (int c = 0; c < sys.constraintCount(); ++c)
+          if (!sys.name(c).empty()) names.push_back(sys.name(c));
+        fail(ptr + "/joint", "no joint or driver named \"" + j + "\"" + suggestion(j, names) +
+                                 (names.empty() ? std::string("; none has a name") : "; the named ones are " + quotedList(names)));
+      }
+      return k;
+    };
+    try {
+      if (type == "point") {
+        checkKeys(o, ptr, "a point output", {"name", "type", "body", "point"});
+        const RuntimeSystem::BodyRef b = bodyRef(o, "body", ptr, owner, sys);
+        m.outputs.addPoint(name, b.index, point("point"));
+      } else if (type == "distance") {
+        checkKeys(o, ptr, "a distance output", {"name", "type", "i", "si", "j", "sj"});
+        const RuntimeSystem::BodyRef bi = bodyRef(o, "i", ptr, owner, sys), bj = bodyRef(o, "j", ptr, owner, sys);
+        m.outputs.addDistance(name, bi.index, point("si"), bj.index, point("sj"));
+      } else if (type == "angle") {
+        if (o.contains("joint")) {
+          checkKeys(o, ptr, "an angle output of a joint", {"name", "type", "joint"});
+          m.outputs.addJointAngle(name, sys, joint());
+        } else {
+          checkKeys(o, ptr, "an angle output", {"name", "type", "joint", "i", "j", "hi", "fi", "fj"});
+          const RuntimeSystem::BodyRef bi = bodyRef(o, "i", ptr, owner, sys), bj = bodyRef(o, "j", ptr, owner, sys);
+          m.outputs.addAngle(name, bi.index, vec3(o, "hi", ptr, owner, kAxis), vector("fi"), bj.index, vector("fj"));
+        }
+      } else if (type == "slide") {
+        if (o.contains("joint")) {
+          checkKeys(o, ptr, "a slide output of a joint", {"name", "type", "joint"});
+          m.outputs.addJointSlide(name, sys, joint());
+        } else {
+          checkKeys(o, ptr, "a slide output", {"name", "type", "joint", "i", "si", "hi", "j", "sj"});
+          const RuntimeSystem::BodyRef bi = bodyRef(o, "i", ptr, owner, sys), bj = bodyRef(o, "j", ptr, owner, sys);
+          m.outputs.addSlide(name, bi.index, point("si"), vec3(o, "hi", ptr, owner, kAxis), bj.index, point("sj"));
+        }
+      } else {
+        fail(ptr + "/type", "unknown output type \"" + type + "\"" + suggestion(type, types) + "; the types are " +
+                                quotedList(types));
+      }
+    } catch (const ModelFileError&) {
+      throw;
+    } catch (const ModelError& x) {
+      fail(ptr, x.what());
+    }
   }
 
   static const TypeFields* findType(const std::vector<TypeFields>& types, const std::string& type) {

@@ -28,6 +28,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "../analysis/outputs.hpp"
 #include "../body/euler.hpp"
 #include "../constraints/joints.hpp"
 #include "../constraints/primitives.hpp"
@@ -46,6 +47,7 @@ struct ModelWriteOptions {
   std::vector<std::string> bodyNames;   ///< body k's name ("body k" where none is given)
   double t0 = 0.0;                      ///< the start time, s
   std::string schema = "../schema/mbkin-model.schema.json";  ///< "$schema" ("": none)
+  Outputs outputs;                      ///< the named outputs ("outputs"; none when empty)
 };
 
 namespace detail {
@@ -232,6 +234,57 @@ Json constraintOf(const C& c, const std::vector<std::string>& names) {
   }
 }
 
+/// The "outputs" list: an angle or slide of a named joint as {"joint": name}, every other by its
+/// bodies and vectors.
+inline Json outputs(const Outputs& list, const std::vector<std::string>& names) {
+  Json out = Json::array();
+  for (const OutputQuantity& o : list.quantities()) {
+    Json j;
+    j["name"] = o.name;
+    using T = OutputQuantity::Type;
+    switch (o.type) {
+      case T::Point:
+        j["type"] = "point";
+        j["body"] = bodyName(o.bodyI, names);
+        j["point"] = vec(o.si);
+        break;
+      case T::Distance:
+        j["type"] = "distance";
+        j["i"] = bodyName(o.bodyI, names);
+        j["si"] = vec(o.si);
+        j["j"] = bodyName(o.bodyJ, names);
+        j["sj"] = vec(o.sj);
+        break;
+      case T::Angle:
+        j["type"] = "angle";
+        if (!o.joint.empty()) {
+          j["joint"] = o.joint;
+        } else {
+          j["i"] = bodyName(o.bodyI, names);
+          j["j"] = bodyName(o.bodyJ, names);
+          j["hi"] = vec(o.hi);
+          j["fi"] = vec(o.fi);
+          j["fj"] = vec(o.fj);
+        }
+        break;
+      case T::Slide:
+        j["type"] = "slide";
+        if (!o.joint.empty()) {
+          j["joint"] = o.joint;
+        } else {
+          j["i"] = bodyName(o.bodyI, names);
+          j["si"] = vec(o.si);
+          j["hi"] = vec(o.hi);
+          j["j"] = bodyName(o.bodyJ, names);
+          j["sj"] = vec(o.sj);
+        }
+        break;
+    }
+    out.push_back(std::move(j));
+  }
+  return out;
+}
+
 template <class Sys, std::size_t... Ids>
 Json bodies(const Eigen::VectorXd& guess, const std::vector<std::string>& names, std::index_sequence<Ids...>) {
   Json list = Json::array();
@@ -279,6 +332,7 @@ nlohmann::ordered_json modelJson(const System<Cs...>& sys, const Eigen::VectorXd
   w::constraints(sys, options.bodyNames, joints, drivers, std::index_sequence_for<Cs...>{});
   root["joints"] = std::move(joints);
   root["drivers"] = std::move(drivers);
+  if (!options.outputs.empty()) root["outputs"] = w::outputs(options.outputs, options.bodyNames);
   root["t0"] = options.t0;
   return root;
 }

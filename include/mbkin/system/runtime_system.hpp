@@ -335,6 +335,12 @@ class RuntimeSystem {
   const char* kind(int k) const { return entries_.at(static_cast<std::size_t>(k)).kernel->kind; }
   /// \brief The name of constraint \p k ("" when it has none).
   const std::string& name(int k) const { return entries_.at(static_cast<std::size_t>(k)).name; }
+  /// \brief The number of the constraint named \p name, or -1 when none is.
+  int findConstraint(const std::string& name) const {
+    for (std::size_t k = 0; k < entries_.size(); ++k)
+      if (entries_[k].name == name) return static_cast<int>(k);
+    return -1;
+  }
   /// \brief The bodies of constraint \p k (-1: Ground).
   std::pair<int, int> bodiesOf(int k) const {
     const Entry& e = entries_.at(static_cast<std::size_t>(k));
