@@ -17,6 +17,11 @@
 /// filled with NaN before the kernel runs: a row or entry the generated code does not write fails the
 /// comparison instead of passing as a zero.
 ///
+/// The run-time device form is checked alongside: the same system made a RuntimeSystem
+/// (toRuntimeSystem), whose constraint the generator reaches through its shape type in
+/// opencl::DeviceShapes, must give the very same program text; a constraint whose shape is not in
+/// the list (a driver with a law of the user's own type) must be refused with a ModelError.
+///
 /// Without an OpenCL platform or a CPU device with double precision, or in a build without
 /// mbkin::opencl (MBKIN_CONFORMANCE_OPENCL not 1), the check says so on standard output and ends the
 /// process with code 77, which CTest reports as skipped (SKIP_RETURN_CODE 77): it never passes silently.
@@ -48,6 +53,7 @@
 #include <mbkin/opencl/batch_source.hpp>
 #include <mbkin/opencl/kernel_sources.hpp>
 #include <mbkin/opencl/runtime.hpp>
+#include <mbkin/system/runtime_system.hpp>
 #endif
 
 namespace mbkin::devtest {
@@ -341,6 +347,12 @@ void checkDeviceForm(const C& c, Random& rnd, int poses = kDevicePoses) {
   }
   FormValues dev = cpu;
   runOnDevice(label, conformanceProgram(sys), dev);
+  // the run-time device form: the constraint of a RuntimeSystem gets the same text through its shape type
+  if constexpr (opencl::kIsDeviceShape<typename C::Shape>) {
+    CHECK(opencl::denseEvaluationSource(toRuntimeSystem(sys)) == opencl::denseEvaluationSource(sys));
+  } else {
+    CHECK_THROWS_AS(opencl::denseEvaluationSource(toRuntimeSystem(sys)), ModelError);
+  }
 
   // the CPU: the constraint's own evaluate(), its blocks placed as the system places them (System
   // evaluates through the canonical twin, which gives the same numbers exactly: fdtest::checkConstraint

@@ -7,7 +7,10 @@
 /// The kernel is generated for the system type (mbkin/opencl/batch_source.hpp) with the model's
 /// numbers as literals, and the sparse LU of \f$\Phi_q\f$ as straight-line code along a pivot
 /// sequence chosen once on the host at a nominal pose (mbkin/linalg/elimination.hpp). It is built
-/// once per device and system through the Runtime's program cache.
+/// once per device and system through the Runtime's program cache. A RuntimeSystem gets the same
+/// kernel as the System it could have been written as: each constraint's shape type is found once,
+/// in DeviceShapes, and its description gives the code; a constraint of another shape is refused
+/// when the solver is made (ModelError, naming it).
 ///
 /// The host keeps the last word on every pose the device cannot vouch for: a pose whose driver
 /// values cannot be evaluated (out of stroke, outside a spline, NaN), that does not converge, or
@@ -55,15 +58,10 @@ template <class C>
 bool driverValue(const C& c, double t, const mbkin::detail::InputFrame* inputs, double* out) {
   static_assert(kIsDescribed<C>, "mbkin::opencl: this driver type has no description (a Shape with describe() and "
                                  "drive(t)), so the device batch cannot evaluate it: see docs/extending.md");
-  try {
-    const TimeValue v = mbkin::detail::driveAt(c.shape(), t, inputs);
-    out[0] = v.f;
-    out[1] = v.df;
-    out[2] = v.ddf;
-    return std::isfinite(v.f) && std::isfinite(v.df) && std::isfinite(v.ddf);
-  } catch (...) {
+  if constexpr (kIsDescribed<C>)
+    return shapeDriverValue(c.shape(), t, inputs, out);
+  else
     return false;
-  }
 }
 
 template <class Sys, std::size_t... Ks>
@@ -81,6 +79,31 @@ bool driverValues(const Sys& sys, double t, const mbkin::detail::InputFrame* inp
   (one(sys.template constraint<Ks>()), ...);
   return ok;
 }
+
+/// \brief driverValues() of a RuntimeSystem, through the device forms \p forms of its constraints.
+inline bool runtimeDriverValues(const RuntimeSystem& sys, const std::vector<const RuntimeDeviceForm*>& forms, double t,
+                                const mbkin::detail::InputFrame* inputs, double* out) {
+  bool ok = true;
+  int d = 0;
+  for (int k = 0; k < sys.constraintCount(); ++k)
+    if (sys.isDriver(k)) {
+      ok = forms[static_cast<std::size_t>(k)]->drive(sys, k, t, inputs, out + 3 * d) && ok;
+      ++d;
+    }
+  return ok;
+}
+
+/// \brief The sizes of a System as constants (-1 for a RuntimeSystem, whose sizes are numbers).
+template <class Sys, class = void>
+struct DeviceSizes {
+  static constexpr int kCoordinates = -1;
+  static constexpr int kDriverValues = -1;
+};
+template <class Sys>
+struct DeviceSizes<Sys, std::void_t<decltype(Sys::kCoordinates)>> {
+  static constexpr int kCoordinates = Sys::kCoordinates;
+  static constexpr int kDriverValues = 3 * Sys::kDriverEquations;
+};
 
 /// \brief A host buffer in pinned (page-locked) memory, CL_MEM_ALLOC_HOST_PTR, mapped for as long as it
 ///        lives: transfers from and to it run at the bus's DMA speed, where pageable memory goes
@@ -151,26 +174,44 @@ inline void parallelCopy(void* dst, const void* src, std::size_t bytes, int thre
 /// not available on the device (the poses are solved in parallel), every pose starts from its given
 /// guess. The Newton step is always the LU step.
 ///
-/// \tparam Sys a System<...> of joints and drivers with OpenCL forms (all of mbkin's)
+/// \tparam Sys a System<...> of joints and drivers with OpenCL forms (all of mbkin's), or a
+///         RuntimeSystem whose constraints are of the shapes of DeviceShapes (every built-in shape,
+///         the drivers with every built-in time function: all that a model file makes)
 template <class Sys>
 class DeviceBatchSolver {
  public:
-  /// \brief Number of coordinates of a pose.
-  static constexpr int kSize = Sys::kCoordinates;
-  /// \brief Driver values per pose (value, rate and second rate of each driver equation).
-  static constexpr int kDriverValues = 3 * Sys::kDriverEquations;
+  /// \brief Number of coordinates of a pose (-1 for a RuntimeSystem: see size()).
+  static constexpr int kSize = detail::DeviceSizes<Sys>::kCoordinates;
+  /// \brief Driver values per pose, value, rate and second rate of each driver equation (-1 for a
+  ///        RuntimeSystem: see driverValues()).
+  static constexpr int kDriverValues = detail::DeviceSizes<Sys>::kDriverValues;
   /// \brief Work-items per work-group, unless setLocalSize() chose another.
   static constexpr int kLocalSize = 64;
 
   /// \brief A device batch solver on the device of \p runtime.
+  /// \throws ModelError for a RuntimeSystem with a constraint whose shape is not in DeviceShapes (a
+  ///         shape of one's own, a constraint object with an evaluate() of its own): its message names
+  ///         the constraint; such a system is solved by the CPU BatchSolver
   DeviceBatchSolver(const Sys& system, std::shared_ptr<Runtime> runtime, BatchOptions options = {})
-      : sys_(system), rt_(std::move(runtime)), opt_(options), host_(system, hostOptions(options)) {
+      : sys_(system),
+        rt_(std::move(runtime)),
+        opt_(options),
+        host_(system, hostOptions(options)),
+        n_(mbkin::detail::SystemFacts<Sys>::coordinates(system)),
+        nd_(3 * mbkin::detail::SystemFacts<Sys>::driverEquations(system)) {
+    if constexpr (detail::kIsRuntimeSystem<Sys>)
+      forms_ = detail::runtimeDeviceForms(system, "mbkin::opencl::DeviceBatchSolver");
     requirePrecision(rt_->info(), Precision::Double);
   }
   /// \brief A device batch solver on the device \p selector chooses (a GPU by default).
   explicit DeviceBatchSolver(const Sys& system, const DeviceSelector& selector = DeviceSelector::gpu(),
                              BatchOptions options = {})
       : DeviceBatchSolver(system, Runtime::shared(selector), options) {}
+
+  /// \brief Number of coordinates of a pose.
+  int size() const { return n_; }
+  /// \brief Driver values per pose (value, rate and second rate of each driver equation).
+  int driverValues() const { return nd_; }
 
   /// \brief Fixes the elimination at the Jacobian of the pose solved from \p guess at time \p t
   ///        (with the input slots \p inputs, if the drivers read any) and builds the kernel.
@@ -198,7 +239,7 @@ class DeviceBatchSolver {
     if (inputs.size() > 0) solver.setInputs(inputs.data(), static_cast<int>(inputs.size()));
     const SolveReport rep = solver.solve(s, t);
     if (!rep) return false;
-    plan_ = analyseElimination(kSize, Sys::kJacobianEntries, solver.data().J, SparseLUPolicy::kPivotThreshold);
+    plan_ = analyseElimination(n_, detail::jacobianPattern(sys), solver.data().J, SparseLUPolicy::kPivotThreshold);
     source_ = program(nullptr);
     kernel_ = rt_->kernel("mbkin_batch_solve", source_, "-cl-std=CL1.2");
     kernelGeo_ = cl::Kernel();
@@ -228,14 +269,14 @@ class DeviceBatchSolver {
   void solve(const BatchInputs& in, BatchResult& out, const BatchVariants<Sys>& variants = {}) {
     timing_ = BatchTiming{};
     const Eigen::Index nv = variants.given() ? variants.size() : -1;
-    const std::string bad = mbkin::detail::checkBatchShape(in, kSize, nv);
+    const std::string bad = mbkin::detail::checkBatchShape(in, n_, nv);
     if (!bad.empty()) {
-      out.resize(kSize, 0);
+      out.resize(n_, 0);
       out.error = "mbkin::opencl::DeviceBatchSolver: " + bad;
       return;
     }
     const Eigen::Index N = mbkin::detail::batchSize(in, nv);
-    out.resize(kSize, N);
+    out.resize(n_, N);
     if (N == 0) return;
     const BatchVariants<Sys>* var = variants.given() ? &variants : nullptr;
     if (!prepared_) {
@@ -249,7 +290,8 @@ class DeviceBatchSolver {
         }
         try {  // the elimination is fixed at a pose of the first variant that assembles
           Sys scratch(sys_);
-          prepareOn(var->get(k, scratch), g, t, u);
+          const Sys& v = var->get(k, scratch);
+          if (sameStructure(v)) prepareOn(v, g, t, u);
         } catch (const std::exception&) {
         }
       }
@@ -269,7 +311,7 @@ class DeviceBatchSolver {
       t0 = t1;
     };
     // driver values on the host (the time functions are C++): 3 numbers per driver equation
-    const std::size_t drvCount = static_cast<std::size_t>(N) * std::max(1, kDriverValues);
+    const std::size_t drvCount = static_cast<std::size_t>(N) * std::max(1, nd_);
     if (pinned_) {
       if (!stDrv_) stDrv_ = std::make_unique<detail::PinnedStaging>(*rt_);
       drvOut_ = stDrv_->ensure(sizeof(double) * drvCount);
@@ -283,7 +325,7 @@ class DeviceBatchSolver {
     lap(timing_.driverValues);
 
     const bool perPose = in.guesses.size() > 0;
-    const std::size_t guessCount = perPose ? static_cast<std::size_t>(N) * kSize : static_cast<std::size_t>(kSize);
+    const std::size_t guessCount = perPose ? static_cast<std::size_t>(N) * n_ : static_cast<std::size_t>(n_);
     ensureBuffers(static_cast<std::size_t>(N), guessCount, var ? static_cast<std::size_t>(N) * geoCount_ : 1);
     cl::CommandQueue& q = rt_->queue();
     const std::size_t n = static_cast<std::size_t>(N);
@@ -309,7 +351,7 @@ class DeviceBatchSolver {
     };
     arg(bDrv_);
     arg(bGuess_);
-    arg(static_cast<cl_int>(perPose ? kSize : 0));
+    arg(static_cast<cl_int>(perPose ? n_ : 0));
     arg(bGeo_);
     arg(static_cast<cl_int>(var ? geoCount_ : 0));
     arg(opt_.solver.residualTolerance);
@@ -333,7 +375,8 @@ class DeviceBatchSolver {
     lap(timing_.kernel);
 
     status_.resize(n);
-    const std::size_t block = sizeof(double) * n * kSize;
+    const std::size_t nq = static_cast<std::size_t>(n_);
+    const std::size_t block = sizeof(double) * n * nq;
     if (pinned_) {
       // q, qd, qdd into pinned memory, each copied out on every core while the next one comes over
       if (!stOut_) stOut_ = std::make_unique<detail::PinnedStaging>(*rt_);
@@ -342,13 +385,13 @@ class DeviceBatchSolver {
       double* to[3] = {out.q.data(), out.qd.data(), out.qdd.data()};
       cl::Event done[3];
       for (int i = 0; i < 3; ++i)
-        check(q.enqueueReadBuffer(*from[i], CL_FALSE, 0, block, staged + static_cast<std::size_t>(i) * n * kSize,
+        check(q.enqueueReadBuffer(*from[i], CL_FALSE, 0, block, staged + static_cast<std::size_t>(i) * n * nq,
                                   nullptr, &done[i]),
               "poses");
       check(q.flush(), "poses");
       for (int i = 0; i < 3; ++i) {
         check(done[i].wait(), "poses");
-        detail::parallelCopy(to[i], staged + static_cast<std::size_t>(i) * n * kSize, block, copyThreads());
+        detail::parallelCopy(to[i], staged + static_cast<std::size_t>(i) * n * nq, block, copyThreads());
       }
     } else {
       check(q.enqueueReadBuffer(bQ_, CL_FALSE, 0, block, out.q.data()), "positions");
@@ -415,6 +458,33 @@ class DeviceBatchSolver {
     return o;
   }
 
+  // A variant of a RuntimeSystem must have its structure (RuntimeSystem::sameStructure); a System's
+  // type is its structure.
+  bool sameStructure(const Sys& v) const {
+    if constexpr (mbkin::detail::HasStructure<Sys>::value)
+      return v.sameStructure(sys_);
+    else
+      return (void)v, true;
+  }
+  // The model numbers of \p sys that the kernel reads (batchGeometry), a RuntimeSystem's through the
+  // device forms found at construction (\p sys has the structure of sys_).
+  void geometryOf(const Sys& sys, std::vector<double>& out) const {
+    if constexpr (detail::kIsRuntimeSystem<Sys>) {
+      out.clear();
+      detail::runtimeGeometry(sys, forms_, out);
+    } else {
+      batchGeometry(sys, out);
+    }
+  }
+  // Every driver's value, rate and second rate at t into \p out (3 a driver); false when one is
+  // not to be had (the host solves the pose then).
+  bool driverValuesOf(const Sys& sys, double t, const mbkin::detail::InputFrame* inputs, double* out) const {
+    if constexpr (detail::kIsRuntimeSystem<Sys>)
+      return detail::runtimeDriverValues(sys, forms_, t, inputs, out);
+    else
+      return detail::driverValues(sys, t, inputs, out, std::make_index_sequence<Sys::kConstraintCount>{});
+  }
+
   void check(cl_int e, const char* what) {
     if (e != CL_SUCCESS)
       throw Error(ErrorKind::Runtime, std::string("mbkin::opencl::DeviceBatchSolver: transfer of ") + what + " failed", e);
@@ -427,7 +497,7 @@ class DeviceBatchSolver {
   // kind of variants batch after batch) each variant is read once. A variant that cannot be made
   // goes to the host, which words the failure.
   void hostPass(const BatchInputs& in, Eigen::Index N, const BatchVariants<Sys>* var) {
-    if (var && nominalGeo_.empty()) batchGeometry(sys_, nominalGeo_);
+    if (var && nominalGeo_.empty()) geometryOf(sys_, nominalGeo_);
     const std::size_t P = nominalGeo_.size();
     if (var && geoSlots_.empty()) geoSlots_.assign(P, -1);
     const int threads = std::max(1, host_.threadsFor(N / 64));
@@ -443,13 +513,14 @@ class DeviceBatchSolver {
         for (Eigen::Index k = b; k < e; ++k) {
           const std::size_t kk = static_cast<std::size_t>(k);
           const double t = in.times.size() > 0 ? in.times[k] : 0.0;
-          double* out = drvOut_ + kk * static_cast<std::size_t>(std::max(1, kDriverValues));
+          double* out = drvOut_ + kk * static_cast<std::size_t>(std::max(1, nd_));
           bool ok = true;
           const Sys* sys = &sys_;
           if (var) {
             try {
               sys = &var->get(k, *scratch);
-              batchGeometry(*sys, g);
+              ok = sameStructure(*sys);  // else the host words it, as the CPU batch does
+              if (ok) geometryOf(*sys, g);
             } catch (const std::exception&) {
               ok = false;
             }
@@ -476,13 +547,13 @@ class DeviceBatchSolver {
             const mbkin::detail::InputFrame frame{
                 in.inputs.col(k).data(), in.inputRates.size() > 0 ? in.inputRates.col(k).data() : nullptr,
                 in.inputAccelerations.size() > 0 ? in.inputAccelerations.col(k).data() : nullptr, m};
-            ok = detail::driverValues(*sys, t, &frame, out, std::make_index_sequence<Sys::kConstraintCount>{});
+            ok = driverValuesOf(*sys, t, &frame, out);
           } else {
-            ok = detail::driverValues(*sys, t, nullptr, out, std::make_index_sequence<Sys::kConstraintCount>{});
+            ok = driverValuesOf(*sys, t, nullptr, out);
           }
           hostOnly_[kk] = ok ? 0 : 1;
           if (!ok)
-            for (int i = 0; i < kDriverValues; ++i) out[i] = 1.0;  // harmless values; the host solves this pose
+            for (int i = 0; i < nd_; ++i) out[i] = 1.0;  // harmless values; the host solves this pose
         }
       };
       std::vector<std::thread> pool;
@@ -518,10 +589,10 @@ class DeviceBatchSolver {
     }
     if (n > capacity_) {
       const std::size_t c = std::max(n, capacity_ + capacity_ / 2);
-      bDrv_ = rt_->allocate(sizeof(double) * c * std::max(1, kDriverValues), CL_MEM_READ_ONLY);
-      bQ_ = rt_->allocate(sizeof(double) * c * kSize, CL_MEM_WRITE_ONLY);
-      bQd_ = rt_->allocate(sizeof(double) * c * kSize, CL_MEM_WRITE_ONLY);
-      bQdd_ = rt_->allocate(sizeof(double) * c * kSize, CL_MEM_WRITE_ONLY);
+      bDrv_ = rt_->allocate(sizeof(double) * c * static_cast<std::size_t>(std::max(1, nd_)), CL_MEM_READ_ONLY);
+      bQ_ = rt_->allocate(sizeof(double) * c * static_cast<std::size_t>(n_), CL_MEM_WRITE_ONLY);
+      bQd_ = rt_->allocate(sizeof(double) * c * static_cast<std::size_t>(n_), CL_MEM_WRITE_ONLY);
+      bQdd_ = rt_->allocate(sizeof(double) * c * static_cast<std::size_t>(n_), CL_MEM_WRITE_ONLY);
       bStatus_ = rt_->allocate(sizeof(cl_int) * c, CL_MEM_WRITE_ONLY);
       bIter_ = rt_->allocate(sizeof(cl_int) * c, CL_MEM_WRITE_ONLY);
       bRes_ = rt_->allocate(sizeof(double) * c, CL_MEM_WRITE_ONLY);
@@ -538,6 +609,8 @@ class DeviceBatchSolver {
   std::shared_ptr<Runtime> rt_;
   BatchOptions opt_;
   BatchSolver<Sys, SparseLUPolicy> host_;
+  int n_, nd_;  // coordinates and driver values of a pose
+  std::vector<const detail::RuntimeDeviceForm*> forms_;  // a RuntimeSystem's: each constraint's device form
   EliminationPlan plan_;
   std::string source_, sourceGeo_;
   cl::Kernel kernel_, kernelGeo_;

@@ -10,6 +10,12 @@
 /// primitives (spherical, dot-1, dot-2, distance, rotation, linear) as OpenCL C, the same row
 /// formulas as the C++ RowWriter. The generic kernel text is kernels/batch_common.cl and
 /// kernels/batch_newton.cl.
+///
+/// A RuntimeSystem gets the same text: each of its constraints is matched, once, to its shape type
+/// among DeviceShapes (every built-in shape, the drivers with every built-in time function), and
+/// that type's description is walked as for a compile-time constraint, with the bodies as numbers.
+/// A constraint whose shape is not in the list (a user's own shape, a constraint object with an
+/// evaluate() of its own) has no device form: ModelError, naming it.
 
 #include <algorithm>
 #include <array>
@@ -26,8 +32,13 @@
 
 #include "../linalg/elimination.hpp"
 #include "../constraints/joints.hpp"
+#include "../constraints/primitives.hpp"
 #include "../drivers/drivers.hpp"
+#include "../system/runtime_system.hpp"
 #include "../system/system.hpp"
+#include "../time/any_function.hpp"
+#include "../time/input.hpp"
+#include "../time/time_functions.hpp"
 
 namespace mbkin::opencl {
 
@@ -336,14 +347,14 @@ class BatchEmitter {
 ///        shape: the layout of the per-pose geometry of geometry variants is these numbers, constraint
 ///        by constraint, in the order of their place in the shape, so that it does not depend on the
 ///        order in which C++ evaluates a call's arguments.
-template <class C>
+///
+/// \tparam S the shape (a compile-time constraint's Shape, or a RuntimeSystem entry's shape)
+template <class S>
 class NumberWalk {
-  using S = typename C::Shape;
-
  public:
   static constexpr BodyISide i{};
   static constexpr BodyJSide j{};
-  explicit NumberWalk(const C& c) : s_(c) {}
+  explicit NumberWalk(const S& s) : s_(s) {}
 
   template <class Side>
   int point(Side, Vec3 S::*m) { return add(&(s_.*m)[0], 3); }
@@ -418,10 +429,11 @@ constexpr int bodyIndex() {
 ///
 /// The numbers of the shape are visited in the description's order, by the emitter and the
 /// collector alike, which is what lets geometry variants replace them by slots of geo[].
-template <class E, class C>
+///
+/// \tparam S the shape; its bodies i and j are numbers (-1: Ground), from the constraint's body
+///         types for a compile-time constraint (bodyIndex), from the entry for a RuntimeSystem's
+template <class E, class S>
 class EmitContext {
-  using S = typename C::Shape;
-  static constexpr int kI = bodyIndex<typename C::BodyI>(), kJ = bodyIndex<typename C::BodyJ>();
   using Point = decltype(std::declval<E&>().point(0, Vec3()));
   using Vector = decltype(std::declval<E&>().vector(0, Vec3()));
 
@@ -439,9 +451,10 @@ class EmitContext {
   };
 
   /// \p offsets: the shape's model numbers (NumberWalk::offsets()), the first of which has index
-  /// \p base in the geometry layout.
-  EmitContext(E& e, const C& c, int r0, int driver, const std::vector<std::ptrdiff_t>& offsets, int base)
-      : e_(e), s_(c), walk_(c), offsets_(offsets), base_(base), row_(r0), driver_(driver) {}
+  /// \p base in the geometry layout; \p bodyI, \p bodyJ: the numbers of bodies i and j (-1: Ground).
+  EmitContext(E& e, const S& s, int bodyI, int bodyJ, int r0, int driver, const std::vector<std::ptrdiff_t>& offsets,
+              int base)
+      : e_(e), s_(s), walk_(s), offsets_(offsets), kI(bodyI), kJ(bodyJ), base_(base), row_(r0), driver_(driver) {}
 
   Point point(BodyISide, Vec3 S::*m) { return at(&(s_.*m)[0]), e_.point(kI, s_.*m); }
   Point point(BodyJSide, Vec3 S::*m) { return at(&(s_.*m)[0]), e_.point(kJ, s_.*m); }
@@ -505,8 +518,9 @@ class EmitContext {
 
   E& e_;
   const S& s_;
-  NumberWalk<C> walk_;
+  NumberWalk<S> walk_;
   const std::vector<std::ptrdiff_t>& offsets_;
+  const int kI, kJ;  // the bodies' numbers (-1: Ground)
   int base_, row_, driver_;
 };
 
@@ -519,45 +533,214 @@ constexpr void requireDescription() {
                 "batch cannot derive its OpenCL C form: write it as a shape of Haug's primitives (docs/extending.md), "
                 "or solve the system with the CPU BatchSolver");
 }
+/// \brief Emits shape \p s between bodies \p bodyI and \p bodyJ (-1: Ground) at row \p r0 (driver
+///        slot \p driver); its model numbers are those from index \p base of the geometry layout.
+///        Returns how many it has.
+template <class S>
+int emitShape(BatchEmitter& e, const S& s, int bodyI, int bodyJ, int r0, int driver, int base) {
+  NumberWalk<S> walk(s);
+  S::describe(walk);
+  const std::vector<std::ptrdiff_t> offsets = walk.offsets();
+  EmitContext<BatchEmitter, S> x(e, s, bodyI, bodyJ, r0, driver, offsets, base);
+  S::describe(x);
+  return static_cast<int>(offsets.size());
+}
+/// \brief Appends the model numbers of shape \p s to \p out, in the order of their place in it.
+template <class S>
+void shapeNumbers(const S& s, std::vector<double>& out) {
+  NumberWalk<S> walk(s);
+  S::describe(walk);
+  for (double v : walk.values()) out.push_back(v);
+}
 /// \brief Emits constraint \p c at row \p r0 (driver slot \p driver); its model numbers are those
 ///        from index \p base of the geometry layout. Returns how many it has.
 template <class C>
 int emitConstraint(BatchEmitter& e, const C& c, int r0, int driver, int base) {
   requireDescription<C>();
   if constexpr (kIsDescribed<C>) {
-    NumberWalk<C> walk(c);
-    C::Shape::describe(walk);
-    const std::vector<std::ptrdiff_t> offsets = walk.offsets();
-    EmitContext<BatchEmitter, C> x(e, c, r0, driver, offsets, base);
-    C::Shape::describe(x);
-    return static_cast<int>(offsets.size());
+    return emitShape<typename C::Shape>(e, c, bodyIndex<typename C::BodyI>(), bodyIndex<typename C::BodyJ>(), r0,
+                                        driver, base);
   } else {
     return 0;
   }
 }
 
+/// \brief The value, rate and second rate of driver shape \p s at \p t for the pose's input values
+///        \p inputs (null: none) into \p out (its drive(), which also checks a cylinder's stroke); false
+///        when the host solver would reject them (an exception, a length outside the stroke, a
+///        non-finite value).
+template <class S>
+bool shapeDriverValue(const S& s, double t, const mbkin::detail::InputFrame* inputs, double* out) {
+  try {
+    const TimeValue v = mbkin::detail::driveAt(s, t, inputs);
+    out[0] = v.f;
+    out[1] = v.df;
+    out[2] = v.ddf;
+    return std::isfinite(v.f) && std::isfinite(v.df) && std::isfinite(v.ddf);
+  } catch (...) {
+    return false;
+  }
+}
+
+}  // namespace detail
+
+/// \brief A list of shape types (see DeviceShapes).
+template <class... S>
+struct ShapeList {
+  static constexpr std::size_t kSize = sizeof...(S);  ///< how many
+};
+
+namespace detail {
+template <class... L>
+struct ConcatShapes;
+template <class... A>
+struct ConcatShapes<ShapeList<A...>> {
+  using type = ShapeList<A...>;
+};
+template <class... A, class... B, class... R>
+struct ConcatShapes<ShapeList<A...>, ShapeList<B...>, R...> : ConcatShapes<ShapeList<A..., B...>, R...> {};
+/// The shapes of the drivers with time function \p F (and, for F = Constant, the fixed distance).
+template <class F>
+using DriverShapesWith = ShapeList<shapes::RotationDriver<F>, shapes::CoordinateDriver<F>, shapes::Distance<F>>;
+}  // namespace detail
+
+/// \brief The shapes whose constraints of a RuntimeSystem the device batch knows: every shape of
+///        mbkin::shapes, the drivers' with every built-in time function (AnyTimeFunction, which a
+///        model file's laws are, Constant, Linear, Polynomial, SmoothStep, Harmonic, CubicSpline and
+///        Input: what toRuntimeSystem() of a compile-time system keeps). Each constraint is matched
+///        to its shape type once (RuntimeSystem::shape<S>), and that type's description gives its
+///        OpenCL C as for a compile-time constraint; a shape of one's own is added here
+///        (docs/extending.md).
+using DeviceShapes = typename detail::ConcatShapes<
+    ShapeList<shapes::Revolute, shapes::Universal, shapes::Cylindrical, shapes::Translational, shapes::Fixed,
+              shapes::Planar, shapes::Gear, shapes::RackPinion, shapes::Spherical, shapes::Dot1, shapes::Dot2>,
+    detail::DriverShapesWith<AnyTimeFunction>, detail::DriverShapesWith<Constant>, detail::DriverShapesWith<Linear>,
+    detail::DriverShapesWith<Polynomial>, detail::DriverShapesWith<SmoothStep>, detail::DriverShapesWith<Harmonic>,
+    detail::DriverShapesWith<CubicSpline>, detail::DriverShapesWith<Input>>::type;
+
+/// \brief True when shape type \p S is in the list \p List (DeviceShapes): a RuntimeSystem's
+///        constraint of that shape has a device form.
+template <class S, class List = DeviceShapes>
+struct IsDeviceShape;
+template <class S, class... L>
+struct IsDeviceShape<S, ShapeList<L...>> : std::bool_constant<(std::is_same_v<S, L> || ...)> {};
+/// \brief See IsDeviceShape.
+template <class S>
+inline constexpr bool kIsDeviceShape = IsDeviceShape<S>::value;
+
+namespace detail {
+
+/// \brief True for the run-time system type.
+template <class Sys>
+inline constexpr bool kIsRuntimeSystem = std::is_same_v<Sys, RuntimeSystem>;
+
+/// \brief What the device batch does with one constraint of a RuntimeSystem, through the shape type
+///        it was matched to (RuntimeDeviceFormOf): its OpenCL C, its model numbers, its driver value.
+struct RuntimeDeviceForm {
+  /// emitShape() of constraint k (bodies and all) at row r0, driver slot driver, numbers from base
+  int (*emit)(BatchEmitter& e, const RuntimeSystem& sys, int k, int r0, int driver, int base);
+  /// shapeNumbers() of constraint k
+  void (*numbers)(const RuntimeSystem& sys, int k, std::vector<double>& out);
+  /// shapeDriverValue() of constraint k (false for a joint, or a constraint of another shape)
+  bool (*drive)(const RuntimeSystem& sys, int k, double t, const mbkin::detail::InputFrame* inputs, double* out);
+};
+
+/// \brief The RuntimeDeviceForm of shape type \p S.
+template <class S>
+struct RuntimeDeviceFormOf {
+  static const S& shapeOf(const RuntimeSystem& sys, int k) {
+    const S* s = sys.shape<S>(k);
+    if (!s)
+      throw mbkin::Error("mbkin::opencl: " + sys.label(k) + " is not of the shape its device form was chosen for");
+    return *s;
+  }
+  static int emit(BatchEmitter& e, const RuntimeSystem& sys, int k, int r0, int driver, int base) {
+    const std::pair<int, int> b = sys.bodiesOf(k);
+    return emitShape(e, shapeOf(sys, k), b.first, b.second, r0, driver, base);
+  }
+  static void numbers(const RuntimeSystem& sys, int k, std::vector<double>& out) { shapeNumbers(shapeOf(sys, k), out); }
+  static bool drive(const RuntimeSystem& sys, int k, double t, const mbkin::detail::InputFrame* inputs, double* out) {
+    if constexpr (mbkin::detail::ShapeIsDriver<S>::value) {
+      const S* s = sys.shape<S>(k);
+      return s && shapeDriverValue(*s, t, inputs, out);
+    } else {
+      (void)sys, (void)k, (void)t, (void)inputs, (void)out;
+      return false;
+    }
+  }
+  static constexpr RuntimeDeviceForm kForm{&emit, &numbers, &drive};
+};
+
+/// \brief The device form of constraint \p k of \p sys: that of the first shape type of the list
+///        that it is of, or null.
+template <class... S>
+const RuntimeDeviceForm* runtimeDeviceForm(const RuntimeSystem& sys, int k, ShapeList<S...>) {
+  const RuntimeDeviceForm* f = nullptr;
+  ((f = f ? f : (sys.shape<S>(k) ? &RuntimeDeviceFormOf<S>::kForm : nullptr)), ...);
+  return f;
+}
+
+/// \brief The device forms of every constraint of \p sys, in row order.
+/// \throws ModelError (its words begin with \p who) naming the first constraint whose shape is not in \p List
+template <class List = DeviceShapes>
+std::vector<const RuntimeDeviceForm*> runtimeDeviceForms(const RuntimeSystem& sys,
+                                                         const std::string& who = "mbkin::opencl") {
+  std::vector<const RuntimeDeviceForm*> forms;
+  for (int k = 0; k < sys.constraintCount(); ++k) {
+    const RuntimeDeviceForm* f = runtimeDeviceForm(sys, k, List{});
+    if (!f)
+      throw ModelError(who + ": constraint " + std::to_string(k) + ", " + sys.label(k) +
+                       ", has no device form: the device batch knows the shapes of mbkin::opencl::DeviceShapes "
+                       "(mbkin's shapes, its drivers with mbkin's time functions), not a shape of one's own or a "
+                       "constraint object with an evaluate() of its own (for a driver whose law is of another "
+                       "type, wrap the law in AnyTimeFunction). Solve this system with the CPU BatchSolver "
+                       "(mbkin::BatchSolver<RuntimeSystem>), or add the shape type to mbkin::opencl::DeviceShapes "
+                       "(mbkin/opencl/batch_source.hpp; docs/extending.md)");
+    forms.push_back(f);
+  }
+  return forms;
+}
+
+/// \brief Appends the model numbers of every constraint of \p sys to \p out through its device forms \p forms.
+inline void runtimeGeometry(const RuntimeSystem& sys, const std::vector<const RuntimeDeviceForm*>& forms,
+                            std::vector<double>& out) {
+  for (int k = 0; k < sys.constraintCount(); ++k) forms[static_cast<std::size_t>(k)]->numbers(sys, k, out);
+}
+
+/// \brief The structural pattern of \f$\Phi_q\f$: System::kJacobianEntries, or a RuntimeSystem's table().
+template <class Sys>
+mbkin::detail::PatternSpan jacobianPattern(const Sys& sys) {
+  if constexpr (kIsRuntimeSystem<Sys>) {
+    return sys.table().pattern;
+  } else {
+    (void)sys;
+    return mbkin::detail::PatternSpan{Sys::kJacobianEntries.data(), Sys::kJacobianEntries.size()};
+  }
+}
+
+/// \brief Emits the state of body \p b, whose Euler sequence is \p a: A and G (and its velocities
+///        for gamma) from q (and qd).
+inline void emitBody(std::ostringstream& o, EmitMode mode, int b, const EulerAxes& a) {
+  o << "  mbkin_euler(" << a.first << ", " << a.second << ", " << a.third << ", q[" << 6 * b + 3 << "], q["
+    << 6 * b + 4 << "], q[" << 6 * b + 5 << "], A + " << 3 * b << ", G + " << 3 * b << ");\n";
+  o << "  r[" << b << "] = (double3)(q[" << 6 * b << "], q[" << 6 * b + 1 << "], q[" << 6 * b + 2 << "]);\n";
+  if (mode == EmitMode::Gamma) {
+    o << "  { const double3 pd = (double3)(qd[" << 6 * b + 3 << "], qd[" << 6 * b + 4 << "], qd[" << 6 * b + 5
+      << "]);\n    w[" << b << "] = G[" << 3 * b << "] * pd.x + G[" << 3 * b + 1 << "] * pd.y + G[" << 3 * b + 2
+      << "] * pd.z;\n    bias[" << b << "] = mbkin_rate_bias(G + " << 3 * b << ", pd);\n    rd[" << b
+      << "] = (double3)(qd[" << 6 * b << "], qd[" << 6 * b + 1 << "], qd[" << 6 * b + 2 << "]); }\n";
+  }
+}
+
 /// \brief Emits the body states every evaluation starts from: A and G of each body (and its
-///        velocities for gamma) from q (and qd).
-template <class Sys, std::size_t... Ids>
-void emitBodies(std::ostringstream& o, EmitMode mode, std::index_sequence<Ids...>) {
-  constexpr int nb = Sys::kBodies;
+///        velocities for gamma) from q (and qd), each body by its Euler sequence (SystemFacts).
+template <class Sys>
+void emitBodies(const Sys& sys, std::ostringstream& o, EmitMode mode) {
+  using Facts = mbkin::detail::SystemFacts<Sys>;
+  const int nb = Facts::bodies(sys);
   o << "  double3 A[" << 3 * nb << "], G[" << 3 * nb << "], r[" << nb << "];\n";
   if (mode == EmitMode::Gamma) o << "  double3 w[" << nb << "], bias[" << nb << "], rd[" << nb << "];\n";
-  const auto one = [&](int b, int I, int J, int K) {
-    o << "  mbkin_euler(" << I << ", " << J << ", " << K << ", q[" << 6 * b + 3 << "], q[" << 6 * b + 4 << "], q["
-      << 6 * b + 5 << "], A + " << 3 * b << ", G + " << 3 * b << ");\n";
-    o << "  r[" << b << "] = (double3)(q[" << 6 * b << "], q[" << 6 * b + 1 << "], q[" << 6 * b + 2 << "]);\n";
-    if (mode == EmitMode::Gamma) {
-      o << "  { const double3 pd = (double3)(qd[" << 6 * b + 3 << "], qd[" << 6 * b + 4 << "], qd[" << 6 * b + 5
-        << "]);\n    w[" << b << "] = G[" << 3 * b << "] * pd.x + G[" << 3 * b + 1 << "] * pd.y + G[" << 3 * b + 2
-        << "] * pd.z;\n    bias[" << b << "] = mbkin_rate_bias(G + " << 3 * b << ", pd);\n    rd[" << b
-        << "] = (double3)(qd[" << 6 * b << "], qd[" << 6 * b + 1 << "], qd[" << 6 * b + 2 << "]); }\n";
-    }
-  };
-  (one(static_cast<int>(Ids), Sys::template SequenceOf<static_cast<int>(Ids)>::kFirst,
-       Sys::template SequenceOf<static_cast<int>(Ids)>::kSecond,
-       Sys::template SequenceOf<static_cast<int>(Ids)>::kThird),
-   ...);
+  for (int b = 0; b < nb; ++b) emitBody(o, mode, b, Facts::sequence(sys, b));
 }
 
 template <class Sys, std::size_t... Ks>
@@ -565,11 +748,7 @@ void collectConstraints(const Sys& sys, std::vector<double>& out, std::index_seq
   const auto one = [&](const auto& c) {
     using C = std::decay_t<decltype(c)>;
     requireDescription<C>();
-    if constexpr (kIsDescribed<C>) {
-      NumberWalk<C> walk(c);
-      C::Shape::describe(walk);
-      for (double v : walk.values()) out.push_back(v);
-    }
+    if constexpr (kIsDescribed<C>) shapeNumbers<typename C::Shape>(c, out);
   };
   (one(sys.template constraint<Ks>()), ...);
 }
@@ -587,9 +766,23 @@ void emitConstraints(const Sys& sys, BatchEmitter& e, std::index_sequence<Ks...>
   (one(sys.template constraint<Ks>(), Sys::kRowOffsets[Ks]), ...);
 }
 
+/// \brief emitConstraints() of a RuntimeSystem: constraint by constraint through its device form.
+inline void emitRuntimeConstraints(const RuntimeSystem& sys, const std::vector<const RuntimeDeviceForm*>& forms,
+                                   BatchEmitter& e) {
+  int driver = 0, base = 0;
+  for (int k = 0; k < sys.constraintCount(); ++k) {
+    const bool isDriver = sys.isDriver(k);
+    e.out() << "  // " << sys.label(k) << "\n  {\n";
+    base += forms[static_cast<std::size_t>(k)]->emit(e, sys, k, sys.rowOffset(k), isDriver ? driver : -1, base);
+    e.out() << "  }\n";
+    if (isDriver) driver += sys.rowOffset(k + 1) - sys.rowOffset(k);
+  }
+}
+
 template <class Sys>
 void emitEvaluation(const Sys& sys, const EliminationPlan* plan, EmitMode mode, std::ostringstream& o,
                     const std::vector<int>* geoSlots) {
+  using Facts = mbkin::detail::SystemFacts<Sys>;
   switch (mode) {
     case EmitMode::PhiJacobian:
       o << "void mbkin_eval_pj(const double* q, const double* drv, const double* geo, double* out, double* v) {\n";
@@ -602,9 +795,13 @@ void emitEvaluation(const Sys& sys, const EliminationPlan* plan, EmitMode mode, 
            "double* out) {\n";
       break;
   }
-  emitBodies<Sys>(o, mode, std::make_index_sequence<Sys::kBodies>{});
-  BatchEmitter e = plan ? BatchEmitter(o, mode, *plan, geoSlots) : BatchEmitter(o, mode, Sys::kEquations, Sys::kCoordinates);
-  emitConstraints(sys, e, std::make_index_sequence<Sys::kConstraintCount>{});
+  emitBodies(sys, o, mode);
+  BatchEmitter e = plan ? BatchEmitter(o, mode, *plan, geoSlots)
+                        : BatchEmitter(o, mode, Facts::equations(sys), Facts::coordinates(sys));
+  if constexpr (kIsRuntimeSystem<Sys>)
+    emitRuntimeConstraints(sys, runtimeDeviceForms(sys), e);
+  else
+    emitConstraints(sys, e, std::make_index_sequence<Sys::kConstraintCount>{});
   if (geoSlots && e.visited() != static_cast<int>(geoSlots->size()))
     throw mbkin::Error("mbkin::opencl: the geometry layout does not match the system's model numbers");
   e.zeroTheRest();
@@ -647,11 +844,12 @@ inline void emitElimination(const EliminationPlan& p, double growthLimit, std::o
 ///        factorization overwrites them) and mbkin_residual_ok, the check of a linear solve
 ///        \f$\|b - \Phi_q x\|_\infty \le\f$ tol \f$(\|b\|_\infty + \max|\Phi_q|\,\|x\|_\infty)\f$ over the pattern.
 template <class Sys>
-void emitResidualCheck(const EliminationPlan& p, std::ostringstream& o) {
-  const auto& entries = Sys::kJacobianEntries;
-  o << "#define MBKIN_NJ " << entries.size() << "\n";
+void emitResidualCheck(const Sys& sys, const EliminationPlan& p, std::ostringstream& o) {
+  const mbkin::detail::PatternSpan pattern = jacobianPattern(sys);
+  const JacobianEntry* entries = pattern.first;
+  o << "#define MBKIN_NJ " << pattern.size() << "\n";
   o << "void mbkin_save_pattern(const double* v, double* jv) {\n";
-  for (std::size_t e = 0; e < entries.size(); ++e)
+  for (std::size_t e = 0; e < pattern.size(); ++e)
     o << "  jv[" << e << "] = v[" << p.ofEntry(entries[e].row, entries[e].col) << "];\n";
   o << "}\n\n";
   o << "int mbkin_residual_ok(const double* jv, const double* x, const double* b, double tol) {\n"
@@ -659,7 +857,7 @@ void emitResidualCheck(const EliminationPlan& p, std::ostringstream& o) {
   o << "  for (int e = 0; e < MBKIN_NJ; ++e) jmax = fmax(jmax, fabs(jv[e]));\n";
   o << "  for (int i = 0; i < MBKIN_NQ; ++i) { bmax = fmax(bmax, fabs(b[i])); xmax = fmax(xmax, fabs(x[i])); }\n";
   int row = -1;
-  for (std::size_t e = 0; e < entries.size(); ++e) {
+  for (std::size_t e = 0; e < pattern.size(); ++e) {
     if (entries[e].row != row) {
       if (row >= 0) o << "; r = fmax(r, fabs(s));\n";
       row = entries[e].row;
@@ -677,10 +875,14 @@ void emitResidualCheck(const EliminationPlan& p, std::ostringstream& o) {
 ///        every point and vector, fixed lengths, ratios), constraint by constraint and within one in
 ///        the order of their place in its shape (NumberWalk), into \p out.
 ///        Two systems of one type have the same count; where they differ, geometry variants differ.
+/// \throws ModelError for a RuntimeSystem with a constraint of a shape not in DeviceShapes
 template <class Sys>
 void batchGeometry(const Sys& sys, std::vector<double>& out) {
   out.clear();
-  detail::collectConstraints(sys, out, std::make_index_sequence<Sys::kConstraintCount>{});
+  if constexpr (detail::kIsRuntimeSystem<Sys>)
+    detail::runtimeGeometry(sys, detail::runtimeDeviceForms(sys), out);
+  else
+    detail::collectConstraints(sys, out, std::make_index_sequence<Sys::kConstraintCount>{});
 }
 
 /// \brief The generated, system-specific part of the batch kernel for \p sys with the elimination
@@ -688,24 +890,27 @@ void batchGeometry(const Sys& sys, std::vector<double>& out) {
 ///        multipliers above \p growthLimit) and the residual check of the linear solves. With
 ///        \p geoSlots (one entry per model number of batchGeometry(), its index in the kernel's
 ///        per-pose geometry array or -1), those numbers are read from that array, the others stay
-///        literals; MBKIN_NG is the array's length.
+///        literals; MBKIN_NG is the array's length. A RuntimeSystem (Sys = RuntimeSystem) gets the
+///        same text as the System it was made from (toRuntimeSystem()).
+/// \throws ModelError for a RuntimeSystem with a constraint of a shape not in DeviceShapes
 template <class Sys>
 std::string batchSystemSource(const Sys& sys, const EliminationPlan& plan, double growthLimit,
                               const std::vector<int>* geoSlots = nullptr) {
+  using Facts = mbkin::detail::SystemFacts<Sys>;
   int slots = 0;
   if (geoSlots)
     for (int s : *geoSlots) slots = std::max(slots, s + 1);
   std::ostringstream o;
-  o << "// generated by mbkin/opencl/batch_source.hpp: " << Sys::kBodies << " bodies, " << Sys::kConstraintCount
-    << " constraints, " << Sys::kJacobianNonZeros << " Jacobian entries, " << plan.values << " LU entries, "
-    << plan.updates() << " multiply-adds a factorization\n";
-  o << "#define MBKIN_NQ " << Sys::kCoordinates << "\n#define MBKIN_NV " << plan.values << "\n#define MBKIN_ND "
-    << 3 * Sys::kDriverEquations << "\n#define MBKIN_NG " << slots << "\n\n";
+  o << "// generated by mbkin/opencl/batch_source.hpp: " << Facts::bodies(sys) << " bodies, "
+    << Facts::constraintCount(sys) << " constraints, " << detail::jacobianPattern(sys).size() << " Jacobian entries, "
+    << plan.values << " LU entries, " << plan.updates() << " multiply-adds a factorization\n";
+  o << "#define MBKIN_NQ " << Facts::coordinates(sys) << "\n#define MBKIN_NV " << plan.values
+    << "\n#define MBKIN_ND " << 3 * Facts::driverEquations(sys) << "\n#define MBKIN_NG " << slots << "\n\n";
   detail::emitEvaluation(sys, &plan, detail::EmitMode::PhiJacobian, o, geoSlots);
   detail::emitEvaluation(sys, &plan, detail::EmitMode::Nu, o, geoSlots);
   detail::emitEvaluation(sys, &plan, detail::EmitMode::Gamma, o, geoSlots);
   detail::emitElimination(plan, growthLimit, o);
-  detail::emitResidualCheck<Sys>(plan, o);
+  detail::emitResidualCheck(sys, plan, o);
   return o.str();
 }
 
@@ -717,9 +922,10 @@ std::string batchSystemSource(const Sys& sys, const EliminationPlan& plan, doubl
 ///        kernels/batch_common.cl before it. What the conformance tests compare with the C++ form.
 template <class Sys>
 std::string denseEvaluationSource(const Sys& sys) {
+  using Facts = mbkin::detail::SystemFacts<Sys>;
   std::ostringstream o;
-  o << "#define MBKIN_NQ " << Sys::kCoordinates << "\n#define MBKIN_NE " << Sys::kEquations << "\n#define MBKIN_ND "
-    << 3 * Sys::kDriverEquations << "\n\n";
+  o << "#define MBKIN_NQ " << Facts::coordinates(sys) << "\n#define MBKIN_NE " << Facts::equations(sys)
+    << "\n#define MBKIN_ND " << 3 * Facts::driverEquations(sys) << "\n\n";
   detail::emitEvaluation(sys, nullptr, detail::EmitMode::PhiJacobian, o, nullptr);
   detail::emitEvaluation(sys, nullptr, detail::EmitMode::Nu, o, nullptr);
   detail::emitEvaluation(sys, nullptr, detail::EmitMode::Gamma, o, nullptr);
