@@ -92,6 +92,14 @@ foreach(rel IN LISTS MBKIN_TEST_SOURCES)
     endif()
     continue()
   endif()
+  # tests/tools runs the mbkin command; without it (no nlohmann_json, MBKIN_BUILD_TOOLS off) it is not built
+  if(label STREQUAL "tools" AND NOT TARGET mbkin_cli)
+    if(NOT _mbkin_tools_note)
+      message(STATUS "mbkin: tests/tools is not built (the mbkin command is off)")
+      set(_mbkin_tools_note ON)
+    endif()
+    continue()
+  endif()
   string(REGEX REPLACE "[^A-Za-z0-9_]" "_" group "${label}")
   get_filename_component(_name "${rel}" NAME)
   if(label STREQUAL "performance")
@@ -181,8 +189,8 @@ foreach(group IN LISTS _mbkin_test_groups)
     target_precompile_headers(${target} REUSE_FROM mbkin_test_pch)
   endif()
 
-  if(label STREQUAL "gpu" OR label STREQUAL "conformance")
-    # a GPU or device-form test without a device of the kind exits with 77: CTest shows it as
+  if(label STREQUAL "gpu" OR label STREQUAL "conformance" OR label STREQUAL "tools")
+    # a GPU, device-form or device-sweep test without a device of the kind exits with 77: CTest shows it as
     # skipped, not passed
     set(_properties LABELS "${label}" SKIP_RETURN_CODE 77)
   elseif(label STREQUAL "opencl")
@@ -217,10 +225,14 @@ foreach(group IN LISTS _mbkin_test_groups)
     VERBATIM)
 endforeach()
 
-# tests/model/outputs.test.cpp runs `mbkin simulate` and reads its outputs.csv back, when the command is built.
-if(TARGET test_model AND TARGET mbkin_cli)
-  target_compile_definitions(test_model PRIVATE "MBKIN_CLI=\"$<TARGET_FILE:mbkin_cli>\"")
-  add_dependencies(test_model mbkin_cli)
+# tests/tools runs the mbkin command (MBKIN_CLI: its path) and reads what it writes; MBKIN_CLI_OPENCL
+# when the command has the OpenCL device batch.
+if(TARGET test_tools)
+  target_compile_definitions(test_tools PRIVATE "MBKIN_CLI=\"$<TARGET_FILE:mbkin_cli>\"")
+  if(TARGET mbkin::opencl)
+    target_compile_definitions(test_tools PRIVATE MBKIN_CLI_OPENCL=1)
+  endif()
+  add_dependencies(test_tools mbkin_cli)
 endif()
 
 # The allocation test also counts malloc calls made from its own code: Eigen allocates with malloc,

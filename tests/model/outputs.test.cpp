@@ -1,14 +1,13 @@
 // Named outputs of model files against closed forms: the shipped four-bar's crank, rocker and coupler
 // (Freudenstein, tests/support/mechanisms.hpp) and the slider-crank's slide, crank and rod angles
-// over a run, through the library and through `mbkin simulate` (its outputs.csv read back); and bad
-// output definitions refused with their pointer. The backhoe file's outputs against the C++
+// over a run; and bad output definitions refused with their pointer. `mbkin simulate`'s outputs.csv
+// read back: tests/tools/simulate.test.cpp. The backhoe file's outputs against the C++
 // example's own functions: backhoe.test.cpp.
 
 #include <catch2/catch.hpp>
 
 #include <cmath>
 #include <cstdlib>
-#include <unistd.h>  // getpid
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -169,50 +168,3 @@ TEST_CASE("model outputs: bad definitions are refused at their pointer", "[model
   check(json::array({{{"name", "a"}, {"type", "distance"}, {"i", "crank"}, {"si", {0, 0, 0}}, {"j", "rocker"}}}),
         "/outputs/0", "needs the point \"sj\"");
 }
-
-#ifdef MBKIN_CLI
-TEST_CASE("model outputs: mbkin simulate writes outputs.csv as the closed form has it, and the pictures",
-          "[model][outputs][tools]") {
-  namespace fs = std::filesystem;
-  const fs::path out = fs::temp_directory_path() / ("mbkin-outputs-test-" + std::to_string(::getpid()));
-  fs::remove_all(out);
-  const std::string cmd = std::string("'") + MBKIN_CLI + "' simulate '" + kModels +
-                          "/slider_crank.json' --t1 2 --dt 0.01 --out '" + out.string() + "' > '" + out.string() +
-                          ".log' 2>&1";
-  REQUIRE(std::system(cmd.c_str()) == 0);
-  std::ifstream in(out / "outputs.csv");
-  REQUIRE(in);
-  std::string line;
-  REQUIRE(std::getline(in, line));
-  CHECK(line.rfind("t,crank angle,crank angle.rate,crank angle.acceleration,slider travel,", 0) == 0);
-  const SliderCrankGeometry g;
-  int rows = 0;
-  double err = 0.0;
-  while (std::getline(in, line)) {
-    std::istringstream cells(line);
-    std::vector<double> v;
-    std::string c;
-    while (std::getline(cells, c, ',')) v.push_back(std::stod(c));
-    REQUIRE(v.size() == 1 + 3 + 3 + 9 + 3);
-    const SliderCrankExact x = sliderCrankExact(g, TimeValue{0.3 + v[0], 1.0, 0.0});
-    err = std::max({err, std::abs(v[1] - (0.3 + v[0])), std::abs(v[4] - x.x), std::abs(v[5] - x.xd),
-                    std::abs(v[16] - x.psi)});
-    ++rows;
-  }
-  CAPTURE(err, readText(out.string() + ".log"));
-  CHECK(rows == 201);
-  CHECK(err < 1e-11);
-  if (std::system("command -v gnuplot >/dev/null 2>&1") == 0) {
-    for (const char* png : {"crank_angle.png", "slider_travel.png", "crank_ball.png", "rod_angle.png"}) {
-      CAPTURE(png);
-      CHECK(fs::file_size(out / png) > 1000);
-    }
-  } else {
-    WARN("gnuplot is not on PATH: the pictures are not checked");
-    CHECK_THAT(readText(out.string() + ".log"), Contains("gnuplot is not on PATH"));
-  }
-  for (const auto& e : fs::directory_iterator(out)) CHECK(e.path().string().find(".part") == std::string::npos);
-  fs::remove_all(out);
-  fs::remove(out.string() + ".log");
-}
-#endif

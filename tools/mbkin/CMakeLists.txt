@@ -1,8 +1,14 @@
 # The `mbkin` command: `mbkin check model.json` loads a model file (docs/models.md) and reports on it.
 # Included from the top-level CMakeLists.txt when nlohmann_json is found and MBKIN_BUILD_TOOLS is on.
-add_executable(mbkin_cli main.cpp)
+add_executable(mbkin_cli main.cpp sweep.cpp)
 set_target_properties(mbkin_cli PROPERTIES OUTPUT_NAME mbkin)
 target_link_libraries(mbkin_cli PRIVATE mbkin::model)
+# `mbkin sweep --device opencl`: the device batch, when mbkin::opencl is on
+if(TARGET mbkin::opencl)
+  target_sources(mbkin_cli PRIVATE sweep_opencl.cpp)
+  target_link_libraries(mbkin_cli PRIVATE mbkin::opencl)
+  target_compile_definitions(mbkin_cli PRIVATE MBKIN_CLI_OPENCL)
+endif()
 target_compile_options(mbkin_cli PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-Wall -Wextra -Wpedantic>)
 if(MBKIN_INSTALL)
   install(TARGETS mbkin_cli RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
@@ -77,6 +83,37 @@ message(STATUS "${out}${err}")
                  check "${_src}/models/backhoe.json")
   mbkin_cli_test(check_stewart 0 "13 bodies \\(78 coordinates\\), 78 equations.*full rank \\(78\\)"
                  check "${_src}/models/stewart.json")
+  set(_fourbar "${_src}/models/fourbar.json")
+  set(_swept "${CMAKE_CURRENT_BINARY_DIR}/sweep-out.csv")
+  mbkin_cli_test(sweep_fourbar 0 "swept four-bar: 12 poses, 12 solved, 0 failed"
+                 sweep "${_fourbar}" --grid "crank drive=0:1:4" --grid t=0:1:3 --out "${_swept}")
+  mbkin_cli_test(sweep_help 0 "usage: mbkin sweep MODEL.json" sweep --help)
+  mbkin_cli_test(sweep_unknown_driver 2 "no driver named 'crank drve'; the drivers are 'crank drive'"
+                 sweep "${_fourbar}" --grid "crank drve=0:1:2" --out "${_swept}")
+  mbkin_cli_test(sweep_joint 2 "'crank pin' is a joint: a sweep varies drivers"
+                 sweep "${_fourbar}" --grid "crank pin=0:1:2" --out "${_swept}")
+  mbkin_cli_test(sweep_not_a_number 2 "the value at /joints/0/type is \"Revolute\", not a number"
+                 sweep "${_fourbar}" --grid "/joints/0/type=0:1:2" --out "${_swept}")
+  mbkin_cli_test(sweep_no_value 2 "the model file has no value at /joints/9/si/0"
+                 sweep "${_fourbar}" --grid "/joints/9/si/0=0:1:2" --out "${_swept}")
+  mbkin_cli_test(sweep_bad_grid 2 "expected NAME=MIN:MAX:COUNT with three finite numbers"
+                 sweep "${_fourbar}" --grid "crank drive=0:1" --out "${_swept}")
+  mbkin_cli_test(sweep_bad_count 2 "COUNT must be a whole number from 1 to 10,000,000"
+                 sweep "${_fourbar}" --grid "crank drive=0:1:2.5" --out "${_swept}")
+  mbkin_cli_test(sweep_too_many 2 "the grid has 100000000 poses, more than 10,000,000"
+                 sweep "${_fourbar}" --grid "crank drive=0:1:10000" --grid t=0:1:10000 --out "${_swept}")
+  mbkin_cli_test(sweep_twice 2 "'crank drive' is swept twice"
+                 sweep "${_fourbar}" --grid "crank drive=0:1:2" --grid "crank drive=0:1:2" --out "${_swept}")
+  mbkin_cli_test(sweep_grid_and_samples 2 "give either --grid or --samples, not both"
+                 sweep "${_fourbar}" --grid "crank drive=0:1:2" --samples x.csv --out "${_swept}")
+  mbkin_cli_test(sweep_missing_arguments 2 "needs a model file, --grid or --samples, and --out"
+                 sweep "${_fourbar}" --grid "crank drive=0:1:2")
+  mbkin_cli_test(sweep_bad_samples 2 "bad_samples.csv:3: '0.6x' in column 'crank drive' is not a finite number"
+                 sweep "${_fourbar}" --samples "${_src}/tests/model/data/bad_samples.csv" --out "${_swept}")
+  mbkin_cli_test(sweep_bad_device 2 "unknown device 'tpu': cpu or opencl"
+                 sweep "${_fourbar}" --grid "crank drive=0:1:2" --out "${_swept}" --device tpu)
+  mbkin_cli_test(sweep_invalid_model 2 "/drivers/0/law/f0: a linear law's"
+                 sweep "${_src}/tests/model/data/invalid.json" --grid "t=0:1:2" --out "${_swept}")
   mbkin_cli_test(help 0 "usage: mbkin <command>" --help)
   mbkin_cli_test(check_help 0 "usage: mbkin check MODEL.json" check --help)
 endif()

@@ -3,7 +3,10 @@
 //   mbkin check model.json    loads the model, reports its counts and degrees of freedom, assembles
 //                             it at t0 from the file's guess and names dependent equations
 //   mbkin simulate model.json --t1 T --dt H --out DIR
-//                             kinematic simulation, trajectory.csv in DIR
+//                             kinematic simulation: trajectory.csv, the named outputs and their
+//                             pictures in DIR
+//   mbkin sweep model.json --grid NAME=MIN:MAX:COUNT --out FILE.csv
+//                             the batch solver over a grid or table of poses (sweep.cpp)
 //
 // Exit codes: 0 the model is fine, 1 the analysis failed (no assembly, a singular Jacobian),
 // 2 bad input (unreadable or invalid file, bad arguments); messages go to stderr.
@@ -37,11 +40,12 @@
 #include <mbkin/solvers/kinematic_solver.hpp>
 #include <mbkin/version.hpp>
 
+#include "common.hpp"
+#include "sweep.hpp"
+
 namespace {
 
-constexpr int kOk = 0;
-constexpr int kAnalysisFailed = 1;
-constexpr int kBadInput = 2;
+using namespace mbkin_cli;
 
 const char* const kUsage =
     "usage: mbkin <command> [arguments]\n"
@@ -55,6 +59,9 @@ const char* const kUsage =
     "  simulate MODEL.json --t1 T --dt H --out DIR\n"
     "                     kinematic simulation from t0 to T: trajectory.csv, the named\n"
     "                     outputs (outputs.csv) and their pictures in DIR\n"
+    "  sweep MODEL.json --grid NAME=MIN:MAX:COUNT ... --out FILE.csv\n"
+    "                     the batch solver over a grid (or --samples table) of driver\n"
+    "                     values, times or geometry numbers: one row per pose and status\n"
     "\n"
     "options:\n"
     "  -h, --help         this text (mbkin <command> --help: the command's)\n"
@@ -109,71 +116,6 @@ const char* const kSimulateUsage =
     "exit codes: 0 every step solved, 1 a step failed or the output could not be written,\n"
     "2 bad input (file, arguments)\n";
 
-bool isHelp(const std::string& a) { return a == "-h" || a == "--help"; }
-
-// A number argument: finite, all of the text read.
-bool parseSeconds(const std::string& text, double& x) {
-  std::istringstream in(text);
-  in.imbue(std::locale::classic());
-  in >> x;
-  return !in.fail() && in.peek() == std::char_traits<char>::eof() && std::isfinite(x);
-}
-
-// A CSV file written under a temporary name beside \p final and renamed over it by commit(): a
-// reader never sees half a file under the final name.
-class CsvWriter {
- public:
-  CsvWriter(const std::filesystem::path& final, const std::vector<std::string>& header) : final_(final), temp_(final) {
-    temp_ += ".part-" + std::to_string(std::random_device{}());
-    out_.open(temp_, std::ios::binary | std::ios::trunc);
-    out_.imbue(std::locale::classic());
-    out_.precision(17);
-    for (std::size_t k = 0; k < header.size(); ++k) out_ << (k ? "," : "") << header[k];
-    out_ << '\n';
-  }
-  ~CsvWriter() {
-    if (!committed_) {
-      out_.close();
-      std::error_code ec;
-      std::filesystem::remove(temp_, ec);
-    }
-  }
-  CsvWriter(const CsvWriter&) = delete;
-  CsvWriter& operator=(const CsvWriter&) = delete;
-  bool good() const { return static_cast<bool>(out_); }
-  const std::filesystem::path& path() const { return final_; }
-  // one row: t, then the values of each block
-  void row(double t, std::initializer_list<std::pair<const double*, std::size_t>> blocks) {
-    out_ << t;
-    for (const auto& b : blocks)
-      for (std::size_t k = 0; k < b.second; ++k) out_ << ',' << b.first[k];
-    out_ << '\n';
-    ++rows_;
-  }
-  long rows() const { return rows_; }
-  // flushes, closes and renames; false (the temporary removed) when any write failed
-  bool commit() {
-    out_.flush();
-    out_.close();
-    std::error_code ec;
-    if (!out_.good()) {
-      std::filesystem::remove(temp_, ec);
-      committed_ = true;
-      return false;
-    }
-    std::filesystem::rename(temp_, final_, ec);
-    committed_ = !ec;
-    if (ec) std::filesystem::remove(temp_, ec);
-    return committed_;
-  }
-
- private:
-  std::filesystem::path final_, temp_;
-  std::ofstream out_;
-  long rows_ = 0;
-  bool committed_ = false;
-};
-
 std::vector<std::string> trajectoryHeader(const mbkin::RuntimeSystem& sys) {
   std::vector<std::string> h{"t"};
   for (const char* prefix : {"", "d/dt ", "d2/dt2 "})
@@ -202,14 +144,6 @@ std::string gnuplotText(const std::string& s) {
   for (char c : s) q += c == '\'' ? std::string("''") : std::string(1, c);
   return q + "'";
 }
-
-std::string shellQuote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-bool gnuplotOnPath() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
 // The pictures' names, one per output, unique.
 std::vector<std::string> plotNames(const mbkin::Outputs& outputs) {
@@ -293,31 +227,6 @@ std::string renderPlots(const std::filesystem::path& dir, const mbkin::Outputs& 
   return "";
 }
 
-// Progress on stderr: redrawn in place on a terminal, one line per tenth otherwise.
-class Progress {
- public:
-  explicit Progress(int steps) : steps_(steps), tty_(isatty(fileno(stderr)) != 0) {}
-  void step(int k, double t) {
-    const int tenth = static_cast<int>(10LL * (k + 1) / std::max(steps_, 1));
-    if (tty_) {
-      if ((k & 255) == 0 || k + 1 == steps_)
-        std::fprintf(stderr, "\r  simulating: t = %.4g s, step %d of %d (%d %%)", t, k + 1, steps_,
-                     static_cast<int>(100LL * (k + 1) / std::max(steps_, 1)));
-    } else if (tenth > lastTenth_) {
-      std::fprintf(stderr, "  simulating: t = %.4g s, step %d of %d (%d %%)\n", t, k + 1, steps_, 10 * tenth);
-    }
-    lastTenth_ = tenth;
-  }
-  void done() {
-    if (tty_) std::fputc('\n', stderr);
-  }
-
- private:
-  int steps_;
-  bool tty_;
-  int lastTenth_ = 0;
-};
-
 template <class Policy>
 int runSimulation(const std::string& path, const mbkin::Model& model, const mbkin::TimeGrid& grid,
                   const std::filesystem::path& outDir, int steps, bool plots) {
@@ -334,7 +243,7 @@ int runSimulation(const std::string& path, const mbkin::Model& model, const mbki
   const std::size_t columns = static_cast<std::size_t>(outputs.columns());
   std::vector<double> row(columns), previous(columns);
   bool first = true;
-  Progress progress(steps);
+  Progress progress(steps, "simulating", "step");
   int k = 0;
   std::string outputError;
   const mbkin::SolveReport rep = solver.simulate(model.guess, grid, [&](const mbkin::State& s) {
@@ -406,7 +315,7 @@ int simulate(const std::vector<std::string>& args) {
     const auto seconds = [&](const char* name, double& x, bool& have) {
       const std::string* v = value(name);
       if (!v) return false;
-      if (!parseSeconds(*v, x)) {
+      if (!parseNumber(*v, x)) {
         std::cerr << "mbkin simulate: " << name << " '" << *v << "' is not a finite number of seconds\n";
         return false;
       }
@@ -646,6 +555,7 @@ int main(int argc, char** argv) {
     }
     return simulate(args);
   }
+  if (args[0] == "sweep") return mbkin_cli::sweep(args);
   std::cerr << "mbkin: unknown command '" << args[0] << "'\n" << kUsage;
   return kBadInput;
 }

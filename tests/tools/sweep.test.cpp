@@ -1,0 +1,230 @@
+// `mbkin sweep` run as a user runs it, its CSV read back and checked against closed forms: a full
+// turn of the four-bar's crank on every core (its rotation driver's other root and the thread
+// shares' starts far from the nominal pose included), coupler lengths as geometry variants
+// (Freudenstein with that length), a time grid of the slider-crank, a samples table; and the
+// OpenCL device batch against the CPU batch on the backhoe's workspace, where a pose started from
+// the nominal pose may converge onto another assembly mode of the bucket linkage.
+
+#include <catch2/catch.hpp>
+
+#include <unistd.h>  // getpid
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "../support/mechanisms.hpp"
+
+using namespace mbkin;
+using namespace mbkin_test;
+
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kModels = std::string(MBKIN_TESTS_DIR) + "/../models";
+
+struct Table {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  std::size_t col(const std::string& name) const {
+    for (std::size_t k = 0; k < header.size(); ++k)
+      if (header[k] == name) return k;
+    FAIL("no column " << name);
+    return 0;
+  }
+  double num(std::size_t row, const std::string& name) const { return std::stod(rows[row][col(name)]); }
+  const std::string& text(std::size_t row, const std::string& name) const { return rows[row][col(name)]; }
+};
+
+// A CSV line's cells (a quoted cell may hold commas).
+std::vector<std::string> cells(const std::string& line) {
+  std::vector<std::string> c(1);
+  bool quoted = false;
+  for (std::size_t k = 0; k < line.size(); ++k) {
+    const char ch = line[k];
+    if (quoted) {
+      if (ch == '"' && k + 1 < line.size() && line[k + 1] == '"') {
+        c.back() += '"';
+        ++k;
+      } else if (ch == '"') {
+        quoted = false;
+      } else {
+        c.back() += ch;
+      }
+    } else if (ch == '"') {
+      quoted = true;
+    } else if (ch == ',') {
+      c.emplace_back();
+    } else {
+      c.back() += ch;
+    }
+  }
+  return c;
+}
+
+std::string readText(const fs::path& path) {
+  std::ifstream in(path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Runs `mbkin sweep ARGS --out FILE` and reads FILE; \p log gets stdout and stderr.
+Table sweep(const std::string& args, int expectExit, std::string& log) {
+  static int run = 0;
+  const fs::path dir = fs::temp_directory_path() / ("mbkin-sweep-test-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path out = dir / ("run" + std::to_string(++run) + ".csv"), logFile = dir / "log.txt";
+  const std::string cmd = std::string("'") + MBKIN_CLI + "' sweep " + args + " --out '" + out.string() + "' > '" +
+                          logFile.string() + "' 2>&1";
+  const int rc = std::system(cmd.c_str());
+  log = readText(logFile);
+  INFO(cmd << "\n" << log);
+  REQUIRE(WIFEXITED(rc));
+  REQUIRE(WEXITSTATUS(rc) == expectExit);
+  Table t;
+  std::ifstream in(out);
+  REQUIRE(in);
+  std::string line;
+  REQUIRE(std::getline(in, line));
+  t.header = cells(line);
+  while (std::getline(in, line)) {
+    t.rows.push_back(cells(line));
+    REQUIRE(t.rows.back().size() == t.header.size());
+  }
+  fs::remove(out);
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("mbkin sweep: a full turn of the four-bar's crank follows Freudenstein on every core", "[tools]") {
+  std::string log;
+  const Table t = sweep("'" + kModels + "/fourbar.json' --grid 'crank drive=0:6.2:100' --threads 2", 0, log);
+  REQUIRE(t.rows.size() == 100);
+  CHECK(t.header[1] == "crank drive");
+  const FourBarGeometry g;
+  double err = 0.0, coupler = 0.0;
+  for (std::size_t k = 0; k < t.rows.size(); ++k) {
+    REQUIRE(t.text(k, "status") == "success");
+    const double th = t.num(k, "crank drive");
+    CHECK(th == Approx(6.2 * static_cast<double>(k) / 99.0).margin(1e-15));
+    const FourBarExact x = fourBarExact(g, TimeValue{th, 0.0, 0.0});
+    err = std::max({err, std::abs(wrapAngle(t.num(k, "rocker angle") - x.th4)),
+                    std::abs(wrapAngle(t.num(k, "crank angle") - th))});
+    coupler = std::max(coupler, std::abs(t.num(k, "coupler length") - g.b));
+  }
+  CAPTURE(err, coupler, log);
+  CHECK(err < 1e-10);
+  CHECK(coupler < 1e-12);
+}
+
+TEST_CASE("mbkin sweep: coupler lengths as geometry variants follow Freudenstein with that length", "[tools]") {
+  std::string log;
+  // /joints/2/si/0: the x of the rocker cross in the coupler's frame, the coupler's length
+  const Table t = sweep("'" + kModels + "/fourbar.json' --grid /joints/2/si/0=0.14:0.16:5 --grid 'crank drive=0.2:1:3'",
+                        0, log);
+  REQUIRE(t.rows.size() == 15);
+  double err = 0.0;
+  for (std::size_t k = 0; k < t.rows.size(); ++k) {
+    REQUIRE(t.text(k, "status") == "success");
+    FourBarGeometry g;
+    g.b = t.num(k, "/joints/2/si/0");
+    const FourBarExact x = fourBarExact(g, TimeValue{t.num(k, "crank drive"), 0.0, 0.0});
+    err = std::max({err, std::abs(wrapAngle(t.num(k, "rocker angle") - x.th4)), std::abs(t.num(k, "coupler length") - g.b)});
+  }
+  CAPTURE(err, log);
+  CHECK(err < 1e-10);
+  // the serpentine walk: consecutive rows differ in one axis by one step
+  for (std::size_t k = 1; k < t.rows.size(); ++k) {
+    const int changed = (t.num(k, "/joints/2/si/0") != t.num(k - 1, "/joints/2/si/0")) +
+                        (t.num(k, "crank drive") != t.num(k - 1, "crank drive"));
+    CHECK(changed == 1);
+  }
+}
+
+TEST_CASE("mbkin sweep: a time grid of the slider-crank, with the drivers' rates", "[tools]") {
+  std::string log;
+  const Table t = sweep("'" + kModels + "/slider_crank.json' --grid t=0:7:36 --coordinates", 0, log);
+  REQUIRE(t.rows.size() == 36);
+  const SliderCrankGeometry g;
+  double err = 0.0;
+  for (std::size_t k = 0; k < t.rows.size(); ++k) {
+    REQUIRE(t.text(k, "status") == "success");
+    const SliderCrankExact x = sliderCrankExact(g, TimeValue{0.3 + t.num(k, "t"), 1.0, 0.0});
+    err = std::max({err, std::abs(t.num(k, "slider travel") - x.x), std::abs(t.num(k, "slider travel.rate") - x.xd),
+                    std::abs(t.num(k, "slider travel.acceleration") - x.xdd), std::abs(t.num(k, "slider x") - x.x)});
+  }
+  CAPTURE(err, log);
+  CHECK(err < 1e-10);
+}
+
+TEST_CASE("mbkin sweep: a samples table, comments and all", "[tools]") {
+  const fs::path samples = fs::temp_directory_path() / ("mbkin-samples-" + std::to_string(::getpid()) + ".csv");
+  {
+    std::ofstream f(samples);
+    f << "crank drive, /joints/2/si/0\n0.3, 0.15\n# a comment\n\n0.9, 0.14\n0.6, 0.16\n";
+  }
+  std::string log;
+  const Table t = sweep("'" + kModels + "/fourbar.json' --samples '" + samples.string() + "'", 0, log);
+  fs::remove(samples);
+  REQUIRE(t.rows.size() == 3);
+  double err = 0.0;
+  for (std::size_t k = 0; k < t.rows.size(); ++k) {
+    REQUIRE(t.text(k, "status") == "success");
+    CHECK(t.num(k, "pose") == static_cast<double>(k));
+    FourBarGeometry g;
+    g.b = t.num(k, "/joints/2/si/0");
+    err = std::max(err, std::abs(wrapAngle(t.num(k, "rocker angle") -
+                                           fourBarExact(g, TimeValue{t.num(k, "crank drive"), 0.0, 0.0}).th4)));
+  }
+  CHECK(t.num(1, "crank drive") == 0.9);
+  CAPTURE(err, log);
+  CHECK(err < 1e-10);
+}
+
+TEST_CASE("mbkin sweep: poses out of stroke are rows with their status, the others solved", "[tools]") {
+  std::string log;
+  // the boom cylinder's stroke is [1.396, 1.896] m
+  const Table t = sweep("'" + kModels + "/backhoe.json' --grid 'boom cylinder=1.3:1.6:4'", 1, log);
+  REQUIRE(t.rows.size() == 4);
+  CHECK(t.text(0, "status") == "invalid input");
+  CHECK_THAT(t.text(0, "message"), Catch::Contains("outside the admissible range [1.396, 1.896] m"));
+  CHECK(t.text(0, "bucket tip.x").empty());
+  for (std::size_t k = 1; k < 4; ++k) CHECK(t.text(k, "status") == "success");
+  CHECK_THAT(log, Catch::Contains("4 poses, 3 solved, 1 failed (1 invalid input)"));
+}
+
+#ifdef MBKIN_CLI_OPENCL
+TEST_CASE("mbkin sweep: the OpenCL device batch gives the CPU batch's workspace", "[tools][opencl]") {
+  const std::string grid = "'" + kModels +
+                           "/backhoe.json' --grid 'boom cylinder=1.4:1.89:12' --grid 'arm cylinder=1.5:2.0:12' "
+                           "--grid 'bucket cylinder=1.1:1.5:10'";
+  std::string logCpu, logDevice;
+  const Table cpu = sweep(grid, 0, logCpu);
+  const Table dev = sweep(grid + " --device opencl", 0, logDevice);
+  if (logDevice.find("device:") == std::string::npos) {
+    // no OpenCL device here: reported as skipped (SKIP_RETURN_CODE 77), never as passed
+    std::cout << "SKIPPED: no OpenCL device for mbkin sweep --device opencl: " << logDevice << std::endl;
+    std::exit(77);
+  }
+  REQUIRE(cpu.rows.size() == 1440);
+  REQUIRE(dev.rows.size() == cpu.rows.size());
+  double err = 0.0;
+  for (std::size_t k = 0; k < cpu.rows.size(); ++k) {
+    REQUIRE(cpu.text(k, "status") == "success");
+    REQUIRE(dev.text(k, "status") == "success");
+    for (const char* c : {"bucket tip.x", "bucket tip.z", "bucket angle", "arm angle"})
+      err = std::max(err, std::abs(cpu.num(k, c) - dev.num(k, c)));
+  }
+  CAPTURE(err, logDevice);
+  CHECK(err < 1e-10);
+}
+#endif
+

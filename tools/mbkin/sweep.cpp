@@ -1,0 +1,737 @@
+// mbkin sweep: the batch solver over a grid or a table of driver values, times or geometry numbers
+// of a model file, one CSV row per pose with its status and the model's named outputs.
+//
+// A swept driver's law is replaced by an input slot (mbkin::input), so one run-time system serves
+// every pose and each pose's value crosses into the solver as data; a swept geometry number (a JSON
+// pointer into the file, "/joints/3/si/0") makes a geometry variant per pose, the file with that
+// number changed, loaded as the file is. The poses are solved in chunks, so that memory stays
+// bounded whatever the count and progress can be shown between them.
+
+#include "sweep.hpp"
+
+#include <chrono>
+#include <cstring>
+#include <functional>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include <mbkin/analysis/outputs.hpp>
+#include <mbkin/batch/batch_solver.hpp>
+#include <mbkin/linalg/sparse_policy.hpp>
+#include <mbkin/model/model.hpp>
+#include <mbkin/solvers/kinematic_solver.hpp>
+
+#include "common.hpp"
+
+namespace mbkin_cli {
+
+namespace {
+
+using Json = nlohmann::json;
+
+const char* const kSweepUsage =
+    "usage: mbkin sweep MODEL.json (--grid NAME=MIN:MAX:COUNT ... | --samples FILE.csv) --out FILE.csv\n"
+    "                  [--t T] [--coordinates] [--threads N] [--device cpu|opencl]\n"
+    "\n"
+    "Solves MODEL.json at many independent poses with the batch solver (position, velocity and\n"
+    "acceleration of each), one CSV row per pose with its status.\n"
+    "\n"
+    "What varies from pose to pose, NAME:\n"
+    "  a driver's name   its value (m or rad) replaces the driver's law; its rates are zero\n"
+    "  t                 the time (s) at which the other drivers are evaluated\n"
+    "  /a/json/pointer   a number of the file (\"/joints/3/si/0\": the x of joint 3's point si),\n"
+    "                    a geometry variant per pose\n"
+    "\n"
+    "options:\n"
+    "  --grid NAME=MIN:MAX:COUNT\n"
+    "                    COUNT evenly spaced values from MIN to MAX (COUNT >= 1); several --grid\n"
+    "                    give every combination, walked so that neighbours are close\n"
+    "  --samples FILE    a CSV table with a header row of NAMEs, one pose per row\n"
+    "  --out FILE        the result table (written under a temporary name, then renamed)\n"
+    "  --t SECONDS       the time of every pose unless t varies (default: the file's t0)\n"
+    "  --coordinates     add every coordinate of each pose to its row\n"
+    "  --threads N       worker threads (default: one per core)\n"
+    "  --device NAME     cpu (default), or opencl: the OpenCL device batch (a GPU if there is one,\n"
+    "                    else any OpenCL device), when this mbkin was built with OpenCL\n"
+    "\n"
+    "Every pose starts from the pose assembled at the nominal driver values (the file's laws at T)\n"
+    "from the file's guess. The table's columns: pose, the NAMEs, status, iterations, residual,\n"
+    "message (empty on success), the named outputs' columns (as mbkin simulate's outputs.csv),\n"
+    "and with --coordinates the coordinates. At most 10,000,000 poses.\n"
+    "\n"
+    "exit codes: 0 every pose solved, 1 some pose failed (the table holds them all with their\n"
+    "status) or the table could not be written, 2 bad input (file, arguments)\n";
+
+constexpr double kMaxPoses = 1e7;
+
+// What one column of the sweep varies.
+struct Column {
+  enum class Kind { Time, Driver, Geometry };
+  std::string name;
+  Kind kind = Kind::Time;
+  int slot = -1;               // a driver's input slot
+  Json::json_pointer pointer;  // a geometry number
+};
+
+struct Axis {
+  double lo = 0.0, hi = 0.0;
+  long count = 1;
+  double at(long k) const { return count == 1 ? lo : lo + (hi - lo) * static_cast<double>(k) / static_cast<double>(count - 1); }
+};
+
+// Bad input, with the message for stderr.
+struct BadInput {
+  std::string message;
+};
+
+std::vector<std::string> driverNames(const Json& root) {
+  std::vector<std::string> names;
+  if (root.contains("drivers") && root.at("drivers").is_array())
+    for (const Json& d : root.at("drivers"))
+      if (d.is_object() && d.contains("name") && d.at("name").is_string()) names.push_back(d.at("name").get<std::string>());
+  return names;
+}
+
+// Resolves \p name to a column; a driver's law in \p patched becomes input slot \p slots (then counted).
+Column resolve(const std::string& name, const Json& root, Json& patched, int& slots, const std::vector<Column>& seen) {
+  for (const Column& c : seen)
+    if (c.name == name) throw BadInput{"'" + name + "' is swept twice"};
+  Column c;
+  c.name = name;
+  if (name == "t") {
+    c.kind = Column::Kind::Time;
+    return c;
+  }
+  if (!name.empty() && name[0] == '/') {
+    c.kind = Column::Kind::Geometry;
+    try {
+      c.pointer = Json::json_pointer(name);
+    } catch (const Json::exception& e) {
+      throw BadInput{"'" + name + "' is not a JSON pointer (\"/joints/3/si/0\"): " + e.what()};
+    }
+    if (!root.contains(c.pointer)) throw BadInput{"the model file has no value at " + name};
+    if (!root.at(c.pointer).is_number())
+      throw BadInput{"the value at " + name + " is " + root.at(c.pointer).dump() + ", not a number: a sweep varies numbers"};
+    return c;
+  }
+  c.kind = Column::Kind::Driver;
+  Json& drivers = patched["drivers"];
+  if (drivers.is_array())
+    for (Json& d : drivers)
+      if (d.is_object() && d.value("name", std::string()) == name) {
+        d["law"] = Json{{"type", "input"}, {"slot", static_cast<unsigned>(slots)}, {"fallback", 0.0}};
+        c.slot = slots++;
+        return c;
+      }
+  if (root.contains("joints") && root.at("joints").is_array())
+    for (const Json& j : root.at("joints"))
+      if (j.is_object() && j.value("name", std::string()) == name)
+        throw BadInput{"'" + name + "' is a joint: a sweep varies drivers (by name), t, or numbers of the file (a JSON pointer)"};
+  const std::vector<std::string> names = driverNames(root);
+  std::string list;
+  for (const std::string& n : names) list += (list.empty() ? "'" : ", '") + n + "'";
+  throw BadInput{"no driver named '" + name + "'" + (names.empty() ? std::string(": the file names none") : "; the drivers are " + list) +
+                 " (or t, or a JSON pointer such as /joints/0/si/0)"};
+}
+
+// "NAME=MIN:MAX:COUNT"
+std::pair<std::string, Axis> parseGrid(const std::string& text) {
+  const std::size_t eq = text.rfind('=');
+  if (eq == std::string::npos || eq == 0) throw BadInput{"--grid '" + text + "': expected NAME=MIN:MAX:COUNT"};
+  const std::string name = text.substr(0, eq), range = text.substr(eq + 1);
+  std::vector<std::string> parts;
+  std::string part;
+  std::istringstream in(range);
+  while (std::getline(in, part, ':')) parts.push_back(part);
+  Axis a;
+  double count = 0.0;
+  if (parts.size() != 3 || !parseNumber(parts[0], a.lo) || !parseNumber(parts[1], a.hi) || !parseNumber(parts[2], count))
+    throw BadInput{"--grid '" + text + "': expected NAME=MIN:MAX:COUNT with three finite numbers"};
+  if (!(count >= 1.0) || count != std::floor(count) || count > kMaxPoses)
+    throw BadInput{"--grid '" + text + "': COUNT must be a whole number from 1 to 10,000,000"};
+  a.count = static_cast<long>(count);
+  if (a.count > 1 && !(a.hi != a.lo)) throw BadInput{"--grid '" + text + "': MIN and MAX are equal: give COUNT 1"};
+  return {name, a};
+}
+
+// The rows of a samples table: a header of names, then numbers (limits against runaway files).
+void readSamples(const std::string& file, std::vector<std::string>& header, std::vector<std::vector<double>>& rows) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw BadInput{"cannot read the samples table " + file + ": " + std::strerror(errno)};
+  constexpr std::size_t kMaxLine = 1 << 20;
+  std::string line;
+  std::size_t lineNo = 0;
+  const auto cells = [](const std::string& l) {
+    std::vector<std::string> c;
+    std::string cell;
+    std::istringstream s(l);
+    while (std::getline(s, cell, ',')) {
+      const std::size_t a = cell.find_first_not_of(" \t\r");
+      const std::size_t b = cell.find_last_not_of(" \t\r");
+      c.push_back(a == std::string::npos ? std::string() : cell.substr(a, b - a + 1));
+    }
+    if (!l.empty() && l.back() == ',') c.emplace_back();
+    return c;
+  };
+  while (true) {
+    line.clear();
+    char ch;
+    bool any = false;
+    while (in.get(ch) && ch != '\n') {
+      any = true;
+      if (line.size() >= kMaxLine)
+        throw BadInput{file + ":" + std::to_string(lineNo + 1) + ": a line longer than 1 MiB: not a samples table"};
+      line += ch;
+    }
+    if (!any && !in) break;
+    ++lineNo;
+    const std::size_t first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    std::vector<std::string> c = cells(line);
+    if (header.empty()) {
+      header = c;
+      for (std::string& h : header)
+        if (h.size() >= 2 && h.front() == '"' && h.back() == '"') h = h.substr(1, h.size() - 2);
+      continue;
+    }
+    if (c.size() != header.size())
+      throw BadInput{file + ":" + std::to_string(lineNo) + ": " + std::to_string(c.size()) + " cells, the header has " +
+                     std::to_string(header.size())};
+    std::vector<double> v(c.size());
+    for (std::size_t k = 0; k < c.size(); ++k)
+      if (!parseNumber(c[k], v[k]))
+        throw BadInput{file + ":" + std::to_string(lineNo) + ": '" + c[k] + "' in column '" + header[k] + "' is not a finite number"};
+    rows.push_back(std::move(v));
+    if (static_cast<double>(rows.size()) > kMaxPoses) throw BadInput{file + ": more than 10,000,000 rows"};
+  }
+  if (header.empty()) throw BadInput{file + ": the samples table is empty (it needs a header row of names)"};
+  if (rows.empty()) throw BadInput{file + ": the samples table has a header but no rows"};
+}
+
+// The values of pose \p k of a grid, walked serpentine: each axis runs back when the axes after it
+// have an odd sum of indices, so that consecutive poses differ by one step of one axis.
+void gridPose(const std::vector<Axis>& axes, long k, double* values) {
+  std::vector<long> digit(axes.size());
+  for (std::size_t a = 0; a < axes.size(); ++a) {
+    digit[a] = k % axes[a].count;
+    k /= axes[a].count;
+  }
+  long higher = 0;
+  for (std::size_t a = axes.size(); a-- > 0;) {
+    const long d = (higher % 2 == 0) ? digit[a] : axes[a].count - 1 - digit[a];
+    values[a] = axes[a].at(d);
+    higher += digit[a];
+  }
+}
+
+struct Plan {
+  std::string modelFile;
+  Json root;     // the file as written
+  Json patched;  // swept drivers' laws as input slots
+  std::vector<Column> columns;
+  int slots = 0;
+  bool geometry = false;
+  std::vector<Axis> axes;                 // a grid, or
+  std::vector<std::vector<double>> rows;  // samples
+  long poses = 0;
+  double t = 0.0;
+  void values(long k, double* v) const {
+    if (rows.empty())
+      gridPose(axes, k, v);
+    else
+      std::copy(rows[static_cast<std::size_t>(k)].begin(), rows[static_cast<std::size_t>(k)].end(), v);
+  }
+};
+
+mbkin::Model readModel(const Plan& p, const Json& j) {
+  mbkin::detail::model_file::Reader reader(p.modelFile, std::filesystem::path(p.modelFile).parent_path());
+  return reader.read(j);
+}
+
+// The geometry variant of pose values \p v: the file with the swept numbers replaced.
+Json variantJson(const Plan& p, const double* v) {
+  Json j = p.patched;
+  for (std::size_t c = 0; c < p.columns.size(); ++c)
+    if (p.columns[c].kind == Column::Kind::Geometry) j[p.columns[c].pointer] = v[c];
+  return j;
+}
+
+// A RotationDriver's equation sin(angle - theta) = 0 also holds at the driven angle + pi, where
+// Newton lands when it starts more than 90 degrees away (docs/theory.md): such a pose is not the
+// one asked for. Returns the message for the first driver of \p sys on that branch ("" if none).
+std::string spuriousBranch(const mbkin::RuntimeSystem& sys, const Eigen::VectorXd& q, double t,
+                           const std::vector<double>& sweptAngle) {
+  using Shape = mbkin::shapes::RotationDriver<mbkin::AnyTimeFunction>;
+  for (int k = 0; k < sys.constraintCount(); ++k) {
+    const Shape* d = sys.shape<Shape>(k);
+    if (!d) continue;
+    double theta = sweptAngle[static_cast<std::size_t>(k)];
+    if (std::isnan(theta)) {
+      try {
+        theta = d->theta(t).f;
+      } catch (...) {
+        continue;  // the solver has said why already
+      }
+    }
+    const auto [bi, bj] = sys.bodiesOf(k);
+    const Eigen::VectorXd none;
+    const mbkin::Mat3 I = mbkin::diagonalMatrix(1.0);
+    const mbkin::Mat3 Ai = bi < 0 ? I : mbkin::Outputs::kinematicsOf(sys, bi, q, none, none).A;
+    const mbkin::Mat3 Aj = bj < 0 ? I : mbkin::Outputs::kinematicsOf(sys, bj, q, none, none).A;
+    const mbkin::Vec3 fi = mbkin::mul(Ai, d->fi), gi = mbkin::mul(Ai, d->gi), fj = mbkin::mul(Aj, d->fj);
+    // cos(angle - theta) = f_j . (cos theta f_i + sin theta g_i): -1 on the spurious branch
+    const double c = std::cos(theta) * mbkin::dot(fi, fj) + std::sin(theta) * mbkin::dot(gi, fj);
+    if (c < 0.0) {
+      std::ostringstream m;
+      m << sys.label(k) << " holds the angle " << theta << " rad + pi (its equation's other root): the pose "
+        << "started more than 90 degrees away; take finer steps of this driver (below 1.5 rad), or fewer threads";
+      return m.str();
+    }
+  }
+  return "";
+}
+
+// Solves a pose again that landed on a rotation driver's other root: from the solution \p from of
+// its neighbour (values \p va), walking the swept values to its own (\p vb) in steps of at most
+// 0.01 (rad, m or s) and at least four steps, each from the last, as a simulation follows a motion.
+// True, with \p state its pose, when the walk arrives on the right branch.
+/// Whether two poses have one geometry, so that a walk joins them.
+bool sameGeometry(const Plan& p, const std::vector<double>& va, const std::vector<double>& vb) {
+  for (std::size_t c = 0; c < va.size(); ++c)
+    if (p.columns[c].kind == Column::Kind::Geometry && va[c] != vb[c]) return false;
+  return true;
+}
+
+bool walkTo(const Plan& p, const mbkin::RuntimeSystem& sys, const Eigen::VectorXd& from, const std::vector<double>& va,
+            const std::vector<double>& vb, const std::vector<int>& drivenBy, mbkin::State& state, std::string& why) {
+  if (!sameGeometry(p, va, vb)) {
+    why = "the pose before it has another geometry";
+    return false;
+  }
+  double span = 0.0;
+  for (std::size_t c = 0; c < va.size(); ++c)
+    if (p.columns[c].kind != Column::Kind::Geometry) {
+      span = std::max(span, std::abs(vb[c] - va[c]));
+    }
+  const int steps = std::max(4, std::min(1000, static_cast<int>(std::ceil(span / 0.01))));
+  mbkin::KinematicSolver<mbkin::RuntimeSystem, mbkin::SparseLUPolicy> solver(sys);
+  std::vector<double> inputs(static_cast<std::size_t>(std::max(p.slots, 1)), 0.0), v(va.size());
+  state.q = from;
+  std::vector<double> angle(static_cast<std::size_t>(sys.constraintCount()));
+  for (int k = 1; k <= steps; ++k) {
+    const double f = static_cast<double>(k) / steps;
+    double t = p.t;
+    for (std::size_t c = 0; c < va.size(); ++c) {
+      v[c] = k == steps ? vb[c] : va[c] + f * (vb[c] - va[c]);
+      if (p.columns[c].kind == Column::Kind::Time) t = v[c];
+      if (p.columns[c].kind == Column::Kind::Driver) inputs[static_cast<std::size_t>(p.columns[c].slot)] = v[c];
+    }
+    solver.setInputs(inputs.data(), p.slots);
+    const mbkin::SolveReport r = k == steps ? solver.solve(state, t) : solver.solvePosition(state.q, t);
+    if (!r) {
+      why = r.message;
+      return false;
+    }
+    std::fill(angle.begin(), angle.end(), std::nan(""));
+    for (std::size_t c = 0; c < va.size(); ++c)
+      if (drivenBy[c] >= 0) angle[static_cast<std::size_t>(drivenBy[c])] = v[c];
+    why = spuriousBranch(sys, state.q, t, angle);
+    if (!why.empty()) return false;
+    state.t = t;
+  }
+  return true;
+}
+
+int run(Plan& p, const std::string& outFile, bool coordinates, int threads, const std::string& device) {
+  const auto start = std::chrono::steady_clock::now();
+  mbkin::Model nominal, swept;
+  try {
+    nominal = readModel(p, p.root);
+    swept = readModel(p, p.patched);
+  } catch (const mbkin::Error& e) {
+    std::cerr << "mbkin sweep: " << e.what() << '\n';
+    return kBadInput;
+  }
+  // the pose every other starts from: the nominal assembly at t
+  Eigen::VectorXd q0 = nominal.guess;
+  {
+    mbkin::KinematicSolver<mbkin::RuntimeSystem, mbkin::SparseLUPolicy> solver(nominal.system);
+    const mbkin::SolveReport r = solver.solvePosition(q0, p.t);
+    if (!r) {
+      std::cerr << "mbkin sweep: " << p.modelFile << ": no assembly at the nominal driver values at t = " << p.t
+                << " s, where every pose starts: " << r.message << '\n';
+      return kAnalysisFailed;
+    }
+  }
+  const int n = swept.system.coordinates();
+  const mbkin::Outputs& outputs = swept.outputs;
+  const std::size_t nc = p.columns.size();
+
+  std::vector<std::string> header{"pose"};
+  for (const Column& c : p.columns) header.push_back(c.name);
+  for (const char* h : {"status", "iterations", "residual", "message"}) header.push_back(h);
+  for (const std::string& c : outputs.columnNames()) header.push_back(c);
+  if (coordinates)
+    for (int c = 0; c < n; ++c) header.push_back(swept.system.describeCoordinate(c));
+  CsvWriter out(outFile, header);
+  if (!out.good()) {
+    std::cerr << "mbkin sweep: cannot write " << outFile << ": " << std::strerror(errno) << '\n';
+    return kAnalysisFailed;
+  }
+
+  mbkin::BatchOptions options;
+  options.threads = threads;
+  options.guess = p.rows.empty() ? mbkin::BatchGuess::Chain : mbkin::BatchGuess::Given;
+  mbkin::BatchSolver<mbkin::RuntimeSystem, mbkin::SparseLUPolicy> cpu(swept.system, options);
+  std::unique_ptr<DeviceSweep> gpu;
+  if (device == "opencl") {
+    std::string error;
+    gpu = makeDeviceSweep(swept.system, options, error);
+    if (!gpu) {
+      std::cerr << "mbkin sweep: --device opencl: " << error << '\n';
+      return kBadInput;
+    }
+    std::cerr << "  device: " << gpu->name() << '\n';
+  }
+
+  // the constraint of each swept driver, for the branch check
+  std::vector<int> drivenBy(p.columns.size(), -1);
+  for (std::size_t c = 0; c < p.columns.size(); ++c)
+    if (p.columns[c].kind == Column::Kind::Driver) drivenBy[c] = swept.system.findConstraint(p.columns[c].name);
+  std::vector<double> sweptAngle(static_cast<std::size_t>(swept.system.constraintCount()));
+  long spurious = 0, repaired = 0, otherMode = 0, walkedToFailed = 0;
+  bool haveLast = false;  // a pose before, in the walk's order, was solved: the last one's index, solution and values
+  long lastIndex = -1;
+  Eigen::VectorXd lastQ;
+  std::vector<double> lastV;
+
+  const long chunk = p.geometry ? 2048 : 65536;
+  long failed = 0, solved = 0;
+  std::map<std::string, long> byStatus;
+  Progress progress(static_cast<int>(std::min<long>(p.poses, 2147483647L)), "sweeping", "pose");
+  std::vector<double> v(nc), row(static_cast<std::size_t>(outputs.columns()));
+  std::ofstream& s = out.stream();
+  for (long first = 0; first < p.poses; first += chunk) {
+    const long N = std::min(chunk, p.poses - first);
+    mbkin::BatchInputs in;
+    in.times = Eigen::VectorXd::Constant(N, p.t);
+    if (p.slots > 0) in.inputs = Eigen::MatrixXd::Zero(p.slots, N);
+    in.guess = q0;
+    std::vector<mbkin::Model> variants;
+    std::vector<std::string> variantError;
+    if (p.geometry) {
+      variants.reserve(static_cast<std::size_t>(N));
+      variantError.resize(static_cast<std::size_t>(N));
+    }
+    for (long k = 0; k < N; ++k) {
+      p.values(first + k, v.data());
+      for (std::size_t c = 0; c < nc; ++c) {
+        if (p.columns[c].kind == Column::Kind::Time) in.times[k] = v[c];
+        if (p.columns[c].kind == Column::Kind::Driver) in.inputs(p.columns[c].slot, k) = v[c];
+      }
+      if (p.geometry) {
+        try {
+          variants.push_back(readModel(p, variantJson(p, v.data())));
+          if (!variants.back().system.sameStructure(swept.system)) throw mbkin::ModelError("the variant's structure differs");
+        } catch (const mbkin::Error& e) {
+          // solved on the nominal system, then reported as invalid input with the loader's words
+          variantError[static_cast<std::size_t>(k)] = e.what();
+          if (!variants.empty() && variants.size() == static_cast<std::size_t>(k) + 1) variants.pop_back();
+          variants.push_back(swept);
+        }
+      }
+    }
+    mbkin::BatchResult r;
+    std::vector<mbkin::RuntimeSystem> systems;
+    if (p.geometry)
+      for (const mbkin::Model& m : variants) systems.push_back(m.system);
+    if (gpu)
+      r = gpu->solve(in, p.geometry ? &systems : nullptr);
+    else
+      r = p.geometry ? cpu.solve(in, mbkin::BatchVariants<mbkin::RuntimeSystem>(systems)) : cpu.solve(in);
+    if (!r.error.empty()) {
+      std::cerr << "mbkin sweep: " << r.error << '\n';
+      return kAnalysisFailed;
+    }
+    // twice the median step between consecutive solved poses of a grid (none for samples, whose rows
+    // need not be neighbours): a pose that jumps further is walked to from the last one, which
+    // changes nothing where it was on the neighbours' assembly mode, so a low limit costs only walks
+    double jumpLimit = 0.0;
+    if (p.rows.empty()) {
+      std::vector<double> steps;
+      for (long k = 1; k < N; ++k)
+        if (r.status[static_cast<std::size_t>(k)] == mbkin::Status::Success &&
+            r.status[static_cast<std::size_t>(k - 1)] == mbkin::Status::Success)
+          steps.push_back((r.q.col(k) - r.q.col(k - 1)).lpNorm<Eigen::Infinity>());
+      if (!steps.empty()) {
+        std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+        jumpLimit = 2.0 * steps[steps.size() / 2] + 1e-9;
+      }
+    }
+    for (long k = 0; k < N; ++k) {
+      p.values(first + k, v.data());
+      std::string message = r.messages[static_cast<std::size_t>(k)];
+      mbkin::Status status = r.status[static_cast<std::size_t>(k)];
+      if (p.geometry && !variantError[static_cast<std::size_t>(k)].empty()) {
+        status = mbkin::Status::InvalidInput;
+        message = "the geometry variant is not a valid model: " + variantError[static_cast<std::size_t>(k)];
+      }
+      if ((status == mbkin::Status::NoConvergence || status == mbkin::Status::SingularJacobian) && haveLast &&
+          p.rows.empty()) {
+        // a grid pose that did not converge from its guess: walk there from the last pose solved
+        mbkin::State walked;
+        std::string why;
+        const mbkin::RuntimeSystem& sys = p.geometry ? systems[static_cast<std::size_t>(k)] : swept.system;
+        if (walkTo(p, sys, lastQ, lastV, v, drivenBy, walked, why)) {
+          r.q.col(k) = walked.q;
+          r.qd.col(k) = walked.qd;
+          r.qdd.col(k) = walked.qdd;
+          r.iterations[static_cast<std::size_t>(k)] = walked.iterations;
+          r.residual[k] = walked.residual;
+          status = mbkin::Status::Success;
+          message.clear();
+          ++walkedToFailed;
+        }
+      } else if (status == mbkin::Status::Success) {
+        std::fill(sweptAngle.begin(), sweptAngle.end(), std::nan(""));
+        for (std::size_t c = 0; c < nc; ++c)
+          if (drivenBy[c] >= 0) sweptAngle[static_cast<std::size_t>(drivenBy[c])] = v[c];
+        const mbkin::RuntimeSystem& sys = p.geometry ? systems[static_cast<std::size_t>(k)] : swept.system;
+        const std::string branch = spuriousBranch(sys, r.q.col(k), in.times[k], sweptAngle);
+        bool walk = !branch.empty();
+        double jump = 0.0;
+        if (!walk && haveLast && jumpLimit > 0.0) {
+          // a grid's neighbours are close: a pose far from the last one solved, beyond what the
+          // neighbours' steps suggest, may be another assembly mode (the bucket linkage flipped)
+          jump = (r.q.col(k) - lastQ).lpNorm<Eigen::Infinity>();
+          walk = jump > jumpLimit * static_cast<double>(first + k - lastIndex) && sameGeometry(p, lastV, v);
+        }
+        if (walk) {
+          // walk there from the last pose solved, as a simulation follows a motion
+          mbkin::State walked;
+          std::string why;
+          if (haveLast && walkTo(p, sys, lastQ, lastV, v, drivenBy, walked, why)) {
+            if (!branch.empty() || (walked.q - r.q.col(k)).lpNorm<Eigen::Infinity>() > 1e-6) {
+              r.q.col(k) = walked.q;
+              r.qd.col(k) = walked.qd;
+              r.qdd.col(k) = walked.qdd;
+              r.iterations[static_cast<std::size_t>(k)] = walked.iterations;
+              r.residual[k] = walked.residual;
+              ++(branch.empty() ? otherMode : repaired);
+            }
+          } else if (!branch.empty()) {
+            status = mbkin::Status::NoConvergence;
+            message = "position analysis converged to another pose: " + branch;
+            ++spurious;
+          } else {
+            status = mbkin::Status::NoConvergence;
+            std::ostringstream m;
+            m << "position analysis converged to a pose " << jump << " (in coordinates) from pose " << lastIndex
+              << ", more than the grid's steps suggest (another assembly mode?), and walking there from it failed: "
+              << why;
+            message = m.str();
+            ++spurious;
+          }
+        }
+      }
+      const bool ok = status == mbkin::Status::Success;
+      if (ok) {
+        haveLast = true;
+        lastIndex = first + k;
+        lastQ = r.q.col(k);
+        lastV = v;
+      }
+      (ok ? solved : failed) += 1;
+      ++byStatus[mbkin::toString(status)];
+      s << first + k;
+      for (double x : v) s << ',' << x;
+      s << ',' << mbkin::toString(status) << ',' << r.iterations[static_cast<std::size_t>(k)] << ','
+        << r.residual[k] << ',' << csvCell(message);
+      if (!outputs.empty()) {
+        if (ok) {
+          const mbkin::Outputs& o = p.geometry ? variants[static_cast<std::size_t>(k)].outputs : outputs;
+          const mbkin::RuntimeSystem& sys = p.geometry ? systems[static_cast<std::size_t>(k)] : swept.system;
+          o.evaluate(sys, r.q.col(k), r.qd.col(k), r.qdd.col(k), row.data());
+          for (double x : row) s << ',' << x;
+        } else {
+          for (std::size_t c = 0; c < row.size(); ++c) s << ',';
+        }
+      }
+      if (coordinates)
+        for (int c = 0; c < n; ++c) s << ',' << r.q(c, k);
+      out.endRow();
+    }
+    progress.step(static_cast<int>(first + N - 1), p.t);
+    if (!out.good()) break;
+  }
+  progress.done();
+  if (!out.commit()) {
+    std::cerr << "mbkin sweep: writing " << outFile << " failed (a full disk?); nothing was left under that name\n";
+    return kAnalysisFailed;
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::cout << "swept " << nominal.name << ": " << p.poses << " poses, " << solved << " solved, " << failed
+            << " failed";
+  if (failed > 0) {
+    std::cout << " (";
+    bool first = true;
+    for (const auto& [name, count] : byStatus)
+      if (name != "success") {
+        std::cout << (first ? "" : ", ") << count << " " << name;
+        first = false;
+      }
+    std::cout << ")";
+  }
+  std::cout << ", in " << seconds << " s; written to " << outFile << '\n';  if (walkedToFailed > 0)
+    std::cout << "  " << walkedToFailed << " pose(s) did not converge from the nominal pose and were solved walking "
+              << "from the pose before each\n";
+  if (otherMode > 0)
+    std::cout << "  " << otherMode << " pose(s) had converged onto another assembly mode (far from their neighbours) "
+              << "and were solved again, walking from the pose before each\n";
+  if (repaired > 0)
+    std::cout << "  " << repaired << " pose(s) had converged onto a rotation driver's other root (angle + pi) and "
+              << "were solved again, walking from the pose before each\n";
+  if (spurious > 0)
+    std::cout << "  " << spurious << " pose(s) converged onto a rotation driver's other root (angle + pi) and are "
+              << "reported as failed: see their message\n";
+  return failed > 0 ? kAnalysisFailed : kOk;
+}
+
+}  // namespace
+
+#ifndef MBKIN_CLI_OPENCL
+std::unique_ptr<DeviceSweep> makeDeviceSweep(const mbkin::RuntimeSystem&, const mbkin::BatchOptions&, std::string& error) {
+  error = "this mbkin was built without OpenCL (the OpenCL headers and ICD loader were not found when it was configured)";
+  return nullptr;
+}
+#endif
+
+int sweep(const std::vector<std::string>& args) {
+  if (args.size() >= 2 && isHelp(args[1])) {
+    std::cout << kSweepUsage;
+    return kOk;
+  }
+  std::string file, outFile, samples, device = "cpu";
+  std::vector<std::string> grids;
+  double t = 0.0;
+  bool haveT = false, coordinates = false;
+  int threads = 0;
+  for (std::size_t k = 1; k < args.size(); ++k) {
+    const std::string& a = args[k];
+    const auto value = [&](const char* name) -> const std::string* {
+      if (k + 1 >= args.size()) {
+        std::cerr << "mbkin sweep: " << name << " needs a value\n";
+        return nullptr;
+      }
+      return &args[++k];
+    };
+    const std::string* v = nullptr;
+    if (a == "--grid") {
+      if (!(v = value("--grid"))) return kBadInput;
+      grids.push_back(*v);
+    } else if (a == "--samples") {
+      if (!(v = value("--samples"))) return kBadInput;
+      samples = *v;
+    } else if (a == "--out") {
+      if (!(v = value("--out"))) return kBadInput;
+      outFile = *v;
+    } else if (a == "--t") {
+      if (!(v = value("--t"))) return kBadInput;
+      if (!parseNumber(*v, t)) {
+        std::cerr << "mbkin sweep: --t '" << *v << "' is not a finite number of seconds\n";
+        return kBadInput;
+      }
+      haveT = true;
+    } else if (a == "--threads") {
+      if (!(v = value("--threads"))) return kBadInput;
+      double x = 0.0;
+      if (!parseNumber(*v, x) || x < 1.0 || x > 4096.0 || x != std::floor(x)) {
+        std::cerr << "mbkin sweep: --threads '" << *v << "' is not a whole number from 1 to 4096\n";
+        return kBadInput;
+      }
+      threads = static_cast<int>(x);
+    } else if (a == "--device") {
+      if (!(v = value("--device"))) return kBadInput;
+      device = *v;
+      if (device != "cpu" && device != "opencl") {
+        std::cerr << "mbkin sweep: unknown device '" << device << "': cpu or opencl\n";
+        return kBadInput;
+      }
+    } else if (a == "--coordinates") {
+      coordinates = true;
+    } else if (!a.empty() && a[0] == '-') {
+      std::cerr << "mbkin sweep: unknown option '" << a << "'\n" << kSweepUsage;
+      return kBadInput;
+    } else if (file.empty()) {
+      file = a;
+    } else {
+      std::cerr << "mbkin sweep: one model file only ('" << file << "', then '" << a << "')\n";
+      return kBadInput;
+    }
+  }
+  if (file.empty() || outFile.empty() || (grids.empty() && samples.empty())) {
+    std::cerr << "mbkin sweep: needs a model file, --grid or --samples, and --out\n" << kSweepUsage;
+    return kBadInput;
+  }
+  if (!grids.empty() && !samples.empty()) {
+    std::cerr << "mbkin sweep: give either --grid or --samples, not both\n";
+    return kBadInput;
+  }
+  Plan p;
+  p.modelFile = file;
+  try {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw mbkin::ModelFileError(file, "", "cannot open the file");
+    std::ostringstream text;
+    text << in.rdbuf();
+    p.root = mbkin::detail::model_file::parseText(text.str(), file);
+    p.patched = p.root;
+    // the file's own input laws hold their fallback values, as in mbkin check and simulate: the
+    // sweep's input slots are its own
+    if (p.patched.contains("drivers") && p.patched["drivers"].is_array())
+      for (Json& d : p.patched["drivers"])
+        if (d.is_object() && d.contains("law") && d["law"].is_object() && d["law"].value("type", std::string()) == "input")
+          d["law"] = Json{{"type", "constant"}, {"value", d["law"].value("fallback", 0.0)}};
+    // the file must load as it is (its own errors first, with their pointers)
+    (void)readModel(p, p.root);
+  } catch (const mbkin::Error& e) {
+    std::cerr << "mbkin sweep: " << e.what() << '\n';
+    return kBadInput;
+  }
+  try {
+    std::vector<std::string> names;
+    if (!samples.empty()) {
+      readSamples(samples, names, p.rows);
+    } else {
+      double count = 1.0;
+      for (const std::string& g : grids) {
+        auto [name, axis] = parseGrid(g);
+        names.push_back(name);
+        p.axes.push_back(axis);
+        count *= static_cast<double>(axis.count);
+      }
+      if (count > kMaxPoses)
+        throw BadInput{"the grid has " + std::to_string(static_cast<long long>(count)) +
+                       " poses, more than 10,000,000: take fewer values per axis"};
+    }
+    for (const std::string& name : names) {
+      p.columns.push_back(resolve(name, p.root, p.patched, p.slots, p.columns));
+      p.geometry = p.geometry || p.columns.back().kind == Column::Kind::Geometry;
+    }
+    long poses = 1;
+    for (const Axis& a : p.axes) poses *= a.count;
+    p.poses = p.rows.empty() ? poses : static_cast<long>(p.rows.size());
+  } catch (const BadInput& b) {
+    std::cerr << "mbkin sweep: " << b.message << '\n';
+    return kBadInput;
+  }
+  p.t = haveT ? t : p.root.value("t0", 0.0);
+  return run(p, outFile, coordinates, threads, device);
+}
+
+}  // namespace mbkin_cli
