@@ -98,3 +98,13 @@ if(benchmark_FOUND)
     target_compile_definitions(batch_kinematics PRIVATE MBKIN_BENCH_OPENCL=1)
   endif()
 endif()
+
+# The mbkin command against the compiled backhoe example, whole processes (issue 16's figures).
+if(benchmark_FOUND AND TARGET mbkin_cli AND TARGET backhoe)
+  add_executable(commands commands.cpp)
+  target_link_libraries(commands PRIVATE benchmark::benchmark)
+  target_compile_definitions(commands PRIVATE "MBKIN_CLI=\"$<TARGET_FILE:mbkin_cli>\""
+                             "MBKIN_BACKHOE_EXAMPLE=\"$<TARGET_FILE:backhoe>\"" "MBKIN_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
+  add_dependencies(commands mbkin_cli backhoe)
+endif()
+

@@ -31,8 +31,10 @@ if(DEFINED mbkin_SOURCE_DIR AND MBKIN_BUILD_TESTS AND BUILD_TESTING)
   find_program(BACKHOE_GNUPLOT gnuplot)
   if(BACKHOE_GNUPLOT)
     set(_bh_pictures "side_view.png|cylinders.png|envelope.png")
+    set(_bh_cycle_pictures "|side_view.png|cylinders.png")
   else()
     set(_bh_pictures "")
+    set(_bh_cycle_pictures "")
   endif()
 
   add_test(NAME backhoe/cli/bad_duration
@@ -62,6 +64,16 @@ if(DEFINED mbkin_SOURCE_DIR AND MBKIN_BUILD_TESTS AND BUILD_TESTING)
                    "-DEXPECT_FILES=trajectory.csv|bucket_tip.csv|envelope.csv|side_view.dat|plots.gp|${_bh_pictures}"
                    "-DEXPECT_ROWS=trajectory.csv=502|bucket_tip.csv=502"
                    -P "${_bh_check}")
+  # --no-studies: the cycle's files only, no envelope
+  add_test(NAME backhoe/cli/no_studies
+           COMMAND "${CMAKE_COMMAND}" "-DPROGRAM=$<TARGET_FILE:backhoe>"
+                   "-DARGS=--duration|0.2|--no-studies|--out|${_bh_work}/cycle"
+                   -DEXPECT_EXIT=0
+                   "-DEXPECT_REGEX=steps solved +201 .*studies +none \\(--no-studies\\)"
+                   "-DCLEAN_DIR=${_bh_work}/cycle"
+                   "-DEXPECT_FILES=trajectory.csv|bucket_tip.csv|side_view.dat|plots.gp${_bh_cycle_pictures}"
+                   "-DEXPECT_ROWS=trajectory.csv=202|bucket_tip.csv=202"
+                   -P "${_bh_check}")
   # Runs that must stop with a clear error (exit status 1): the bucket cylinder driven below the
   # linkage toggle, and the boom cylinder driven out of its stroke.
   add_test(NAME backhoe/cli/toggle
@@ -77,6 +89,6 @@ if(DEFINED mbkin_SOURCE_DIR AND MBKIN_BUILD_TESTS AND BUILD_TESTING)
                    "-DEXPECT_REGEX=invalid input.*DistanceDriver 'boom cylinder'.*length 1\\.89[0-9]* m is outside the admissible range \\[1\\.396, 1\\.896\\]"
                    -P "${_bh_check}")
   set_tests_properties(backhoe/cli/bad_duration backhoe/cli/unknown_option backhoe/cli/bad_policy
-                       backhoe/cli/short_run backhoe/cli/toggle backhoe/cli/stroke
+                       backhoe/cli/short_run backhoe/cli/no_studies backhoe/cli/toggle backhoe/cli/stroke
                        PROPERTIES LABELS backhoe PASS_REGULAR_EXPRESSION "cli_check: passed" TIMEOUT 300)
 endif()

@@ -59,6 +59,7 @@ struct Options {
   double duration = kCycleDuration;
   std::vector<Waypoint> waypoints = diggingWaypoints();
   std::string waypointSource = "the built-in digging cycle";
+  bool studies = true;  // the working envelope and the pin-tolerance study after the cycle
 };
 
 /// Bad command-line input: reported with the usage hint, exit code 2.
@@ -87,12 +88,13 @@ void printHelp(std::ostream& os) {
         "                    digging cycle: one line per waypoint, 't, boom, arm, bucket' (s, m, m, m),\n"
         "                    the first at t = 0, times increasing; '#' starts a comment. Cubic splines\n"
         "                    with zero end slopes join them, as for the built-in cycle.\n"
+        "  --no-studies      the digging cycle only: no working envelope, no pin-tolerance study\n"
         "  -h, --help        show this help and exit\n"
         "\n"
         "Outputs in DIR: trajectory.csv (time, 66 coordinates, velocities, accelerations),\n"
         "bucket_tip.csv (tip position/velocity/acceleration, cylinder lengths and rates, joint angles),\n"
         "envelope.csv, side_view.dat, plots.gp and, when gnuplot is on PATH, side_view.png,\n"
-        "cylinders.png and envelope.png.\n"
+        "cylinders.png and envelope.png (without the envelope's with --no-studies).\n"
         "Exit status: 0 success, 1 the analysis or the output failed, 2 bad arguments.\n";
 }
 
@@ -164,6 +166,10 @@ Options parseArguments(int argc, char** argv, bool& help) {
     if (a == "-h" || a == "--help") {
       help = true;
       return o;
+    }
+    if (a == "--no-studies") {
+      o.studies = false;
+      continue;
     }
     std::string name = a, value;
     bool inlineValue = false;
@@ -561,10 +567,15 @@ void writeSideView(const fs::path& dir, const std::vector<State>& steps, const s
   rods.commit();
 }
 
-const std::array<const char*, 3> kPictures = {"side_view.png", "cylinders.png", "envelope.png"};
+// The pictures plots.gp draws: the envelope's only after the studies.
+std::vector<const char*> pictures(bool studies) {
+  std::vector<const char*> p{"side_view.png", "cylinders.png"};
+  if (studies) p.push_back("envelope.png");
+  return p;
+}
 
 void writeGnuplotScript(const fs::path& path, const std::vector<State>& steps, const std::vector<Snapshot>& snaps,
-                        const std::vector<Waypoint>& waypoints, const Envelope& env, double duration) {
+                        const std::vector<Waypoint>& waypoints, const Envelope* env, double duration) {
   AtomicFile f(path);
   FILE* g = f.get();
   using namespace geometry;
@@ -655,7 +666,8 @@ void writeGnuplotScript(const fs::path& path, const std::vector<State>& steps, c
                kBucketStroke.max, bucketToggleLength());
 
   // (c) envelope
-  std::fprintf(g,
+  if (env)
+    std::fprintf(g,
                "\n# (c) working envelope: the bucket tip over a grid of cylinder strokes\n"
                "set output 'envelope.png'.suffix\n"
                "set title \"{/:Bold Working envelope}: bucket tip over a 12 x 12 x 6 grid of cylinder strokes "
@@ -672,7 +684,7 @@ void writeGnuplotScript(const fs::path& path, const std::vector<State>& steps, c
                "     '+' using (Cx):(Cz) every ::0::0 with points ls 5 title 'chassis pins C, D', \\\n"
                "     '+' using (Dx):(Dz) every ::0::0 with points ls 5 notitle\n"
                "unset output\n",
-               static_cast<int>(env.points.size()), env.failed, kBoomStroke.min, kBoomStroke.max, kArmStroke.min,
+               static_cast<int>(env->points.size()), env->failed, kBoomStroke.min, kBoomStroke.max, kArmStroke.min,
                kArmStroke.max, kBucketWorkingMin, kBucketStroke.max);
   f.commit();
 }
@@ -686,13 +698,13 @@ std::string shellQuote(const std::string& s) {
 bool gnuplotOnPath() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
 // Runs gnuplot on plots.gp in dir; renames the finished pictures. Returns a message for the summary.
-std::string renderPictures(const fs::path& dir, std::vector<fs::path>& made) {
+std::string renderPictures(const fs::path& dir, const std::vector<const char*>& names, std::vector<fs::path>& made) {
   const std::string manual = "cd " + shellQuote(dir.string()) + " && gnuplot plots.gp";
   if (!gnuplotOnPath()) return "gnuplot is not on PATH; to render the pictures: " + manual;
   const std::string cmd = "cd " + shellQuote(dir.string()) + " && gnuplot -e \"suffix='.part'\" plots.gp";
   const int rc = std::system(cmd.c_str());
   std::string missing;
-  for (const char* name : kPictures) {
+  for (const char* name : names) {
     fs::path part = dir / name;
     part += ".part";
     std::error_code ec;
@@ -748,8 +760,8 @@ int runWith(const Options& opt) {
     }
     return 1;
   }
-  const Envelope env = sweepEnvelope<Policy>(opt);
-  const Tolerance tol = toleranceStudy<Policy>(opt);
+  const Envelope env = opt.studies ? sweepEnvelope<Policy>(opt) : Envelope{};
+  const Tolerance tol = opt.studies ? toleranceStudy<Policy>(opt) : Tolerance{};
 
   // Facts of the run.
   const std::size_t n = run.steps.size();
@@ -791,15 +803,18 @@ int runWith(const Options& opt) {
     files.push_back(opt.out / "trajectory.csv");
     writeBucketTip(opt.out / "bucket_tip.csv", run.steps);
     files.push_back(opt.out / "bucket_tip.csv");
-    writeEnvelope(opt.out / "envelope.csv", env);
-    files.push_back(opt.out / "envelope.csv");
+    if (opt.studies) {
+      writeEnvelope(opt.out / "envelope.csv", env);
+      files.push_back(opt.out / "envelope.csv");
+    }
     const std::vector<Snapshot> snaps = snapshots(run.steps, opt.waypoints, opt.dt);
     writeSideView(opt.out, run.steps, snaps);
     for (const char* name : {"side_view.dat", "side_view_barrels.dat", "side_view_rods.dat"})
       files.push_back(opt.out / name);
-    writeGnuplotScript(opt.out / "plots.gp", run.steps, snaps, opt.waypoints, env, run.steps.back().t);
+    writeGnuplotScript(opt.out / "plots.gp", run.steps, snaps, opt.waypoints, opt.studies ? &env : nullptr,
+                       run.steps.back().t);
     files.push_back(opt.out / "plots.gp");
-    pictureNote = renderPictures(opt.out, files);
+    pictureNote = renderPictures(opt.out, pictures(opt.studies), files);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "backhoe: writing the results to %s failed: %s\n", opt.out.string().c_str(), e.what());
     return 1;
@@ -819,13 +834,17 @@ int runWith(const Options& opt) {
   std::printf("  bucket tip                 path %.3f m, top speed %.3f m/s, lowest z = %.3f m at x = %.3f m"
               " (ground %.3f m)\n",
               path, maxSpeed, lowest.z(), lowest.x(), geometry::kGroundLevel);
-  std::printf("  working envelope           %d stroke combinations, %zu solved, %d failed; tip x %.2f .. %.2f m,"
-              " z %.2f .. %.2f m\n",
-              env.tried, env.points.size(), env.failed, envMinX, envMaxX, envMinZ, envMaxZ);
-  if (env.failed > 0) std::printf("                             first failure: %s\n", env.firstFailure.c_str());
-  std::printf("  pin tolerance +-0.5 mm      %d Monte-Carlo pin layouts at mid-stroke, %d failed; bucket tip\n"
-              "                             off its nominal position by x %.2f mm, z %.2f mm (rms), %.2f mm at worst\n",
-              tol.tried, tol.failed, 1e3 * tol.stdX, 1e3 * tol.stdZ, 1e3 * tol.worst);
+  if (opt.studies) {
+    std::printf("  working envelope           %d stroke combinations, %zu solved, %d failed; tip x %.2f .. %.2f m,"
+                " z %.2f .. %.2f m\n",
+                env.tried, env.points.size(), env.failed, envMinX, envMaxX, envMinZ, envMaxZ);
+    if (env.failed > 0) std::printf("                             first failure: %s\n", env.firstFailure.c_str());
+    std::printf("  pin tolerance +-0.5 mm      %d Monte-Carlo pin layouts at mid-stroke, %d failed; bucket tip\n"
+                "                             off its nominal position by x %.2f mm, z %.2f mm (rms), %.2f mm at worst\n",
+                tol.tried, tol.failed, 1e3 * tol.stdX, 1e3 * tol.stdZ, 1e3 * tol.worst);
+  } else {
+    std::printf("  studies                    none (--no-studies)\n");
+  }
   std::printf("  outputs\n");
   for (const fs::path& p : files) std::printf("    %s\n", p.string().c_str());
   if (!pictureNote.empty()) std::printf("  pictures: %s\n", pictureNote.c_str());

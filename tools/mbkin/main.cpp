@@ -158,20 +158,20 @@ std::vector<std::string> plotNames(const mbkin::Outputs& outputs) {
 }
 
 // outputs.gp: one picture per output, its value, rate and second rate against time in three panels
-// (a point: x, y and z in each), at most about 20,000 rows of outputs.csv plotted.
+// (a point: x, y and z in each), at most about 2,500 rows of outputs.csv plotted (each picture is
+// 1000 pixels wide).
 void writePlotScript(const std::filesystem::path& path, const std::string& model, const mbkin::Outputs& outputs,
                      long rows) {
   std::ofstream g(path, std::ios::binary | std::ios::trunc);
   g.imbue(std::locale::classic());
-  const long every = std::max(1L, rows / 20000);
+  const long every = std::max(1L, rows / 2500);
   g << "# The named outputs of " << model << " against time, one picture each. Run in this folder:\n"
     << "#   gnuplot outputs.gp\n# (mbkin simulate passes -e \"suffix='.part'\" and renames the finished pictures).\n"
     << "if (!exists(\"suffix\")) suffix = ''\n"
     << "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
     << "  set terminal pngcairo size 1000,900 enhanced font 'Sans,10' linewidth 1.2\n"
     << "} else {\n  set terminal png size 1000,900\n}\n"
-    << "set datafile separator ','\nset grid lc rgb '#e4e4e4'\nset key outside right top\nset xlabel 't (s)'\n"
-    << "data = 'outputs.csv'\n";
+    << "set grid lc rgb '#e4e4e4'\nset key outside right top\nset xlabel 't (s)'\n";
   const std::vector<std::string> files = plotNames(outputs), units = outputs.columnUnits();
   int column = 2;  // 1 is t
   std::size_t unit = 0;
@@ -180,18 +180,26 @@ void writePlotScript(const std::filesystem::path& path, const std::string& model
     const bool point = o.type == mbkin::OutputQuantity::Type::Point;
     const char* what = point ? "point" : o.type == mbkin::OutputQuantity::Type::Distance ? "distance"
                                        : o.type == mbkin::OutputQuantity::Type::Angle  ? "angle" : "slide";
+    // the output's columns of every few rows of outputs.csv, read once into a datablock that its
+    // three panels plot (gnuplot's table takes at most 14 columns)
+    const int n = point ? 3 : 1;
+    std::string using_ = "1";
+    for (int c = 0; c < 3 * n; ++c) using_ += ":" + std::to_string(column + c);
+    g << "\nset datafile separator ','\nset table $d\nplot 'outputs.csv' every " << every << "::1 using " << using_
+      << " with table\nunset table\nset datafile separator whitespace\n";
+    int local = 2;  // the output's first column in $d
     g << "\nset output '" << files[k] << "'.suffix\n"
       << "set multiplot layout 3,1 title " << gnuplotText(o.name + " (" + what + ")" + (o.source.empty() ? "" : ", " + o.source)) << " noenhanced\n";
     const char* panels[3] = {point ? "position" : "value", "rate", "second rate"};
     for (int p = 0; p < 3; ++p) {
       g << "set ylabel " << gnuplotText(std::string(panels[p]) + " (" + units[unit] + ")") << "\n";
-      const int n = point ? 3 : 1;
       g << "plot ";
       for (int x = 0; x < n; ++x) {
         static const char* const axes[3] = {"x", "y", "z"};
-        g << (x ? ", " : "") << "data every " << every << "::1 using 1:" << column << " with lines lw 2 "
+        g << (x ? ", " : "") << "$d using 1:" << local << " with lines lw 2 "
           << (point ? "title " + gnuplotText(axes[x]) : std::string("notitle"));
         ++column;
+        ++local;
         ++unit;
       }
       g << "\n";
