@@ -151,6 +151,20 @@ if(MBKIN_INSTALL)
             DESTINATION "${MBKIN_INSTALL_CMAKEDIR}")
   endif()
 
+  if(TARGET mbkin_model)
+    # mbkin::model (a separate export set: found when nlohmann_json is found by the consumer too), the
+    # schema and the shipped models for editors and the mbkin command
+    install(TARGETS mbkin_model EXPORT mbkinModelTargets)
+    install(EXPORT mbkinModelTargets
+            NAMESPACE mbkin::
+            FILE mbkinModelTargets.cmake
+            DESTINATION "${MBKIN_INSTALL_CMAKEDIR}")
+    install(FILES "${PROJECT_SOURCE_DIR}/schema/mbkin-model.schema.json"
+            DESTINATION "${CMAKE_INSTALL_DATADIR}/mbkin/schema")
+    install(DIRECTORY "${PROJECT_SOURCE_DIR}/models/"
+            DESTINATION "${CMAKE_INSTALL_DATADIR}/mbkin/models")
+  endif()
+
   configure_package_config_file(
     "${PROJECT_SOURCE_DIR}/cmake/mbkinConfig.cmake.in"
     "${PROJECT_BINARY_DIR}/mbkinConfig.cmake"

@@ -424,6 +424,7 @@ foreach(mode IN ITEMS find_package add_subdirectory fetchcontent)
                    "-DMAKE_PROGRAM=${CMAKE_MAKE_PROGRAM}"
                    "-DCXX_COMPILER=${CMAKE_CXX_COMPILER}"
                    "-DEIGEN3_DIR=${Eigen3_DIR}"
+                   "-DEXPECT_MODEL=$<BOOL:$<TARGET_EXISTS:mbkin_model>>"
                    -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake/consumer_test.cmake")
   set_tests_properties(package.${mode} PROPERTIES LABELS package TIMEOUT 600)
 endforeach()

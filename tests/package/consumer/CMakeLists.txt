@@ -10,7 +10,8 @@
 #
 # Every *.cpp in this folder is compiled into the executable `consumer`,
 # which is linked to mbkin::mbkin. The path of the built executable is written
-# to consumer_path_<config>.txt in the build dir for the test driver.
+# to consumer_path_<config>.txt in the build dir for the test driver. When the package has
+# mbkin::model, model/main.cpp becomes `model_consumer` (model_consumer_path_<config>.txt).
 cmake_minimum_required(VERSION 3.21)
 project(mbkin_consumer LANGUAGES CXX)
 
@@ -38,6 +39,13 @@ if(NOT TARGET mbkin::mbkin)
 endif()
 
 file(GLOB _consumer_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
+# model/main.cpp: a second program, linked to mbkin::model, when the package has it
+if(TARGET mbkin::model)
+  add_executable(model_consumer model/main.cpp)
+  target_link_libraries(model_consumer PRIVATE mbkin::model)
+  file(GENERATE OUTPUT "${CMAKE_BINARY_DIR}/model_consumer_path_$<CONFIG>.txt"
+       CONTENT "$<TARGET_FILE:model_consumer>")
+endif()
 add_executable(consumer ${_consumer_sources})
 target_link_libraries(consumer PRIVATE mbkin::mbkin)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
