@@ -404,6 +404,23 @@ foreach(src IN LISTS MBKIN_COMPILE_FAIL_SOURCES)
   mbkin_add_compile_fail_test("compile_fail.${stem}" "${src}" "${CMAKE_MATCH_1}")
 endforeach()
 
+# The JSON Schema against the shipped models and the loader's valid test files (and bad variants it
+# must reject): python3 with python3-jsonschema; skipped (77) without the module.
+if(TARGET mbkin::model)
+  find_package(Python3 COMPONENTS Interpreter QUIET)
+  if(Python3_Interpreter_FOUND)
+    file(GLOB _mbkin_models CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/models/*.json")
+    set(_mbkin_valid_data commented.json overreach.json redundant_fourbar.json spline_table.json toggle.json)
+    list(TRANSFORM _mbkin_valid_data PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/model/data/")
+    add_test(NAME model.schema
+             COMMAND "${Python3_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/model/check_schema.py"
+                     "${PROJECT_SOURCE_DIR}/schema/mbkin-model.schema.json" ${_mbkin_models} ${_mbkin_valid_data})
+    set_tests_properties(model.schema PROPERTIES LABELS model SKIP_RETURN_CODE 77)
+  else()
+    message(STATUS "mbkin: no python3: the JSON Schema is not checked against the models")
+  endif()
+endif()
+
 # ----------------------------------------------------------------------------
 # Package consumer tests: configure, build and run tests/package/consumer
 # against mbkin via find_package (after cmake --install), add_subdirectory and
