@@ -87,6 +87,19 @@ message(STATUS "${out}${err}")
   set(_swept "${CMAKE_CURRENT_BINARY_DIR}/sweep-out.csv")
   mbkin_cli_test(sweep_fourbar 0 "swept four-bar: 12 poses, 12 solved, 0 failed"
                  sweep "${_fourbar}" --grid "crank drive=0:1:4" --grid t=0:1:3 --out "${_swept}")
+  # every shipped model through every command (the four-bar and the slider-crank above and in tests/tools)
+  mbkin_cli_test(simulate_backhoe 0 "simulated backhoe: 101 steps.*outputs.csv"
+                 simulate "${_src}/models/backhoe.json" --t1 0.1 --dt 0.001 --out "${_sim}-backhoe" --no-plots)
+  mbkin_cli_test(simulate_stewart 0 "simulated Stewart-Gough platform: 11 steps.*outputs.csv"
+                 simulate "${_src}/models/stewart.json" --t1 0.1 --dt 0.01 --out "${_sim}-stewart" --no-plots)
+  mbkin_cli_test(sweep_stewart 0 "swept Stewart-Gough platform: 9 poses, 9 solved, 0 failed"
+                 sweep "${_src}/models/stewart.json" --grid "leg 1 length=0.7:0.8:3" --grid "leg 4 length=0.7:0.8:3"
+                 --out "${_swept}-stewart")
+  mbkin_cli_test(sweep_backhoe 0 "swept backhoe: 27 poses, 27 solved, 0 failed"
+                 sweep "${_src}/models/backhoe.json" --grid "boom cylinder=1.5:1.8:3" --grid "arm cylinder=1.5:1.9:3"
+                 --grid "bucket cylinder=1.2:1.4:3" --out "${_swept}-backhoe")
+  mbkin_cli_test(sweep_slider_crank 0 "swept slider-crank: 5 poses, 5 solved, 0 failed"
+                 sweep "${_src}/models/slider_crank.json" --grid "crank drive=0:6:5" --out "${_swept}-slider")
   mbkin_cli_test(sweep_help 0 "usage: mbkin sweep MODEL.json" sweep --help)
   mbkin_cli_test(sweep_unknown_driver 2 "no driver named 'crank drve'; the drivers are 'crank drive'"
                  sweep "${_fourbar}" --grid "crank drve=0:1:2" --out "${_swept}")
