@@ -35,6 +35,11 @@ TEST_CASE("GPU: four-bar crank-rocker with crank acceleration: Freudenstein, and
   checkFourBarOver<mbkin::OpenCLGpu>();
 }
 
+TEST_CASE("GPU: the four-bar as a run-time system: Freudenstein, and Eigen's answers", "[gpu][solvers]") {
+  gpuOrSkip();
+  checkFourBarOver<mbkin::OpenCLGpu, /*Runtime=*/true>();
+}
+
 TEST_CASE("GPU: Hooke-joint shafts: the Cardan relation, and Eigen's answers", "[gpu][solvers]") {
   gpuOrSkip();
   checkHookeOver<mbkin::OpenCLGpu>();

@@ -10,6 +10,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <mbkin/system/runtime_system.hpp>
+
 #include "../support/mechanisms.hpp"
 
 namespace mbkin_test {
@@ -62,11 +64,19 @@ void checkSliderCrankOver() {
 }
 
 /// \brief Four-bar crank-rocker with crank acceleration: Freudenstein's closed form, and Eigen's answers.
-template <class Policy>
+///        With \p Runtime, the same four-bar as a RuntimeSystem (toRuntimeSystem()): the policy takes a
+///        system whose size is known at run time only.
+template <class Policy, bool Runtime = false>
 void checkFourBarOver() {
   const FourBarGeometry g;
   const auto theta = polynomial({0.5, 4.0, 6.0});
-  const auto sys = makeFourBar(g, theta);
+  const auto fixed = makeFourBar(g, theta);
+  const auto sys = [&] {
+    if constexpr (Runtime)
+      return toRuntimeSystem(fixed);
+    else
+      return fixed;
+  }();
   const TimeGrid grid{0.0, 0.8, 0.01};
   for (NewtonStep step : {NewtonStep::LUSolve, NewtonStep::InverseJacobian}) {
     const SimulationResult run = simulateBoth<Policy>(sys, fourBarGuess(g, theta(0.0).f), grid, step);

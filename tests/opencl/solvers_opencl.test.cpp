@@ -17,6 +17,11 @@ TEMPLATE_TEST_CASE("four-bar crank-rocker with crank acceleration: Freudenstein,
   checkFourBarOver<TestType>();
 }
 
+TEMPLATE_TEST_CASE("the four-bar as a run-time system: Freudenstein, and Eigen's answers", "[opencl][solvers][runtime]",
+                   mbkin::OpenCLCpu) {
+  checkFourBarOver<TestType, /*Runtime=*/true>();
+}
+
 TEMPLATE_TEST_CASE("Hooke-joint shafts: the Cardan relation, and Eigen's answers", "[opencl][solvers]", mbkin::OpenCLCpu) {
   checkHookeOver<TestType>();
 }
