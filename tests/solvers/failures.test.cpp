@@ -5,7 +5,11 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <string>
+#include <vector>
+
+#include <mbkin/system/runtime_system.hpp>
 
 #include "../support/mechanisms.hpp"
 
@@ -376,4 +380,86 @@ TEMPLATE_TEST_CASE("no Success is ever reported with a residual above the tolera
   }
   CHECK(successes > 0);
   CHECK(failures > 0);
+}
+
+TEMPLATE_TEST_CASE("a user time function that throws anything is a failed solve naming the driver", "[solvers]",
+                   MBKIN_TEST_POLICIES) {
+  const SliderCrankGeometry g;
+  const SolverOptions opt;
+  SECTION("not a std::exception: an int") {
+    const auto theta = timeFunction([](double t) {
+      if (t > 0.055) throw 42;
+      return TimeValue{0.3 + t, 1.0, 0.0};
+    });
+    const auto sys = makeSliderCrank(g, theta);
+    KinematicSolver<std::decay_t<decltype(sys)>, TestType> solver(sys, opt);
+    SimulationResult run;
+    REQUIRE_NOTHROW(run = solver.simulate(sliderCrankGuess(g, 0.3), TimeGrid{0.0, 0.2, 0.01}));
+    INFO(run.error());
+    checkHonest(run.report, opt);
+    CHECK(run.report.status == Status::InvalidInput);
+    CHECK(run.steps.size() == 6);
+    CHECK_THAT(run.error(), Contains("position analysis failed at t = 0.06 s: RotationDriver 'crank drive'"));
+    CHECK_THAT(run.error(), Contains("a non-standard exception (an object not derived from std::exception)"));
+    // and on the run-time system
+    const RuntimeSystem rt = toRuntimeSystem(sys);
+    KinematicSolver<RuntimeSystem, TestType> runtime(rt, opt);
+    SimulationResult r2;
+    REQUIRE_NOTHROW(r2 = runtime.simulate(sliderCrankGuess(g, 0.3), TimeGrid{0.0, 0.2, 0.01}));
+    CHECK(r2.report.status == Status::InvalidInput);
+    CHECK_THAT(r2.error(), Contains("a non-standard exception"));
+  }
+  SECTION("a std::exception keeps its message") {
+    const auto theta = timeFunction([](double t) {
+      if (t > 0.055) throw std::out_of_range("no table entry");
+      return TimeValue{0.3 + t, 1.0, 0.0};
+    });
+    const auto sys = makeSliderCrank(g, theta);
+    KinematicSolver<std::decay_t<decltype(sys)>, TestType> solver(sys, opt);
+    const SimulationResult run = solver.simulate(sliderCrankGuess(g, 0.3), TimeGrid{0.0, 0.2, 0.01});
+    CHECK(run.report.status == Status::InvalidInput);
+    CHECK_THAT(run.error(), Contains("RotationDriver 'crank drive' (ground - body 0) at t = 0.06 s: no table entry"));
+  }
+}
+
+TEMPLATE_TEST_CASE("unusable SolverOptions are InvalidInput naming the field, before any iteration", "[solvers]",
+                   MBKIN_TEST_POLICIES) {
+  CHECK(checkOptions(SolverOptions{}).empty());
+  struct Bad {
+    const char* field;
+    SolverOptions options;
+  };
+  std::vector<Bad> bad;
+  const auto with = [&](const char* field, auto set) {
+    SolverOptions o;
+    set(o);
+    bad.push_back({field, o});
+  };
+  with("residualTolerance is nan", [](SolverOptions& o) { o.residualTolerance = kNaN; });
+  with("residualTolerance is -1", [](SolverOptions& o) { o.residualTolerance = -1.0; });
+  with("residualTolerance is inf", [](SolverOptions& o) { o.residualTolerance = std::numeric_limits<double>::infinity(); });
+  with("stepTolerance is 0", [](SolverOptions& o) { o.stepTolerance = 0.0; });
+  with("maxIterations is -5", [](SolverOptions& o) { o.maxIterations = -5; });
+  with("refreshRatio is 0", [](SolverOptions& o) { o.refreshRatio = 0.0; });
+  with("singularTolerance is 1.5", [](SolverOptions& o) { o.singularTolerance = 1.5; });
+  with("singularTolerance is nan", [](SolverOptions& o) { o.singularTolerance = kNaN; });
+  const SliderCrankGeometry g;
+  const auto sys = makeSliderCrank(g, linear(0.3, 1.0));
+  for (const Bad& b : bad) {
+    INFO(b.field);
+    CHECK_THAT(checkOptions(b.options), Contains(std::string("SolverOptions::") + b.field));
+    KinematicSolver<std::decay_t<decltype(sys)>, TestType> solver(sys, b.options);
+    Eigen::VectorXd q = sliderCrankGuess(g, 0.3), qd = Eigen::VectorXd::Zero(q.size()), qdd = qd;
+    const Eigen::VectorXd q0 = q;
+    const SolveReport p = solver.solvePosition(q, 0.0);
+    CHECK(p.status == Status::InvalidInput);
+    CHECK(p.iterations == 0);
+    CHECK(q == q0);  // nothing iterated
+    CHECK_THAT(p.message, Contains(std::string("position analysis failed at t = 0 s: SolverOptions::") + b.field));
+    CHECK(solver.solveVelocity(q, 0.0, qd).status == Status::InvalidInput);
+    CHECK(solver.solveAcceleration(q, qd, 0.0, qdd).status == Status::InvalidInput);
+    const SimulationResult run = solver.simulate(q, TimeGrid{0.0, 0.1, 0.01});
+    CHECK(run.report.status == Status::InvalidInput);
+    CHECK(run.steps.empty());
+  }
 }

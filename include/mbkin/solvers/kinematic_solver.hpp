@@ -81,6 +81,29 @@ struct SolverOptions {
   double singularTolerance = 1e-13;
 };
 
+/// \brief What is wrong with \p o, naming the field ("" when every field is usable): the tolerances
+///        finite and positive (singularTolerance below 1), maxIterations 0 or more, refreshRatio in
+///        (0, 1]. Every solve checks its options first and fails with Status::InvalidInput and this
+///        text rather than iterate with them.
+inline std::string checkOptions(const SolverOptions& o) {
+  const auto number = [](double x) {
+    std::ostringstream s;
+    s << x;
+    return s.str();
+  };
+  if (!(std::isfinite(o.residualTolerance) && o.residualTolerance > 0.0))
+    return "SolverOptions::residualTolerance is " + number(o.residualTolerance) + ": it must be a finite number > 0";
+  if (!(std::isfinite(o.stepTolerance) && o.stepTolerance > 0.0))
+    return "SolverOptions::stepTolerance is " + number(o.stepTolerance) + ": it must be a finite number > 0";
+  if (o.maxIterations < 0)
+    return "SolverOptions::maxIterations is " + std::to_string(o.maxIterations) + ": it must be 0 or more";
+  if (!(o.refreshRatio > 0.0 && o.refreshRatio <= 1.0))
+    return "SolverOptions::refreshRatio is " + number(o.refreshRatio) + ": it must be in (0, 1]";
+  if (!(o.singularTolerance >= 0.0 && o.singularTolerance < 1.0))
+    return "SolverOptions::singularTolerance is " + number(o.singularTolerance) + ": it must be in [0, 1)";
+  return "";
+}
+
 /// \brief Times t0, t0 + dt, ..., up to t1 (the last point is t1 when dt divides the span, within round-off).
 struct TimeGrid {
   double t0 = 0.0;   ///< first time, s
@@ -216,6 +239,7 @@ class SolverCore {
   /// the cause.
   SolveReport solvePosition(Eigen::VectorXd& q, double t) {
     SolveReport rep = begin(Analysis::Position, t);
+    if (!optionsUsable(rep)) return rep;
     if (!checkVector(q, "the position guess q", rep)) return rep;
     double lastStep = 0.0, lastResidual = std::numeric_limits<double>::infinity();
     // Full Newton needs Phi_q at every iterate, and the velocity solve needs it at the last one:
@@ -253,6 +277,7 @@ class SolverCore {
   /// \brief Velocity analysis: solves \f$\Phi_q\dot q = \nu = -\Phi_t\f$ at a solved position q.
   SolveReport solveVelocity(const Eigen::VectorXd& q, double t, Eigen::VectorXd& qd) {
     SolveReport rep = begin(Analysis::Velocity, t);
+    if (!optionsUsable(rep)) return rep;
     if (!checkVector(q, "the position q", rep)) return rep;
     if (!evaluate(q, nullptr, t, kEvalJacobian | kEvalNu, rep)) return rep;
     return linearSolve(data_->nu, qd, "nu", rep);
@@ -261,6 +286,7 @@ class SolverCore {
   /// \brief Acceleration analysis: solves \f$\Phi_q\ddot q = \gamma\f$ at a solved position and velocity.
   SolveReport solveAcceleration(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, double t, Eigen::VectorXd& qdd) {
     SolveReport rep = begin(Analysis::Acceleration, t);
+    if (!optionsUsable(rep)) return rep;
     if (!checkVector(q, "the position q", rep) || !checkVector(qd, "the velocity qd", rep)) return rep;
     if (!evaluate(q, &qd, t, kEvalJacobian | kEvalGamma, rep)) return rep;
     return linearSolve(data_->gamma, qdd, "gamma", rep);
@@ -407,6 +433,18 @@ class SolverCore {
 
  private:
   std::string describeEquation(int row) const { return table_->describeEquation(system_, row); }
+
+  // False, with the report failed as InvalidInput naming the field, for options no solve can use.
+  bool optionsUsable(SolveReport& rep) const {
+    // the common case in two comparisons; checkOptions() words the fault
+    if (opt_.residualTolerance > 0.0 && opt_.stepTolerance > 0.0 && opt_.maxIterations >= 0 &&
+        opt_.residualTolerance < std::numeric_limits<double>::infinity() &&
+        opt_.stepTolerance < std::numeric_limits<double>::infinity() && opt_.refreshRatio > 0.0 &&
+        opt_.refreshRatio <= 1.0 && opt_.singularTolerance >= 0.0 && opt_.singularTolerance < 1.0)
+      return true;
+    fail(rep, Status::InvalidInput, checkOptions(opt_));
+    return false;
+  }
 
   SolveReport begin(Analysis a, double t) const {
     SolveReport r;

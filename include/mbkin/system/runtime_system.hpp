@@ -555,6 +555,8 @@ class RuntimeSystem {
         (e.kernel->*which)(e.object.get(), bi, bj, t, data, e.slot);
       } catch (const std::exception& x) {
         rethrowWithLabel(static_cast<int>(k), x, t);
+      } catch (...) {
+        rethrowWithLabel(static_cast<int>(k), detail::NonStandardException(), t);
       }
     }
   }

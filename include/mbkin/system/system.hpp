@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <array>
+#include <exception>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -15,6 +16,7 @@
 
 #include "../constraints/constraint_base.hpp"
 #include "../constraints/description.hpp"
+
 #include "../core/error.hpp"
 #include "../time/input.hpp"
 
@@ -32,6 +34,18 @@ class EvaluationError : public Error {
  private:
   int constraint_;
 };
+
+namespace detail {
+/// \brief What a system's evaluation reports, with the constraint's label, when a user's time
+///        function or constraint throws something that is not a std::exception (an int, a string):
+///        a failed solve with Status::InvalidInput, never an exception out of the solver.
+struct NonStandardException : std::exception {
+  const char* what() const noexcept override {
+    return "a non-standard exception (an object not derived from std::exception), thrown by a user's time "
+           "function or constraint";
+  }
+};
+}  // namespace detail
 
 /// \brief Number of coordinates of a system, as a type so that compiler messages show it by name.
 template <int N>
@@ -513,6 +527,8 @@ class System {
                                                             kRowOffsets[K], kEntryOffsets[K], colI, colJ);
     } catch (const std::exception& e) {
       rethrowWithLabel(static_cast<int>(K), e, t);
+    } catch (...) {
+      rethrowWithLabel(static_cast<int>(K), detail::NonStandardException(), t);
     }
   }
   // One constraint's evaluation and its writes into \p data with the flags a constant, out of line:
