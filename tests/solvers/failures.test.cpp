@@ -463,3 +463,33 @@ TEMPLATE_TEST_CASE("unusable SolverOptions are InvalidInput naming the field, be
     CHECK(run.steps.empty());
   }
 }
+
+TEMPLATE_TEST_CASE("a rotation driver's other root (its angle + pi) is not reported as success", "[solvers]",
+                   MBKIN_TEST_POLICIES) {
+  // sin(angle - theta) = 0 holds at the driven angle and at the angle + pi: from a guess near the
+  // second, Newton converges there, which is not the mechanism asked for
+  const SliderCrankGeometry g;
+  const auto sys = makeSliderCrank(g, linear(0.3, 1.0));
+  const RuntimeSystem rt = toRuntimeSystem(sys);
+  const SolverOptions opt;
+  KinematicSolver<std::decay_t<decltype(sys)>, TestType> fixed(sys, opt);
+  KinematicSolver<RuntimeSystem, TestType> runtime(rt, opt);
+  for (int which = 0; which < 2; ++which) {
+    INFO((which == 0 ? "compile-time system" : "run-time system"));
+    Eigen::VectorXd q = sliderCrankGuess(g, 0.3 + kPi, 0.02, 0.002);
+    const SolveReport far = which == 0 ? fixed.solvePosition(q, 0.0) : runtime.solvePosition(q, 0.0);
+    INFO(far.message);
+    checkHonest(far, opt);
+    CHECK(far.status == Status::NoConvergence);
+    CHECK(far.residual <= opt.residualTolerance);  // a root of Phi, but the other one
+    CHECK(std::abs(wrapAngle(q[5] - (0.3 + kPi))) < 1e-9);
+    CHECK_THAT(far.message, Contains("position analysis failed at t = 0 s: converged to the other root of "
+                                     "RotationDriver 'crank drive' (ground - body 0): the angle is the driven 0.3 rad + pi"));
+    // from a guess within 90 degrees, the driven angle
+    q = sliderCrankGuess(g, 0.3 + 1.4, 0.02, 0.002);
+    const SolveReport near = which == 0 ? fixed.solvePosition(q, 0.0) : runtime.solvePosition(q, 0.0);
+    INFO(near.message);
+    CHECK(near.status == Status::Success);
+    CHECK(std::abs(wrapAngle(q[5] - 0.3)) < 1e-9);
+  }
+}

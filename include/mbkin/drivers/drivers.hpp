@@ -38,6 +38,14 @@ struct RotationDriver {
   TimeValue drive(double t, const detail::InputFrame* inputs = nullptr) const {
     return detail::valueAt(theta, t, inputs);
   }
+  /// \brief cos(angle - theta) at the body states \p bi, \p bj: 1 where the driver holds its angle,
+  ///        -1 on the equation's other root, the angle + pi (the row is sin(angle - theta)), where
+  ///        Newton lands from a guess more than 90 degrees away.
+  double rootCosine(const BodyState& bi, const BodyState& bj, double t, const detail::InputFrame* inputs) const {
+    const double th = drive(t, inputs).f;
+    const Vec3 f = mul(bi.A, fi), g = mul(bi.A, gi), h = mul(bj.A, fj);
+    return std::cos(th) * dot(f, h) + std::sin(th) * dot(g, h);
+  }
   /// \brief One rotation row.
   template <class X>
   static constexpr void describe(X& x) {

@@ -182,13 +182,17 @@ struct SystemTableOf {
     return static_cast<const Sys*>(sys)->describeEquation(row);
   }
   static std::string describeCoordinate(const void*, int index) { return Sys::describeCoordinate(index); }
+  static std::string wrongRoot(const void* sys, const SystemBuffers& d, double t) {
+    return static_cast<const Sys*>(sys)->wrongRoot(static_cast<const typename Sys::Data&>(d), t);
+  }
   static constexpr SystemTable kTable{Sys::kCoordinates,
                                       PatternSpan{Sys::kJacobianEntries.data(), Sys::kJacobianEntries.size()},
                                       &evaluate,
                                       &evaluateAt,
                                       &setVelocities,
                                       &describeEquation,
-                                      &describeCoordinate};
+                                      &describeCoordinate,
+                                      Sys::kHasSecondRoots ? &wrongRoot : nullptr};
 };
 
 /// \brief How KinematicSolver reaches a system type: a compile-time System through its static
@@ -255,7 +259,14 @@ class SolverCore {
       if (!evaluate(q, nullptr, t, flags, rep, true)) return rep;
       rep.residual = maxAbs(data_->phi, rep.worstEquation);
       if (!std::isfinite(rep.residual)) return failNonFinite(rep, "residual");
-      if (rep.residual <= opt_.residualTolerance && lastStep <= opt_.stepTolerance) return rep;
+      if (rep.residual <= opt_.residualTolerance && lastStep <= opt_.stepTolerance) {
+        // a root of Phi that is not the pose asked for (a rotation driver at its angle + pi) is no success
+        if (table_->wrongRoot) {
+          const std::string why = table_->wrongRoot(system_, *data_, t);
+          if (!why.empty()) return fail(rep, Status::NoConvergence, why);
+        }
+        return rep;
+      }
       if (k == opt_.maxIterations) {
         return fail(rep, Status::NoConvergence,
                     "no convergence after " + std::to_string(k) + " iterations: residual " + num(rep.residual) +

@@ -110,6 +110,11 @@ struct RuntimeKernelTable {
   unsigned (*maskJ)(int);
   const char* (*equationName)(int);
   RuntimeEvaluation phi, gamma, dense, targets;
+  /// cos(angle - theta) of a rotation driver at the two body states (shapes::RotationDriver::rootCosine);
+  /// null for a constraint whose equation has no second root
+  double (*rootCosine)(const void* object, const BodyState& bi, const BodyState& bj, double t, const InputFrame* inputs);
+  /// the driven value at t (for the message), with rootCosine
+  double (*drivenValue)(const void* object, double t, const InputFrame* inputs);
 };
 
 /// \brief The RuntimeKernelTable of kernel type \p K (ShapeKernel or OwnKernel, description.hpp).
@@ -156,6 +161,19 @@ struct RuntimeKernelOf {
   static unsigned maskI(int k) { return K::columnMaskI(k); }
   static unsigned maskJ(int k) { return K::columnMaskJ(k); }
   static const char* equationName(int k) { return Object::equationName(k); }
+  static double rootCosine(const void* object, const BodyState& bi, const BodyState& bj, double t,
+                           const InputFrame* inputs) {
+    if constexpr (HasRootCosine<Object>::value)
+      return static_cast<const Object*>(object)->rootCosine(bi, bj, t, inputs);
+    else
+      return 1.0;
+  }
+  static double drivenValue(const void* object, double t, const InputFrame* inputs) {
+    if constexpr (HasRootCosine<Object>::value)
+      return static_cast<const Object*>(object)->drive(t, inputs).f;
+    else
+      return 0.0;
+  }
   static constexpr RuntimeKernelTable kTable{
       Object::kKind,
       M,
@@ -166,7 +184,9 @@ struct RuntimeKernelOf {
       &evaluate<kEvalPhi>,
       &evaluate<kEvalGamma>,
       &evaluate<kEvalPhi | kEvalJacobian | kEvalNu>,
-      &evaluate<kEvalPhi | kEvalJacobianTargets | kEvalNu>};
+      &evaluate<kEvalPhi | kEvalJacobianTargets | kEvalNu>,
+      HasRootCosine<Object>::value ? &rootCosine : nullptr,
+      HasRootCosine<Object>::value ? &drivenValue : nullptr};
 };
 
 /// \brief True when \p S is a constraint shape: numbers with a description (kEquations, kKind, describe()).
@@ -420,6 +440,21 @@ class RuntimeSystem {
   }
   /// \brief \f$|\det G|\f$ of body \p b at Euler angles \p angles: how far they are from the
   ///        sequence's singularity (EulerSequence::singularityMeasure).
+  /// \brief Why the converged pose in \p data (its body states) at \p t is not the one asked for: a
+  ///        rotation driver on its equation's other root; "" when it is (System::wrongRoot).
+  std::string wrongRoot(const Data& data, double t) const {
+    static const BodyState kGround{};
+    for (std::size_t k = 0; k < entries_.size(); ++k) {
+      const Entry& e = entries_[k];
+      if (!e.kernel->rootCosine) continue;
+      const BodyState& bi = e.bodyI < 0 ? kGround : data.bodies[static_cast<std::size_t>(e.bodyI)];
+      const BodyState& bj = e.bodyJ < 0 ? kGround : data.bodies[static_cast<std::size_t>(e.bodyJ)];
+      const double c = e.kernel->rootCosine(e.object.get(), bi, bj, t, data.inputs);
+      if (c < 0.0)
+        return detail::wrongRootMessage(label(static_cast<int>(k)), e.kernel->drivenValue(e.object.get(), t, data.inputs), c);
+    }
+    return {};
+  }
   double singularityMeasure(int b, const Vec3& angles) const {
     return bodies_.at(static_cast<std::size_t>(b)).ops->singularityMeasure(angles);
   }
@@ -577,7 +612,8 @@ class RuntimeSystem {
                                      &tableEvaluateAt,
                                      &tableSetVelocities,
                                      &tableDescribeEquation,
-                                     &tableDescribeCoordinate};
+                                     &tableDescribeCoordinate,
+                                     &tableWrongRoot};
 
   static void tableEvaluate(const void* s, const Eigen::VectorXd& q, const Eigen::VectorXd* qd, double t,
                             unsigned flags, bool near, SystemBuffers& d) {
@@ -589,6 +625,9 @@ class RuntimeSystem {
       sys.evaluateNear(q, t, flags, data);
     else
       sys.evaluate(q, t, flags, data);
+  }
+  static std::string tableWrongRoot(const void* s, const SystemBuffers& d, double t) {
+    return static_cast<const RuntimeSystem*>(s)->wrongRoot(static_cast<const Data&>(d), t);
   }
   static void tableEvaluateAt(const void* s, double t, unsigned flags, SystemBuffers& d) {
     static_cast<const RuntimeSystem*>(s)->evaluateAt(t, flags, static_cast<Data&>(d));

@@ -140,7 +140,28 @@ struct SystemTable {
   void (*setVelocities)(const void*, const Eigen::VectorXd&, SystemBuffers&) = nullptr;  ///< System::setVelocities
   std::string (*describeEquation)(const void*, int) = nullptr;                  ///< System::describeEquation
   std::string (*describeCoordinate)(const void*, int) = nullptr;               ///< System::describeCoordinate
+  /// wrongRoot(system, data, t): why the converged pose in \p data is not the one asked for (a
+  /// rotation driver on its equation's other root), or ""; null for a system without such drivers
+  std::string (*wrongRoot)(const void*, const SystemBuffers&, double) = nullptr;
 };
+
+/// \brief True for a constraint whose equation has a second root where the pose is not the one
+///        asked for: a rotation driver (its shape has rootCosine()).
+template <class C, class = void>
+struct HasRootCosine : std::false_type {};
+template <class C>
+struct HasRootCosine<C, std::void_t<decltype(std::declval<const C&>().rootCosine(
+                            std::declval<const BodyState&>(), std::declval<const BodyState&>(), 0.0, nullptr))>>
+    : std::true_type {};
+/// \brief The words for a rotation driver \p label on its other root (cosine \p c of angle - theta).
+inline std::string wrongRootMessage(const std::string& label, double theta, double c) {
+  std::ostringstream m;
+  m.precision(6);
+  m << "converged to the other root of " << label << ": the angle is the driven " << theta
+    << " rad + pi (cos(angle - theta) = " << c << "; the row sin(angle - theta) = 0 holds there too), not the "
+    << "pose asked for: start within 90 degrees of the driven angle (the pose before, a simulation's step)";
+  return m.str();
+}
 
 /// \brief The counts and row layout of a system that the analysis tools read: the compile-time
 ///        constants of a System here; runtime_system.hpp specializes it for RuntimeSystem.
@@ -565,6 +586,34 @@ class System {
     (void)entryOff;
   }
 
+  template <std::size_t K>
+  std::string wrongRootOf(const Data& data, double t) const {
+    using C = std::tuple_element_t<K, std::tuple<Cs...>>;
+    if constexpr (detail::HasRootCosine<typename detail::KernelOf<C>::type::Object>::value) {
+      const auto& shape = kernelOf<K>();
+      const double c = shape.rootCosine(stateOf<typename C::BodyI>(data), stateOf<typename C::BodyJ>(data), t, data.inputs);
+      if (c < 0.0) return detail::wrongRootMessage(label(static_cast<int>(K)), shape.drive(t, data.inputs).f, c);
+    }
+    return {};
+  }
+  template <std::size_t... Ks>
+  std::string wrongRootAll(const Data& data, double t, std::index_sequence<Ks...>) const {
+    std::string why;
+    ((why.empty() ? (void)(why = wrongRootOf<Ks>(data, t)) : (void)0), ...);
+    return why;
+  }
+
+ public:
+  /// \brief True when some constraint's equation has a second root (a rotation driver).
+  static constexpr bool kHasSecondRoots =
+      (detail::HasRootCosine<typename detail::KernelOf<Cs>::type::Object>::value || ...);
+  /// \brief Why the converged pose in \p data (its body states) at \p t is not the one asked for: a
+  ///        rotation driver on its equation's other root; "" when it is.
+  std::string wrongRoot(const Data& data, double t) const {
+    return wrongRootAll(data, t, std::index_sequence_for<Cs...>{});
+  }
+
+ private:
   template <class B>
   static const BodyState& stateOf(const Data& data) {
     if constexpr (kIsGround<B>) {
