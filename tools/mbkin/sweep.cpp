@@ -261,45 +261,20 @@ Json variantJson(const Plan& p, const double* v) {
   return j;
 }
 
-// A RotationDriver's equation sin(angle - theta) = 0 also holds at the driven angle + pi, where
-// Newton lands when it starts more than 90 degrees away (docs/theory.md): such a pose is not the
-// one asked for. Returns the message for the first driver of \p sys on that branch ("" if none).
-std::string spuriousBranch(const mbkin::RuntimeSystem& sys, const Eigen::VectorXd& q, double t,
-                           const std::vector<double>& sweptAngle) {
-  using Shape = mbkin::shapes::RotationDriver<mbkin::AnyTimeFunction>;
-  for (int k = 0; k < sys.constraintCount(); ++k) {
-    const Shape* d = sys.shape<Shape>(k);
-    if (!d) continue;
-    double theta = sweptAngle[static_cast<std::size_t>(k)];
-    if (std::isnan(theta)) {
-      try {
-        theta = d->theta(t).f;
-      } catch (...) {
-        continue;  // the solver has said why already
-      }
-    }
-    const auto [bi, bj] = sys.bodiesOf(k);
-    const Eigen::VectorXd none;
-    const mbkin::Mat3 I = mbkin::diagonalMatrix(1.0);
-    const mbkin::Mat3 Ai = bi < 0 ? I : mbkin::Outputs::kinematicsOf(sys, bi, q, none, none).A;
-    const mbkin::Mat3 Aj = bj < 0 ? I : mbkin::Outputs::kinematicsOf(sys, bj, q, none, none).A;
-    const mbkin::Vec3 fi = mbkin::mul(Ai, d->fi), gi = mbkin::mul(Ai, d->gi), fj = mbkin::mul(Aj, d->fj);
-    // cos(angle - theta) = f_j . (cos theta f_i + sin theta g_i): -1 on the spurious branch
-    const double c = std::cos(theta) * mbkin::dot(fi, fj) + std::sin(theta) * mbkin::dot(gi, fj);
-    if (c < 0.0) {
-      std::ostringstream m;
-      m << sys.label(k) << " holds the angle " << theta << " rad + pi (its equation's other root): the pose "
-        << "started more than 90 degrees away; take finer steps of this driver (below 1.5 rad), or fewer threads";
-      return m.str();
-    }
-  }
-  return "";
+// Why a pose the batch reports solved is not the one asked for (a rotation driver on its
+// equation's other root): the library's check of a converged solve (RuntimeSystem::wrongRoot), for
+// the device batch's poses, which it does not make; the CPU batch's solves make it themselves.
+// \p scratch: a workspace of \p sys; \p inputs: the pose's input slot values.
+std::string wrongRoot(const mbkin::RuntimeSystem& sys, const Eigen::VectorXd& q, double t, const double* inputs,
+                      int slots, mbkin::RuntimeSystem::Data& scratch) {
+  sys.setPositions(q, scratch);
+  const mbkin::detail::InputFrame frame{inputs, nullptr, nullptr, slots};
+  scratch.inputs = slots > 0 ? &frame : nullptr;
+  std::string why = sys.wrongRoot(scratch, t);
+  scratch.inputs = nullptr;
+  return why;
 }
 
-// Solves a pose again that landed on a rotation driver's other root: from the solution \p from of
-// its neighbour (values \p va), walking the swept values to its own (\p vb) in steps of at most
-// 0.01 (rad, m or s) and at least four steps, each from the last, as a simulation follows a motion.
-// True, with \p state its pose, when the walk arrives on the right branch.
 /// Whether two poses have one geometry, so that a walk joins them.
 bool sameGeometry(const Plan& p, const std::vector<double>& va, const std::vector<double>& vb) {
   for (std::size_t c = 0; c < va.size(); ++c)
@@ -307,8 +282,12 @@ bool sameGeometry(const Plan& p, const std::vector<double>& va, const std::vecto
   return true;
 }
 
+// Solves a pose again that landed on a rotation driver's other root: from the solution \p from of
+// its neighbour (values \p va), walking the swept values to its own (\p vb) in steps of at most
+// 0.01 (rad, m or s) and at least four steps, each from the last, as a simulation follows a motion.
+// True, with \p state its pose, when the walk arrives on the right branch.
 bool walkTo(const Plan& p, const mbkin::RuntimeSystem& sys, const Eigen::VectorXd& from, const std::vector<double>& va,
-            const std::vector<double>& vb, const std::vector<int>& drivenBy, mbkin::State& state, std::string& why) {
+            const std::vector<double>& vb, mbkin::State& state, std::string& why) {
   if (!sameGeometry(p, va, vb)) {
     why = "the pose before it has another geometry";
     return false;
@@ -322,7 +301,6 @@ bool walkTo(const Plan& p, const mbkin::RuntimeSystem& sys, const Eigen::VectorX
   mbkin::KinematicSolver<mbkin::RuntimeSystem, mbkin::SparseLUPolicy> solver(sys);
   std::vector<double> inputs(static_cast<std::size_t>(std::max(p.slots, 1)), 0.0), v(va.size());
   state.q = from;
-  std::vector<double> angle(static_cast<std::size_t>(sys.constraintCount()));
   for (int k = 1; k <= steps; ++k) {
     const double f = static_cast<double>(k) / steps;
     double t = p.t;
@@ -333,15 +311,10 @@ bool walkTo(const Plan& p, const mbkin::RuntimeSystem& sys, const Eigen::VectorX
     }
     solver.setInputs(inputs.data(), p.slots);
     const mbkin::SolveReport r = k == steps ? solver.solve(state, t) : solver.solvePosition(state.q, t);
-    if (!r) {
+    if (!r) {  // a rotation driver's other root included: the solve checks it
       why = r.message;
       return false;
     }
-    std::fill(angle.begin(), angle.end(), std::nan(""));
-    for (std::size_t c = 0; c < va.size(); ++c)
-      if (drivenBy[c] >= 0) angle[static_cast<std::size_t>(drivenBy[c])] = v[c];
-    why = spuriousBranch(sys, state.q, t, angle);
-    if (!why.empty()) return false;
     state.t = t;
   }
   return true;
@@ -399,11 +372,7 @@ int run(Plan& p, const std::string& outFile, bool coordinates, int threads, cons
     std::cerr << "  device: " << gpu->name() << '\n';
   }
 
-  // the constraint of each swept driver, for the branch check
-  std::vector<int> drivenBy(p.columns.size(), -1);
-  for (std::size_t c = 0; c < p.columns.size(); ++c)
-    if (p.columns[c].kind == Column::Kind::Driver) drivenBy[c] = swept.system.findConstraint(p.columns[c].name);
-  std::vector<double> sweptAngle(static_cast<std::size_t>(swept.system.constraintCount()));
+  mbkin::RuntimeSystem::Data scratch(swept.system);  // the device poses' root check
   long spurious = 0, repaired = 0, otherMode = 0, walkedToFailed = 0;
   bool haveLast = false;  // a pose before, in the walk's order, was solved: the last one's index, solution and values
   long lastIndex = -1;
@@ -473,6 +442,14 @@ int run(Plan& p, const std::string& outFile, bool coordinates, int threads, cons
         jumpLimit = 2.0 * steps[steps.size() / 2] + 1e-9;
       }
     }
+    // pose k's results from a walk to it
+    const auto adopt = [&r](long k, const mbkin::State& walked) {
+      r.q.col(k) = walked.q;
+      r.qd.col(k) = walked.qd;
+      r.qdd.col(k) = walked.qdd;
+      r.iterations[static_cast<std::size_t>(k)] = walked.iterations;
+      r.residual[k] = walked.residual;
+    };
     for (long k = 0; k < N; ++k) {
       p.values(first + k, v.data());
       std::string message = r.messages[static_cast<std::size_t>(k)];
@@ -487,22 +464,17 @@ int run(Plan& p, const std::string& outFile, bool coordinates, int threads, cons
         mbkin::State walked;
         std::string why;
         const mbkin::RuntimeSystem& sys = p.geometry ? systems[static_cast<std::size_t>(k)] : swept.system;
-        if (walkTo(p, sys, lastQ, lastV, v, drivenBy, walked, why)) {
-          r.q.col(k) = walked.q;
-          r.qd.col(k) = walked.qd;
-          r.qdd.col(k) = walked.qdd;
-          r.iterations[static_cast<std::size_t>(k)] = walked.iterations;
-          r.residual[k] = walked.residual;
+        if (walkTo(p, sys, lastQ, lastV, v, walked, why)) {
+          adopt(k, walked);
           status = mbkin::Status::Success;
           message.clear();
           ++walkedToFailed;
         }
       } else if (status == mbkin::Status::Success) {
-        std::fill(sweptAngle.begin(), sweptAngle.end(), std::nan(""));
-        for (std::size_t c = 0; c < nc; ++c)
-          if (drivenBy[c] >= 0) sweptAngle[static_cast<std::size_t>(drivenBy[c])] = v[c];
         const mbkin::RuntimeSystem& sys = p.geometry ? systems[static_cast<std::size_t>(k)] : swept.system;
-        const std::string branch = spuriousBranch(sys, r.q.col(k), in.times[k], sweptAngle);
+        const std::string branch =
+            gpu ? wrongRoot(sys, r.q.col(k), in.times[k], p.slots > 0 ? &in.inputs(0, k) : nullptr, p.slots, scratch)
+                : std::string();
         bool walk = !branch.empty();
         double jump = 0.0;
         if (!walk && haveLast && jumpLimit > 0.0) {
@@ -515,18 +487,14 @@ int run(Plan& p, const std::string& outFile, bool coordinates, int threads, cons
           // walk there from the last pose solved, as a simulation follows a motion
           mbkin::State walked;
           std::string why;
-          if (haveLast && walkTo(p, sys, lastQ, lastV, v, drivenBy, walked, why)) {
+          if (haveLast && walkTo(p, sys, lastQ, lastV, v, walked, why)) {
             if (!branch.empty() || (walked.q - r.q.col(k)).lpNorm<Eigen::Infinity>() > 1e-6) {
-              r.q.col(k) = walked.q;
-              r.qd.col(k) = walked.qd;
-              r.qdd.col(k) = walked.qdd;
-              r.iterations[static_cast<std::size_t>(k)] = walked.iterations;
-              r.residual[k] = walked.residual;
+              adopt(k, walked);
               ++(branch.empty() ? otherMode : repaired);
             }
           } else if (!branch.empty()) {
             status = mbkin::Status::NoConvergence;
-            message = "position analysis converged to another pose: " + branch;
+            message = "position analysis failed: " + branch;
             ++spurious;
           } else {
             status = mbkin::Status::NoConvergence;
