@@ -76,12 +76,18 @@ if(MODE STREQUAL "find_package")
     endif()
   endforeach()
   list(APPEND configure_args "-DCMAKE_PREFIX_PATH=${prefix}")
+  list(APPEND configure_args -DMBKIN_CONSUMER_MODEL=ON)
 elseif(MODE STREQUAL "add_subdirectory" OR MODE STREQUAL "fetchcontent")
-  # nothing to prepare: both use the source tree directly
+  # nothing to prepare: both use the source tree directly; mbkin::model is only checked to exist
+  # (its consumer program is built and run in find_package mode)
+  list(APPEND configure_args -DMBKIN_CONSUMER_MODEL=OFF)
 else()
   message(FATAL_ERROR "consumer_test.cmake: unknown MODE '${MODE}'")
 endif()
 
+if(EXPECT_MODEL)
+  list(APPEND configure_args -DMBKIN_CONSUMER_EXPECT_MODEL=ON)  # configure fails without mbkin::model
+endif()
 run_step("configure consumer" "${CMAKE_COMMAND}" ${configure_args})
 
 # Checks on the consumer's cache.
@@ -128,7 +134,7 @@ if(NOT step_output STREQUAL "")
 endif()
 # mbkin::model, when the package was built with it (EXPECT_MODEL): its consumer loads the source
 # tree's four-bar (in find_package mode, the installed copy) and checks its outputs
-if(EXPECT_MODEL)
+if(EXPECT_MODEL AND MODE STREQUAL "find_package")
   set(model_path_file "${build_dir}/model_consumer_path_${CONFIG}.txt")
   if(NOT EXISTS "${model_path_file}")
     message(FATAL_ERROR "[${MODE}] mbkin::model was not found by the consumer (${model_path_file} missing)")

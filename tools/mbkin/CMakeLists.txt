@@ -6,6 +6,10 @@ target_link_libraries(mbkin_cli PRIVATE mbkin::model)
 # `mbkin sweep --device opencl`: the device batch, when mbkin::opencl is on
 if(TARGET mbkin::opencl)
   target_sources(mbkin_cli PRIVATE sweep_opencl.cpp)
+  # its host code only packs the poses and reads the results back (the device runs the kernel): -O1
+  # in optimizing configurations, which compiles in less time than -O3 and runs as fast here
+  set_source_files_properties(sweep_opencl.cpp PROPERTIES
+    COMPILE_OPTIONS "$<$<CONFIG:Release,RelWithDebInfo,MinSizeRel>:-O1>")
   target_link_libraries(mbkin_cli PRIVATE mbkin::opencl)
   target_compile_definitions(mbkin_cli PRIVATE MBKIN_CLI_OPENCL)
 endif()

@@ -39,8 +39,16 @@ if(NOT TARGET mbkin::mbkin)
 endif()
 
 file(GLOB _consumer_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
-# model/main.cpp: a second program, linked to mbkin::model, when the package has it
-if(TARGET mbkin::model)
+# model/main.cpp: a second program, linked to mbkin::model, when the package has it and
+# MBKIN_CONSUMER_MODEL is on (the test driver turns it on in find_package mode only: the program
+# compiles the model loader, 20 s, and the installed package is what a model user gets; the other two
+# modes check that the target exists)
+option(MBKIN_CONSUMER_MODEL "Build model/main.cpp against mbkin::model" ON)
+option(MBKIN_CONSUMER_EXPECT_MODEL "Fail unless the package defines mbkin::model" OFF)
+if(MBKIN_CONSUMER_EXPECT_MODEL AND NOT TARGET mbkin::model)
+  message(FATAL_ERROR "consumer: target mbkin::model is not defined")
+endif()
+if(TARGET mbkin::model AND MBKIN_CONSUMER_MODEL)
   add_executable(model_consumer model/main.cpp)
   target_link_libraries(model_consumer PRIVATE mbkin::model)
   file(GENERATE OUTPUT "${CMAKE_BINARY_DIR}/model_consumer_path_$<CONFIG>.txt"
