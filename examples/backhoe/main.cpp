@@ -24,6 +24,7 @@
 #include <utility>
 #include <vector>
 
+#include <mbkin/linalg/eigen_policy.hpp>
 #include "backhoe_model.hpp"
 #include <mbkin/batch.hpp>
 

@@ -11,6 +11,7 @@
 #include <map>
 #include <vector>
 
+#include <mbkin/linalg/eigen_policy.hpp>
 #include "backhoe_model.hpp"
 
 using namespace mbkin;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <string>
 
+#include <mbkin/linalg/eigen_policy.hpp>
 #include "backhoe_model.hpp"
 
 using namespace mbkin;
@@ -48,21 +49,16 @@ TEMPLATE_TEST_CASE("backhoe: driving the bucket cylinder past the linkage toggle
 
   INFO(run.error());
   REQUIRE_FALSE(run);
-  const Status st = run.report.status;
-  CHECK((st == Status::NoConvergence || st == Status::SingularJacobian));
-  // It stops at the toggle: not later, and not much earlier (the Jacobian stays usable up to it).
+  // The solver's diagnosis (KinematicSolver::diagnose) finds the toggle: a lock-up, bracketed in time
+  // to the closed-form toggle length, the bucket cylinder named with its last reachable length.
+  CHECK(run.report.status == Status::LockUp);
   CHECK(run.report.t <= tCross + 1e-12);
   CHECK(run.report.t >= tCross - 0.01);
-  // The message gives the analysis, the time and the residual or the singularity; the equation with
-  // the largest residual belongs to the bucket linkage.
+  CHECK(std::abs(bucketLength(run.report.limitTime).f - toggle) < 1e-6);
   const std::string& msg = run.error();
-  CHECK_THAT(msg, Contains("position analysis failed at t = "));
-  if (st == Status::NoConvergence) {
-    CHECK_THAT(msg, Contains("residual"));
-    CHECK(hasAny(msg, {"bucket", "side link", "H-link"}));
-  } else {
-    CHECK_THAT(msg, Contains("singular"));
-  }
+  CHECK_THAT(msg, Contains("position analysis failed at t = ") && Contains("toggle") &&
+                      Contains("DistanceDriver 'bucket cylinder'") && Contains("beyond its reach"));
+  CHECK(hasAny(msg, {"bucket", "side link", "H-link"}));
   // The model's own diagnosis of the lengths asked for names the bucket cylinder and the toggle.
   try {
     planarPose(1.676, 1.581, bucketLength(run.report.t).f);

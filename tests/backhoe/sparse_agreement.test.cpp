@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cstddef>
 
+#include <mbkin/linalg/eigen_policy.hpp>
 #include "backhoe_model.hpp"
 
 using namespace mbkin;

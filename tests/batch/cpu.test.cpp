@@ -2,6 +2,7 @@
 // solved alone (the sparse policy and, independently, Eigen's dense LU), positions against the
 // planar closed-form assembly, velocities against central differences of it; failing poses fail
 // alone; N = 0 and N = 1; thread-count independence; the chained guess; malformed batches.
+#include <mbkin/linalg/eigen_policy.hpp>
 #include "batch_support.hpp"
 
 using namespace mbkin_batch_test;

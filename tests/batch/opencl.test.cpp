@@ -2,6 +2,7 @@
 // poses against the CPU batch and the poses solved alone, to 1e-10 relative in q, qd and qdd; bad
 // poses answered by the host with the CPU's status and message; times through spline drivers; the
 // rotation driver (slider-crank); N = 0 and N = 1; pinned and pageable transfers alike.
+#include <mbkin/linalg/eigen_policy.hpp>
 #include "batch_support.hpp"
 
 #ifdef MBKIN_BATCH_HAVE_OPENCL

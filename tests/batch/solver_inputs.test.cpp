@@ -46,7 +46,9 @@ static_assert(detail::DriveTakesInputs<shapes::Distance<Linear>>::value);
 static_assert(!detail::DriveTakesInputs<shapes::SquareLawDriver>::value);
 static_assert(kIsTimeFunction<Input> && detail::kReadsInputs<Input> && !detail::kReadsInputs<Linear>);
 
-// Position, velocity and acceleration equal to the last bit.
+// Position, velocity and acceleration equal to the last bit. The solvers here use EigenPolicy, whose
+// factors depend on the matrix alone: the sparse policy's pivot order comes from the first matrix it
+// analysed, so two of its solvers with different histories may differ in the last bits.
 void requireSameState(const State& a, const State& b) {
   REQUIRE(a.q.size() == b.q.size());
   CHECK((a.q.array() == b.q.array()).all());
@@ -63,7 +65,7 @@ TEST_CASE("setInputs: an input-driven slider-crank solves like the one driven by
   SECTION("the crank angle (RotationDriver): input(0) with rates against linear(theta, theta') at t = 0") {
     const auto byInput = mbkin_test::makeSliderCrank(g, input(0));
     using InputSys = std::decay_t<decltype(byInput)>;
-    KinematicSolver<InputSys> solver(byInput);
+    KinematicSolver<InputSys, EigenPolicy> solver(byInput);
     for (const double th : {0.3, 1.2, 2.5, -0.8}) {
       const double value[1] = {th}, rate[1] = {2.0}, acceleration[1] = {0.0};
       solver.setInputs(value, 1, rate, acceleration);
@@ -72,7 +74,7 @@ TEST_CASE("setInputs: an input-driven slider-crank solves like the one driven by
       REQUIRE(solver.solve(a, 0.0));
 
       const auto byTime = mbkin_test::makeSliderCrank(g, linear(th, 2.0));
-      KinematicSolver<std::decay_t<decltype(byTime)>> reference(byTime);
+      KinematicSolver<std::decay_t<decltype(byTime)>, EigenPolicy> reference(byTime);
       State b;
       b.q = mbkin_test::sliderCrankGuess(g, th);
       REQUIRE(reference.solve(b, 0.0));
@@ -87,7 +89,7 @@ TEST_CASE("setInputs: an input-driven slider-crank solves like the one driven by
   }
   SECTION("the slider position (CoordinateDriver): input(2) without rates against constant(x)") {
     const auto byInput = mbkin_test::makeSliderDrivenSliderCrank(g, input(2));
-    KinematicSolver<std::decay_t<decltype(byInput)>> solver(byInput);
+    KinematicSolver<std::decay_t<decltype(byInput)>, EigenPolicy> solver(byInput);
     for (const double th : {0.4, 1.0, 2.2}) {
       const double x = mbkin_test::sliderCrankExact(g, TimeValue{th, 0.0, 0.0}).x;
       const double values[3] = {-1.0, 7.0, x};  // slots 0 and 1 are not read
@@ -97,7 +99,7 @@ TEST_CASE("setInputs: an input-driven slider-crank solves like the one driven by
       REQUIRE(solver.solve(a, 0.5));
 
       const auto byTime = mbkin_test::makeSliderDrivenSliderCrank(g, constant(x));
-      KinematicSolver<std::decay_t<decltype(byTime)>> reference(byTime);
+      KinematicSolver<std::decay_t<decltype(byTime)>, EigenPolicy> reference(byTime);
       State b;
       b.q = mbkin_test::sliderCrankGuess(g, th);
       REQUIRE(reference.solve(b, 0.5));
@@ -109,7 +111,7 @@ TEST_CASE("setInputs: an input-driven slider-crank solves like the one driven by
   SECTION("without inputs an Input gives its fallback; a missing slot is InvalidInput naming it") {
     const double th = 0.7;
     const auto byInput = mbkin_test::makeSliderCrank(g, input(1, th));
-    KinematicSolver<std::decay_t<decltype(byInput)>> solver(byInput);
+    KinematicSolver<std::decay_t<decltype(byInput)>, EigenPolicy> solver(byInput);
     CHECK(solver.inputs() == nullptr);
     State a;
     a.q = mbkin_test::sliderCrankGuess(g, th);
@@ -171,7 +173,7 @@ TEST_CASE("setInputs: solvers of one system, on two threads or interleaved on on
   // the poses each thread should find, solved beforehand on this thread alone
   std::vector<std::vector<State>> expected(2);
   {
-    KinematicSolver<Sys> solver(sys);
+    KinematicSolver<Sys, EigenPolicy> solver(sys);
     for (int w = 0; w < 2; ++w)
       for (int k = 0; k < kSolves; ++k) {
         const double value = angle(w, k), r = rate(w);
@@ -186,7 +188,7 @@ TEST_CASE("setInputs: solvers of one system, on two threads or interleaved on on
   std::vector<std::vector<State>> got(2, std::vector<State>(kSolves));
   std::vector<int> failures(2, 0);
   const auto work = [&](int w) {
-    KinematicSolver<Sys> solver(sys);
+    KinematicSolver<Sys, EigenPolicy> solver(sys);
     double value = 0.0, r = rate(w);
     solver.setInputs(&value, 1, &r);  // the arrays are read at every solve: changing value changes the pose
     for (int k = 0; k < kSolves; ++k) {
@@ -216,7 +218,7 @@ TEST_CASE("setInputs: solvers of one system, on two threads or interleaved on on
   // and two solvers on one thread, their solves interleaved: each reads its own frame (state kept
   // per thread could not tell them apart)
   {
-    KinematicSolver<Sys> a(sys), b(sys);
+    KinematicSolver<Sys, EigenPolicy> a(sys), b(sys);
     double va = 0.0, vb = 0.0;
     const double ra = rate(0), rb = rate(1);
     a.setInputs(&va, 1, &ra);

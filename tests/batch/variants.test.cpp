@@ -4,6 +4,7 @@
 // boom's origin is the perturbed boom foot pin C); a list and a per-pose callable giving the same
 // poses; a variant that cannot assemble, one whose factory throws and one with a NaN pin (refused by
 // its joint) failing alone; the pose count taken from the variants; malformed counts.
+#include <mbkin/linalg/eigen_policy.hpp>
 #include "batch_support.hpp"
 
 #include <stdexcept>

@@ -4,6 +4,7 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <mbkin/linalg/eigen_policy.hpp>
 #include <mbkin/constraints/joints.hpp>
 #include <mbkin/drivers/drivers.hpp>
 #include <mbkin/linalg/sparse_policy.hpp>

@@ -5,6 +5,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <mbkin/linalg/eigen_policy.hpp>
 #include <mbkin/opencl/opencl.hpp>
 
 #include <algorithm>

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <string>
 
+#include <mbkin/linalg/eigen_policy.hpp>
 #include <mbkin/system/runtime_system.hpp>
 #include <mbkin/time/any_function.hpp>
 

@@ -88,7 +88,9 @@ TEMPLATE_TEST_CASE("a driver value out of reach fails without claiming success",
     INFO(run.error());
     REQUIRE_FALSE(static_cast<bool>(run));
     checkHonest(run.report, opt);
-    CHECK((run.report.status == Status::NoConvergence || run.report.status == Status::SingularJacobian));
+    // diagnosed (tests/solvers/diagnosis.test.cpp): the dead centre, bracketed to x = l + r
+    CHECK(run.report.status == Status::LockUp);
+    CHECK(std::abs(0.2 + 0.1 * run.report.limitTime - (g.l + g.r)) < 1e-9);
     // every step before the failure was solved, none beyond the reach
     CHECK(run.steps.size() >= 40);
     CHECK(run.steps.size() <= 51);
@@ -96,11 +98,7 @@ TEMPLATE_TEST_CASE("a driver value out of reach fails without claiming success",
     CHECK(run.report.t >= 0.4);
     CHECK(run.report.t <= 0.52);
     CHECK_THAT(run.error(), Contains(analysisWords(run.report.analysis)));
-    if (run.report.status == Status::NoConvergence) {
-      CHECK_THAT(run.error(), Contains(" in " + sys.describeEquation(run.report.worstEquation)));
-    } else {
-      CHECK_THAT(run.error(), Contains("singular"));
-    }
+    CHECK_THAT(run.error(), Contains("singular") && Contains("'slider drive'"));
   }
 }
 

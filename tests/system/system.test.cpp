@@ -7,6 +7,7 @@
 #include <string>
 #include <type_traits>
 
+#include <mbkin/linalg/eigen_policy.hpp>
 #include "../support/mechanisms.hpp"
 
 using namespace mbkin_test;

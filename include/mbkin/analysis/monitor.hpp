@@ -121,9 +121,8 @@ class EulerMonitor {
 struct MonitorOptions {
   /// A solved step whose reciprocal condition estimate is below this is a lock-up (the pose is a toggle).
   double lockUpReciprocalCondition = 1e-9;
-  /// A failed step is a lock-up when the last solved step's estimate had fallen below this fraction of
-  /// the best estimate of the run (the mechanism was heading into a toggle), or when the solver
-  /// itself found \f$\Phi_q\f$ singular.
+  /// Not read any more: a failed step is diagnosed by KinematicSolver::diagnose(), which brackets
+  /// the failure in time and finds a toggle whatever the step (kept so that code setting it compiles).
   double lockUpDrop = 0.1;
   /// A body whose Euler measure \f$|\det G|\f$ falls below this stops the run.
   double eulerSingularityMeasure = 1e-3;
@@ -226,9 +225,11 @@ LockUp explainSingularity(const Sys& sys, const Eigen::VectorXd& q, double t, co
 /// solver.solve(); \p observer(const State&) sees every solved state (returning false stops the run).
 /// The run ends with Status::LockUp (report.message names the time and the joints) when a solved
 /// step's reciprocal condition estimate falls below options.lockUpReciprocalCondition, or when a step
-/// fails after the estimate had dropped below options.lockUpDrop of its best (a driver asking for a
-/// pose beyond a toggle); with Status::SingularJacobian naming the body when a body's Euler angles
-/// come within options.eulerSingularityMeasure of their singularity.
+/// fails (or is IllConditioned) and KinematicSolver::diagnose() finds a toggle: then lockUp.t is the
+/// bracketed time of the toggle, lockUp names the joints at the last reachable pose, and the message
+/// gives the drivers' values there. Other failures come back diagnosed as diagnose() words them. With
+/// Status::SingularJacobian naming the body when a body's Euler angles come within
+/// options.eulerSingularityMeasure of their singularity.
 template <class Solver, class Observer>
 MonitoredRun simulateMonitored(Solver& solver, const Eigen::VectorXd& guess, const TimeGrid& grid,
                                const MonitorOptions& options, Observer&& observer) {
@@ -275,9 +276,20 @@ MonitoredRun simulateMonitored(Solver& solver, const Eigen::VectorXd& guess, con
     const SolveReport rep = solver.solve(s, t);
     if (!rep) {
       run.report = rep;
-      const bool dropped = haveGood && lastRc >= 0 && lastRc < options.lockUpDrop * run.maxReciprocalCondition;
-      if (haveGood && (rep.status == Status::SingularJacobian || (rep.status == Status::NoConvergence && dropped)))
-        lockUpAt(t, good);
+      if (!haveGood || rep.status == Status::InvalidInput) return run;
+      // why it failed, independent of the step (KinematicSolver::diagnose): a toggle is bracketed in
+      // time and named at the last pose the drivers can reach
+      State limit;
+      const SolveReport d = solver.diagnose(rep.status == Status::IllConditioned ? s : good, t, rep,
+                                            grid.time(n - 1), grid.dt, &limit);
+      run.report = d;
+      if (d.status == Status::LockUp) {
+        lastRc = d.reciprocalCondition;
+        lockUpAt(d.limitTime, limit);
+        const std::size_t at = d.message.find("; at the limit: ");
+        if (at != std::string::npos) run.lockUp.message += d.message.substr(at);
+        run.report.message = run.lockUp.message;
+      }
       return run;
     }
     if (rep.reciprocalCondition >= 0) lastRc = rep.reciprocalCondition;

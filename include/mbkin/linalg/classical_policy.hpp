@@ -115,6 +115,20 @@ class BasicClassicalPolicy {
       }
   }
 
+  /// \brief x = (P^T L U)^{-T} b with the factors of the last factorize() (the condition estimate's
+  ///        and the solver's sensitivity check's transposed solves).
+  void solveTransposed(const Eigen::VectorXd& b, Eigen::VectorXd& x) const {
+    work2_ = b;
+    for (int i = 0; i < n_; ++i) {  // U^T y = b
+      for (int j = 0; j < i; ++j) work2_[i] -= lu_(j, i) * work2_[j];
+      work2_[i] /= lu_(i, i);
+    }
+    for (int i = n_ - 1; i >= 0; --i)  // L^T z = y
+      for (int j = i + 1; j < n_; ++j) work2_[i] -= lu_(j, i) * work2_[j];
+    x.resize(n_);
+    for (int i = 0; i < n_; ++i) x[perm_[static_cast<std::size_t>(i)]] = work2_[i];
+  }
+
  private:
   // Doolittle LU with partial pivoting into lu_ (unit L below, U on and above the diagonal).
   bool decompose(const Eigen::MatrixXd& J) {
@@ -146,18 +160,6 @@ class BasicClassicalPolicy {
       for (int j = i + 1; j < n_; ++j) x[i] -= lu_(i, j) * x[j];
       x[i] /= lu_(i, i);
     }
-  }
-
-  // x = (P^T L U)^{-T} b, for the condition estimate.
-  void solveTransposed(const Eigen::VectorXd& b, Eigen::VectorXd& x) const {
-    work2_ = b;
-    for (int i = 0; i < n_; ++i) {  // U^T y = b
-      for (int j = 0; j < i; ++j) work2_[i] -= lu_(j, i) * work2_[j];
-      work2_[i] /= lu_(i, i);
-    }
-    for (int i = n_ - 1; i >= 0; --i)  // L^T z = y
-      for (int j = i + 1; j < n_; ++j) work2_[i] -= lu_(j, i) * work2_[j];
-    for (int i = 0; i < n_; ++i) x[perm_[static_cast<std::size_t>(i)]] = work2_[i];
   }
 
   // Hager's estimate of ||J^{-1}||_1 (as LAPACK's xGECON), divided into ||J||_1.

@@ -69,16 +69,19 @@ class BasicEigenPolicy {
   /// \brief C = A B.
   void multiply(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, Eigen::MatrixXd& C) const { C.noalias() = A * B; }
 
- private:
-  // x = J^{-T} b through the triangular factors (J = P^T L U); lu_.transpose().solve() allocates.
-  // Eigen's blocked, vectorized triangular solves: plain loops compiled faster but took 2.7 % more
-  // instructions over the dense backhoe step (docs/performance-log.md).
+  /// \brief x = J^{-T} b with the factors of the last factorize() (the condition estimate's and the
+  ///        solver's sensitivity check's transposed solves).
+  // Through the triangular factors (J = P^T L U); lu_.transpose().solve() allocates. Eigen's blocked,
+  // vectorized triangular solves: plain loops compiled faster but took 2.7 % more instructions over
+  // the dense backhoe step (docs/performance-log.md).
   void solveTransposed(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
     w_ = b;
     lu_.matrixLU().template triangularView<Eigen::Upper>().transpose().solveInPlace(w_);
     lu_.matrixLU().template triangularView<Eigen::UnitLower>().transpose().solveInPlace(w_);
     x.noalias() = lu_.permutationP().transpose() * w_;
   }
+
+ private:
 
   // Hager's estimate with the policy's own buffers (Eigen's rcond() allocates).
   double estimate() {

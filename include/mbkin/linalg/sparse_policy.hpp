@@ -170,6 +170,15 @@ class BasicSparseLUPolicy {
     active().solve(b, y_, z_, x);  // y_, z_ are private: never b or x, which may be one vector
   }
 
+  /// \brief x = J^{-T} b with the factors of the last factorize() (all NaN without factors).
+  void solveTransposed(const Eigen::VectorXd& b, Eigen::VectorXd& x) const {
+    if (!factored_) {
+      x.setConstant(n_, std::numeric_limits<double>::quiet_NaN());
+      return;
+    }
+    active().solveTransposed(b, hw_, x);
+  }
+
   /// \brief Computes and keeps the dense J^{-1} (n sparse solves), for applyInverse().
   double invert(const Eigen::MatrixXd& J) {
     const double rc = factorize(J);

@@ -4,6 +4,7 @@
 ///        and 4.5; spatial: Sect. 9.6), with the linear algebra delegated to a policy.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -15,7 +16,7 @@
 
 #include "../body/kinematics.hpp"
 #include "../core/error.hpp"
-#include "../linalg/eigen_policy.hpp"
+#include "../linalg/sparse_policy.hpp"
 #include "../system/system.hpp"
 #include "../time/input.hpp"
 #include "result.hpp"
@@ -45,6 +46,15 @@ template <class P, class = void>
 struct FactorsInPlace : std::false_type {};
 template <class P>
 struct FactorsInPlace<P, std::enable_if_t<P::kFactorsInPlace>> : std::true_type {};
+
+/// \brief Detects a policy with `solveTransposed(b, x)`, x = \f$\Phi_q^{-T}\f$ b with its factors: the
+///        sensitivity check then names the equations of the weakest direction.
+template <class P, class = void>
+struct HasTransposedSolve : std::false_type {};
+template <class P>
+struct HasTransposedSolve<P, std::void_t<decltype(std::declval<P&>().solveTransposed(
+                                 std::declval<const Eigen::VectorXd&>(), std::declval<Eigen::VectorXd&>()))>>
+    : std::true_type {};
 
 /// \brief True when every entry of \p v is finite: a sum (Eigen's, vectorized in independent
 ///        chains), which NaN and inf propagate into. It can also overflow on finite entries near the
@@ -79,11 +89,20 @@ struct SolverOptions {
   double refreshRatio = 0.25;
   /// \f$\Phi_q\f$ counts as singular when the reciprocal condition estimate of its factorization is below this.
   double singularTolerance = 1e-13;
+  /// Where the reciprocal condition estimate of \f$\Phi_q\f$ is below this, a solve checks how much its
+  /// velocities and accelerations depend on where the position solve stopped: it solves them again
+  /// at a pose moved within residualTolerance along \f$\Phi_q\f$'s weakest direction (about one more
+  /// step's work, only there). 0 turns the check off.
+  double conditionCheck = 1e-2;
+  /// ... and reports Status::IllConditioned when they change by more than this, relative to the
+  /// largest velocity \f$\|\dot q\|_\infty\f$ (for the accelerations: \f$\max(\|\ddot q\|_\infty,
+  /// \|\dot q\|_\infty^2)\f$, docs/robustness.md).
+  double resultTolerance = 1e-6;
 };
 
 /// \brief What is wrong with \p o, naming the field ("" when every field is usable): the tolerances
 ///        finite and positive (singularTolerance below 1), maxIterations 0 or more, refreshRatio in
-///        (0, 1]. Every solve checks its options first and fails with Status::InvalidInput and this
+///        (0, 1], conditionCheck in [0, 1]. Every solve checks its options first and fails with Status::InvalidInput and this
 ///        text rather than iterate with them.
 inline std::string checkOptions(const SolverOptions& o) {
   const auto number = [](double x) {
@@ -101,6 +120,10 @@ inline std::string checkOptions(const SolverOptions& o) {
     return "SolverOptions::refreshRatio is " + number(o.refreshRatio) + ": it must be in (0, 1]";
   if (!(o.singularTolerance >= 0.0 && o.singularTolerance < 1.0))
     return "SolverOptions::singularTolerance is " + number(o.singularTolerance) + ": it must be in [0, 1)";
+  if (!(o.conditionCheck >= 0.0 && o.conditionCheck <= 1.0))
+    return "SolverOptions::conditionCheck is " + number(o.conditionCheck) + ": it must be in [0, 1]";
+  if (!(std::isfinite(o.resultTolerance) && o.resultTolerance > 0.0))
+    return "SolverOptions::resultTolerance is " + number(o.resultTolerance) + ": it must be a finite number > 0";
   return "";
 }
 
@@ -185,6 +208,13 @@ struct SystemTableOf {
   static std::string wrongRoot(const void* sys, const SystemBuffers& d, double t) {
     return static_cast<const Sys*>(sys)->wrongRoot(static_cast<const typename Sys::Data&>(d), t);
   }
+  static double drivenValue(const void* sys, int row, double t, const InputFrame* inputs) {
+    double v = std::numeric_limits<double>::quiet_NaN();
+    if (row < 0 || row >= Sys::kEquations) return v;
+    static_cast<const Sys*>(sys)->visit(Sys::constraintOfRow(row),
+                                        [&](const auto& c, int) { v = drivenValueOf(c, t, inputs); });
+    return v;
+  }
   static constexpr SystemTable kTable{Sys::kCoordinates,
                                       PatternSpan{Sys::kJacobianEntries.data(), Sys::kJacobianEntries.size()},
                                       &evaluate,
@@ -192,7 +222,8 @@ struct SystemTableOf {
                                       &setVelocities,
                                       &describeEquation,
                                       &describeCoordinate,
-                                      Sys::kHasSecondRoots ? &wrongRoot : nullptr};
+                                      Sys::kHasSecondRoots ? &wrongRoot : nullptr,
+                                      &drivenValue};
 };
 
 /// \brief How KinematicSolver reaches a system type: a compile-time System through its static
@@ -291,7 +322,9 @@ class SolverCore {
     if (!optionsUsable(rep)) return rep;
     if (!checkVector(q, "the position q", rep)) return rep;
     if (!evaluate(q, nullptr, t, kEvalJacobian | kEvalNu, rep)) return rep;
-    return linearSolve(data_->nu, qd, "nu", rep);
+    if (!linearSolve(data_->nu, qd, "nu", rep)) return rep;
+    sensitivityCheck(q, t, qd, nullptr, false, rep);
+    return rep;
   }
 
   /// \brief Acceleration analysis: solves \f$\Phi_q\ddot q = \gamma\f$ at a solved position and velocity.
@@ -300,7 +333,9 @@ class SolverCore {
     if (!optionsUsable(rep)) return rep;
     if (!checkVector(q, "the position q", rep) || !checkVector(qd, "the velocity qd", rep)) return rep;
     if (!evaluate(q, &qd, t, kEvalJacobian | kEvalGamma, rep)) return rep;
-    return linearSolve(data_->gamma, qdd, "gamma", rep);
+    if (!linearSolve(data_->gamma, qdd, "gamma", rep)) return rep;
+    sensitivityCheck(q, t, qd, &qdd, true, rep);  // at the given velocities
+    return rep;
   }
 
   /// \brief Position, velocity and acceleration at time \p t, from the guess in \p s.q; sets s.t.
@@ -328,11 +363,12 @@ class SolverCore {
     a = linearSolve(data_->gamma, s.qdd, "gamma", a);
     if (!a) return a;
     rep.factorizations += v.factorizations + a.factorizations;
-    // the estimate of the last factorization made: acceleration, velocity, else position
-    if (a.reciprocalCondition >= 0)
-      rep.reciprocalCondition = a.reciprocalCondition;
-    else if (v.reciprocalCondition >= 0)
-      rep.reciprocalCondition = v.reciprocalCondition;
+    // the estimate of the factors the velocities and accelerations were solved with
+    rep.reciprocalCondition = lastRc_;
+    if (!sensitivityCheck(s.q, t, s.qd, &s.qdd, false, rep)) {
+      rep.analysis = rep.sensitivity == velocityChange_ ? Analysis::Velocity : Analysis::Acceleration;
+      fail(rep, Status::IllConditioned, illConditionedWhy_);
+    }
     return rep;
   }
 
@@ -357,12 +393,23 @@ class SolverCore {
     s.qdd.setZero(table_->size);
     for (int k = 0; k < n; ++k) {
       const double t = grid.time(k);
+      const double tLast = s.t;
       if (k > 0) {
         const double h = t - s.t;
+        lastQ_ = s.q;  // the solved pose, for diagnose() if this step fails
         s.q += h * s.qd + (0.5 * h * h) * s.qdd;
       }
       rep = solve(s, t);
-      if (!rep) return rep;
+      if (!rep) {
+        if (k == 0 || rep.status == Status::InvalidInput) return rep;
+        const double tEnd = grid.time(n - 1);
+        if (rep.status == Status::IllConditioned) return diagnose(s, t, rep, tEnd, grid.dt);
+        State good;
+        good.t = tLast;
+        good.q = lastQ_;
+        if (rep.analysis == Analysis::Position) good.qd = s.qd;  // the velocities of the solved step, unchanged
+        return diagnose(good, t, rep, tEnd, grid.dt);
+      }
       if constexpr (std::is_same_v<decltype(observer(s)), bool>) {
         if (!observer(s)) return rep;
       } else {
@@ -384,10 +431,128 @@ class SolverCore {
     return out;
   }
 
+  /// \brief Why a simulation failed (the monitor's and simulate()'s diagnosis): brackets the failure
+  ///        in time and tells a toggle from a plain convergence failure, independent of the step size.
+  ///
+  /// \p solved is the last solved state (its q, and qd when known, for the predictor) and \p failure the
+  /// report of the step to \p tFailed. Bisection between solved.t and tFailed, with position solves
+  /// continued from the last one that converged, finds the last time t* the drivers can be followed
+  /// (to 1e-12 s relative). If \f$\Phi_q\f$ has become singular there (its reciprocal condition estimate
+  /// below 1e-3 of the one at solved.t or a step before it, or below 1e-9), it is a toggle: Status::LockUp, naming the
+  /// equations of the weakest direction and the drivers' values at t* and at tFailed (the value
+  /// asked for beyond their reach). Otherwise Status::NoConvergence says that it is not a toggle,
+  /// where the failure begins and whether smaller steps reach tFailed. An IllConditioned failure
+  /// (\p solved is then the flagged state itself) is first followed forward in steps of \p step up to
+  /// \p tEnd, positions only, to the first time that cannot be solved; if there is none, it stands.
+  /// InvalidInput failures are returned as they are. SolveReport::limitTime is t*; \p limit, when
+  /// given, gets the pose there.
+  SolveReport diagnose(const State& solved, double tFailed, const SolveReport& failure, double tEnd, double step,
+                       State* limit = nullptr) {
+    if (failure.status == Status::InvalidInput || failure.status == Status::Success) return failure;
+    const SolverOptions saved = opt_;
+    struct Restore {
+      SolverOptions& o;
+      const SolverOptions& v;
+      ~Restore() { o = v; }
+    } restore{opt_, saved};
+    opt_.conditionCheck = 0.0;  // positions and the predictor's velocities only
+    opt_.maxIterations = std::max(opt_.maxIterations, 50);
+    opt_.step = NewtonStep::LUSolve;
+    const int n = table_->size;
+    State lo;
+    lo.t = solved.t;
+    lo.q = solved.q;
+    if (solved.qd.size() == n && allFinite(solved.qd)) lo.qd = solved.qd;
+    // the conditioning to compare with: at the last solved pose, or one step before it when that is
+    // better (the last solved pose may itself be the toggle: a grid time that hits it)
+    double rcFrom = conditionAt(lo.q, lo.t), tFrom = lo.t;
+    {
+      State back = lo;
+      back.qd.resize(0);
+      const double span = std::max(tFailed - lo.t, step > 0.0 ? step : 0.0);
+      if (span > 0.0 && reach(back, lo.t - span)) {
+        const double rcBack = conditionAt(back.q, back.t);
+        if (rcBack > rcFrom) {
+          rcFrom = rcBack;
+          tFrom = back.t;
+        }
+      }
+    }
+    double hi = tFailed;
+    if (failure.status == Status::IllConditioned) {
+      // follow the drivers forward to the first time they cannot be followed
+      hi = std::numeric_limits<double>::quiet_NaN();
+      const double h = step > 0.0 ? step : 1e-3;
+      for (int k = 1; k <= 100000; ++k) {
+        const double t = std::min(solved.t + k * h, tEnd);
+        if (!(t > lo.t)) break;
+        State trial = lo;
+        if (!reach(trial, t)) {
+          hi = t;
+          break;
+        }
+        lo = trial;
+        if (t >= tEnd) break;
+      }
+      if (!std::isfinite(hi)) return failure;  // solvable all the way: the ill-conditioning is the finding
+    }
+    const double tol = 1e-12 * std::max(1.0, std::abs(hi));
+    for (int k = 0; k < 200 && hi - lo.t > tol; ++k) {
+      const double mid = lo.t + 0.5 * (hi - lo.t);
+      State trial = lo;
+      if (reach(trial, mid))
+        lo = trial;
+      else
+        hi = mid;
+    }
+    const double rcLimit = conditionAt(lo.q, lo.t);
+    std::vector<int> rows;
+    if (rcLimit > 0.0) rows = weakestRows();
+    if (limit) {
+      *limit = lo;
+      limit->qdd.resize(0);
+    }
+    SolveReport out = failure;
+    out.t = tFailed;
+    out.limitTime = lo.t;
+    out.reciprocalCondition = rcLimit;
+    std::ostringstream m;
+    m.precision(8);
+    const bool singular = rcLimit < 1e-3 * rcFrom || rcLimit < 1e-9;
+    if (singular) {
+      out.status = Status::LockUp;
+      m << "lock-up at t = " << lo.t << " s: the mechanism reaches a toggle (limit position) there and cannot follow "
+        << "its drivers further: Phi_q becomes singular (reciprocal condition estimate " << num(rcLimit) << ", against "
+        << num(rcFrom) << " at t = " << tFrom << " s); nearest to singular: " << describeRows(rows)
+        << "; at the limit: " << driverValues(rows, lo.t, tFailed);
+    } else {
+      out.status = Status::NoConvergence;
+      State again = lo;
+      const bool smaller = failure.status != Status::IllConditioned && reach(again, tFailed);
+      m << "not a toggle: Phi_q stays regular (reciprocal condition estimate " << num(rcLimit) << ") up to t = " << lo.t
+        << " s, ";
+      if (smaller)
+        m << "and the pose at t = " << tFailed << " s is reached in smaller steps: the step of the simulation is too "
+          << "large for the drivers' motion here (use a smaller dt)";
+      else
+        m << "where the failure begins (located to " << num(tol) << " s): a driver or time function that jumps there, "
+          << "or a pose that does not exist beyond it";
+      m << "; the failed solve: " << failure.message;
+    }
+    out.message.clear();
+    out.analysis = Analysis::Position;
+    fail(out, out.status, m.str());
+    if (!singular) out.analysis = failure.analysis;
+    return out;
+  }
+
   /// \brief The options.
   const SolverOptions& options() const { return opt_; }
   /// \brief Changes the options (the kept factors stay valid).
-  void setOptions(const SolverOptions& o) { opt_ = o; }
+  void setOptions(const SolverOptions& o) {
+    opt_ = o;
+    checkedMove_ = -1.0;  // the next check runs with the new tolerances
+  }
   /// \brief The policy (for example to query an OpenCL device).
   Policy& policy() { return policy_; }
   /// \brief Makes \p values (\p count slots, with their \p rates and second rates \p accelerations,
@@ -416,6 +581,7 @@ class SolverCore {
 
   /// \brief Forgets kept factors and the kept inverse (the next solve factorizes afresh).
   void reset() {
+    checkedMove_ = -1.0;
     haveFactors_ = false;
     inverseStale_ = true;
     factorsFresh_ = false;
@@ -451,7 +617,9 @@ class SolverCore {
     if (opt_.residualTolerance > 0.0 && opt_.stepTolerance > 0.0 && opt_.maxIterations >= 0 &&
         opt_.residualTolerance < std::numeric_limits<double>::infinity() &&
         opt_.stepTolerance < std::numeric_limits<double>::infinity() && opt_.refreshRatio > 0.0 &&
-        opt_.refreshRatio <= 1.0 && opt_.singularTolerance >= 0.0 && opt_.singularTolerance < 1.0)
+        opt_.refreshRatio <= 1.0 && opt_.singularTolerance >= 0.0 && opt_.singularTolerance < 1.0 &&
+        opt_.conditionCheck >= 0.0 && opt_.conditionCheck <= 1.0 && opt_.resultTolerance > 0.0 &&
+        opt_.resultTolerance < std::numeric_limits<double>::infinity())
       return true;
     fail(rep, Status::InvalidInput, checkOptions(opt_));
     return false;
@@ -612,6 +780,7 @@ class SolverCore {
     }
     ++rep.factorizations;
     rep.reciprocalCondition = rc;
+    lastRc_ = rc;
     if (!(rc >= opt_.singularTolerance)) {
       haveFactors_ = false;
       fail(rep, Status::SingularJacobian,
@@ -669,6 +838,7 @@ class SolverCore {
         fresh = true;
       }
       applyKept(b, x);
+      rep.reciprocalCondition = lastRc_;  // the estimate of the factors used, made now or before
       // Fresh LU factors of this very Phi_q (threshold pivoting, growth checked) give a backward-stable
       // solution: refinement would only redo the same arithmetic. Only a non-finite result is caught.
       if (fresh && opt_.step == NewtonStep::LUSolve) {
@@ -698,6 +868,192 @@ class SolverCore {
                     "): Phi_q is too ill-conditioned here");
   }
 
+  // diagnose(): from \p st (solved at st.t, its qd for the predictor when it has one) to the pose at
+  // t, positions and velocities; false, st unchanged, when the position solve fails.
+  bool reach(State& st, double t) {
+    const int n = table_->size;
+    trialQ_ = st.q;
+    const bool predicted = st.qd.size() == n;
+    if (predicted) trialQ_ += (t - st.t) * st.qd;
+    SolveReport r = solvePosition(trialQ_, t);
+    if (!r && predicted) {
+      trialQ_ = st.q;
+      r = solvePosition(trialQ_, t);
+    }
+    if (!r) return false;
+    st.t = t;
+    st.q = trialQ_;
+    if (!solveVelocity(st.q, t, st.qd)) st.qd.resize(0);
+    return true;
+  }
+
+  // The reciprocal condition estimate of Phi_q at (q, t), factorized now (0 when singular or not
+  // evaluable).
+  double conditionAt(const Eigen::VectorXd& q, double t) {
+    SolveReport scratch = begin(Analysis::Position, t);
+    if (!evaluate(q, nullptr, t, kEvalJacobian | kEvalNu, scratch)) return 0.0;
+    refresh(scratch);
+    return std::max(0.0, scratch.reciprocalCondition);
+  }
+
+  // The rows that carry Phi_q's weakest left direction, largest first (one inverse iteration with the
+  // transposed factors from a vector of ones, where the policy has them; none otherwise).
+  std::vector<int> weakestRows() {
+    std::vector<int> out;
+    if constexpr (HasTransposedSolve<Policy>::value) {
+      const int n = table_->size;
+      tmp_.setOnes(n);
+      policy_.solveTransposed(tmp_, rhs_);
+      const double top = rhs_.template lpNorm<Eigen::Infinity>();
+      if (!(top > 0.0) || !std::isfinite(top)) return out;
+      std::vector<std::pair<double, int>> rows;
+      for (int i = 0; i < n; ++i)
+        if (std::abs(rhs_[i]) >= 0.3 * top) rows.emplace_back(std::abs(rhs_[i]), i);
+      std::sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+      for (std::size_t k = 0; k < rows.size() && k < 8; ++k) out.push_back(rows[k].second);
+    }
+    return out;
+  }
+
+  std::string describeRows(const std::vector<int>& rows) const {
+    if (rows.empty()) return "(the policy has no transposed solve: mbkin::explainSingularity names the joints)";
+    // each constraint once, by its label ("Revolute 'crank pin' (ground - body 0)")
+    std::vector<std::string> seen;
+    std::string out;
+    for (int r : rows) {
+      const std::string d = describeEquation(r);
+      const std::string label = d.substr(0, d.find(", equation"));
+      if (std::find(seen.begin(), seen.end(), label) != seen.end()) continue;
+      seen.push_back(label);
+      out += (out.empty() ? "" : ", ") + label;
+    }
+    return out;
+  }
+
+  // "RotationDriver 'crank drive' (...) = 1.6374 (asked 1.75 at t = 0.1 s, beyond its reach)" for the
+  // drivers among \p rows; where none is, for the drivers whose values move between tLimit and tAsked.
+  std::string driverValues(const std::vector<int>& rows, double tLimit, double tAsked) const {
+    std::vector<int> drivers;
+    for (int r : rows)
+      if (std::isfinite(drivenValue(r, tLimit))) drivers.push_back(r);
+    if (drivers.empty())
+      for (int r = 0; r < table_->size; ++r) {
+        const double v = drivenValue(r, tLimit), w = drivenValue(r, tAsked);
+        if (std::isfinite(v) && !(v == w)) drivers.push_back(r);
+      }
+    if (drivers.empty()) return "no driver moves between these times";
+    std::ostringstream m;
+    m.precision(8);
+    std::string lastLabel;
+    bool first = true;
+    for (int r : drivers) {
+      const std::string label = table_->describeEquation(system_, r);
+      const std::string name = label.substr(0, label.find(", equation"));
+      if (name == lastLabel) continue;
+      lastLabel = name;
+      m << (first ? "" : "; ") << name << " = " << drivenValue(r, tLimit) << " (asked " << drivenValue(r, tAsked)
+        << " at t = " << tAsked << " s, beyond its reach)";
+      first = false;
+    }
+    return m.str();
+  }
+
+  double drivenValue(int row, double t) const {
+    if (!table_->drivenValue) return std::numeric_limits<double>::quiet_NaN();
+    try {
+      return table_->drivenValue(system_, row, t, inputs());
+    } catch (...) {
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+  }
+
+  // The sensitivity check (SolverOptions::conditionCheck). Where the factors in use have a reciprocal
+  // condition estimate below conditionCheck, solves the velocities (and, with qdd, the accelerations)
+  // again at q + dq, where Phi_q dq = tau e: a pose whose residual is within the position tolerance
+  // tau (e: a fixed pattern of signs), that the position solve could as well have returned. When
+  // they change by more than resultTolerance, the solve cannot vouch for them: false, with
+  // rep.sensitivity the change and illConditionedWhy_ the cause naming the equations near singularity
+  // (for standalone solves, rep is failed here). \p fixedVelocity: the accelerations of the given qd
+  // (solveAcceleration), not of the velocities solved at q + dq. Leaves the workspace evaluated at
+  // q (and qd) again; the factors are those of q + dq, which the next solve refines or refreshes.
+  bool sensitivityCheck(const Eigen::VectorXd& q, double t, const Eigen::VectorXd& qd, const Eigen::VectorXd* qdd,
+                        bool fixedVelocity, SolveReport& rep) {
+    if (!(lastRc_ < opt_.conditionCheck) || !haveFactors_) return true;
+    const int n = table_->size;
+    const double tau = opt_.residualTolerance;
+    probe_.resize(n);
+    for (int i = 0; i < n; ++i)  // signs from a multiplicative hash: no mechanism's rows line up with them
+      probe_[i] = ((static_cast<unsigned>(i) * 2654435761u) >> 11) & 1u ? tau : -tau;
+    applyKept(probe_, dq_);
+    // The move's size measures the amplification. The rates' change grows like its cube (one factor
+    // from the position, one from each rate solve): where the last check's change, scaled so, stays a
+    // hundred times below the tolerance, the check is skipped; a simulation checks again only where
+    // its conditioning worsens.
+    const double move = dq_.template lpNorm<Eigen::Infinity>() / tau;
+    if (checkedMove_ > 0.0 && std::isfinite(move)) {
+      const double r = std::max(1.0, move / checkedMove_);
+      if (std::max(checkedChange_, kChangeFloor) * r * r * r < kCheckMargin * opt_.resultTolerance) return true;
+    }
+    const std::string nearSingular = describeRows(weakestRows());
+    shifted_ = q + dq_;
+    SolveReport scratch = begin(rep.analysis, t);
+    bool solved = evaluate(shifted_, fixedVelocity ? &qd : nullptr, t,
+                           kEvalJacobian | (fixedVelocity ? unsigned(kEvalGamma) : unsigned(kEvalNu)), scratch) &&
+                  refresh(scratch);
+    const double inf = std::numeric_limits<double>::infinity();
+    double dv = fixedVelocity ? 0.0 : inf, da = qdd ? inf : 0.0;
+    if (solved && !fixedVelocity) {
+      applyKept(data_->nu, shiftedQd_);
+      dv = relativeChange(shiftedQd_, qd, qd.template lpNorm<Eigen::Infinity>());
+      if (qdd) {
+        table_->setVelocities(system_, shiftedQd_, *data_);
+        solved = evaluateAt(t, kEvalGamma, scratch);
+      }
+    }
+    if (solved && qdd) {
+      applyKept(data_->gamma, shiftedQdd_);
+      const double v = qd.template lpNorm<Eigen::Infinity>();
+      da = relativeChange(shiftedQdd_, *qdd, std::max(qdd->template lpNorm<Eigen::Infinity>(), v * v));
+    }
+    // the workspace back at (q, qd); with the factors of q + dq it stays usable (not fresh)
+    SolveReport back = begin(rep.analysis, t);
+    if (qdd)
+      evaluate(q, &qd, t, kEvalJacobian | kEvalNu | kEvalGamma, back);
+    else
+      evaluate(q, nullptr, t, kEvalJacobian | kEvalNu, back);
+    velocityChange_ = dv;
+    rep.sensitivity = std::max(dv, da);
+    checkedMove_ = move;
+    checkedChange_ = rep.sensitivity;
+    if (rep.sensitivity <= opt_.resultTolerance) return true;
+    const bool velocities = dv >= da;
+    std::ostringstream m;
+    m.precision(3);
+    m << "Phi_q is ill-conditioned (reciprocal condition estimate " << lastRc_ << "): moving the position within its "
+      << "tolerance (a residual of " << tau << ") changes the " << (velocities ? "velocities" : "accelerations") << " by ";
+    if (std::isfinite(rep.sensitivity))
+      m << rep.sensitivity << " of their size";
+    else
+      m << "more than they can be solved";
+    m << " (resultTolerance " << opt_.resultTolerance << "), so they are not trusted; nearest to singular: " << nearSingular
+      << " (a toggle or dead centre, a driven distance near 0, or joints that leave a direction free)";
+    illConditionedWhy_ = m.str();
+    if (qdd == nullptr || fixedVelocity) fail(rep, Status::IllConditioned, illConditionedWhy_);
+    return false;
+  }
+
+  // ||a - b||_inf / scale; 0 when equal, infinite when a is not finite.
+  static double relativeChange(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double scale) {
+    double d = 0.0;
+    for (int i = 0; i < a.size(); ++i) {
+      const double e = std::abs(a[i] - b[i]);
+      if (!(e <= d)) d = e;  // NaN becomes the change
+    }
+    if (!std::isfinite(d)) return std::numeric_limits<double>::infinity();
+    if (d == 0.0) return 0.0;
+    return scale > 0.0 ? d / scale : std::numeric_limits<double>::infinity();
+  }
+
   // How full Newton asks for Phi_q: into the policy's factors when it takes them there.
   static constexpr unsigned kJacobianFlag =
       FactorsInPlace<Policy>::value ? unsigned(kEvalJacobianTargets) : unsigned(kEvalJacobian);
@@ -716,6 +1072,14 @@ class SolverCore {
   bool jacobianInTargets_ = false;           // the last Phi_q went into the policy's factor storage
   mutable bool denseJacobianStale_ = false;  // ... and data_->J is not that Phi_q
   double jacobianTime_ = 0.0;                // the time of that evaluation
+  double lastRc_ = -1.0;                      // the reciprocal condition estimate of the factors in use
+  Eigen::VectorXd lastQ_, trialQ_;            // simulate(): the last solved pose; diagnose(): a trial pose
+  Eigen::VectorXd probe_, shifted_, shiftedQd_, shiftedQdd_;  // the sensitivity check's pose and results
+  double velocityChange_ = 0.0;                // the check's change of the velocities
+  double checkedMove_ = -1.0, checkedChange_ = 0.0;  // the move (per unit tolerance) and the change of the last check
+  static constexpr double kCheckMargin = 0.01;     // a skipped check's predicted change: below this * resultTolerance
+  static constexpr double kChangeFloor = 1e-14;    // a measured change counts as at least this (round-off)
+  std::string illConditionedWhy_;              // ... and its message
   InputFrame inputs_{};                      // the input values of setInputs() (the arrays are the caller's)
   bool haveInputs_ = false;                  // setInputs() was called (and not clearInputs())
 };
@@ -726,7 +1090,7 @@ class SolverCore {
 ///        \f$\Phi_q\dot q = \nu\f$, acceleration analysis \f$\Phi_q\ddot q = \gamma\f$, and
 ///        simulation over a time grid.
 ///
-/// All linear algebra goes through the policy (EigenPolicy, ClassicalPolicy, ...). The solver owns
+/// All linear algebra goes through the policy (SparseLUPolicy by default, EigenPolicy, ClassicalPolicy, ...). The solver owns
 /// its workspace; it is cheap to construct and not meant to be shared between threads (make one
 /// per thread). The library never prints: results carry status and messages. The analyses
 /// themselves (solvePosition, solveVelocity, solveAcceleration, solve, simulate, the options, the
@@ -734,7 +1098,7 @@ class SolverCore {
 ///
 /// \tparam Sys a System<...>, or a RuntimeSystem (mbkin/system/runtime_system.hpp)
 /// \tparam Policy a linear-algebra policy
-template <class Sys, class Policy = EigenPolicy>
+template <class Sys, class Policy = SparseLUPolicy>
 class KinematicSolver : public detail::SolverCore<Policy> {
   using Core = detail::SolverCore<Policy>;
   using Access = detail::SystemAccess<Sys>;

@@ -113,7 +113,7 @@ struct RuntimeKernelTable {
   /// cos(angle - theta) of a rotation driver at the two body states (shapes::RotationDriver::rootCosine);
   /// null for a constraint whose equation has no second root
   double (*rootCosine)(const void* object, const BodyState& bi, const BodyState& bj, double t, const InputFrame* inputs);
-  /// the driven value at t (for the message), with rootCosine
+  /// the driven value at t of a one-equation driver (for messages); null for other constraints
   double (*drivenValue)(const void* object, double t, const InputFrame* inputs);
 };
 
@@ -168,11 +168,14 @@ struct RuntimeKernelOf {
     else
       return 1.0;
   }
+  static constexpr bool kHasValue = K::kIsDriver && M == 1;
   static double drivenValue(const void* object, double t, const InputFrame* inputs) {
-    if constexpr (HasRootCosine<Object>::value)
-      return static_cast<const Object*>(object)->drive(t, inputs).f;
-    else
-      return 0.0;
+    if constexpr (kHasValue) {
+      return driveAt(*static_cast<const Object*>(object), t, inputs).f;
+    } else {
+      (void)object, (void)t, (void)inputs;
+      return std::numeric_limits<double>::quiet_NaN();
+    }
   }
   static constexpr RuntimeKernelTable kTable{
       Object::kKind,
@@ -186,7 +189,7 @@ struct RuntimeKernelOf {
       &evaluate<kEvalPhi | kEvalJacobian | kEvalNu>,
       &evaluate<kEvalPhi | kEvalJacobianTargets | kEvalNu>,
       HasRootCosine<Object>::value ? &rootCosine : nullptr,
-      HasRootCosine<Object>::value ? &drivenValue : nullptr};
+      kHasValue ? &drivenValue : nullptr};
 };
 
 /// \brief True when \p S is a constraint shape: numbers with a description (kEquations, kKind, describe()).
@@ -613,7 +616,8 @@ class RuntimeSystem {
                                      &tableSetVelocities,
                                      &tableDescribeEquation,
                                      &tableDescribeCoordinate,
-                                     &tableWrongRoot};
+                                     &tableWrongRoot,
+                                     &tableDrivenValue};
 
   static void tableEvaluate(const void* s, const Eigen::VectorXd& q, const Eigen::VectorXd* qd, double t,
                             unsigned flags, bool near, SystemBuffers& d) {
@@ -625,6 +629,13 @@ class RuntimeSystem {
       sys.evaluateNear(q, t, flags, data);
     else
       sys.evaluate(q, t, flags, data);
+  }
+  static double tableDrivenValue(const void* s, int row, double t, const detail::InputFrame* inputs) {
+    const auto& sys = *static_cast<const RuntimeSystem*>(s);
+    if (row < 0 || row >= sys.rows_) return std::numeric_limits<double>::quiet_NaN();
+    const Entry& e = sys.entries_[static_cast<std::size_t>(sys.constraintOfRow(row))];
+    if (!e.kernel->drivenValue) return std::numeric_limits<double>::quiet_NaN();
+    return e.kernel->drivenValue(e.object.get(), t, inputs);
   }
   static std::string tableWrongRoot(const void* s, const SystemBuffers& d, double t) {
     return static_cast<const RuntimeSystem*>(s)->wrongRoot(static_cast<const Data&>(d), t);

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <exception>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -143,7 +144,22 @@ struct SystemTable {
   /// wrongRoot(system, data, t): why the converged pose in \p data is not the one asked for (a
   /// rotation driver on its equation's other root), or ""; null for a system without such drivers
   std::string (*wrongRoot)(const void*, const SystemBuffers&, double) = nullptr;
+  /// drivenValue(system, row, t, inputs): the value that the one-equation driver owning \p row asks
+  /// for at t (its time function's, an Input's slot in \p inputs); NaN for a joint's row. It may throw
+  /// a DomainError for a value outside the driver's range.
+  double (*drivenValue)(const void*, int, double, const InputFrame*) = nullptr;
 };
+
+/// \brief The value a one-equation driver \p c asks for at \p t (NaN for a constraint that is not one).
+template <class C>
+double drivenValueOf(const C& c, double t, const InputFrame* inputs) {
+  if constexpr (!C::kIsDriver || C::kEquations != 1) {
+    (void)c, (void)t, (void)inputs;
+    return std::numeric_limits<double>::quiet_NaN();
+  } else {
+    return driveAt(c, t, inputs).f;
+  }
+}
 
 /// \brief True for a constraint whose equation has a second root where the pose is not the one
 ///        asked for: a rotation driver (its shape has rootCosine()).
