@@ -1,18 +1,19 @@
-// What the subcommands of the mbkin command share: exit codes, argument parsing, CSV files written
-// under a temporary name, progress on stderr.
+// What the subcommands of the mbkin command share: exit codes, argument parsing, CSV files whose
+// write errors say why, progress on stderr.
 #pragma once
 
 #include <unistd.h>  // isatty
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
 #include <locale>
-#include <random>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -42,29 +43,30 @@ inline std::string csvCell(const std::string& s) {
   return q + "\"";
 }
 
-// A CSV file written under a temporary name beside \p final and renamed over it by commit(): a
-// reader never sees half a file under the final name.
+// A CSV file written at \p path: a file of an output set's temporary folder (mbkin simulate) or an
+// AtomicFile's temporary (mbkin sweep), which make it visible only when whole
+// (mbkin/io/output_set.hpp). A failed write is kept with the system's reason for error().
 class CsvWriter {
  public:
-  CsvWriter(const std::filesystem::path& final, const std::vector<std::string>& header) : final_(final), temp_(final) {
-    temp_ += ".part-" + std::to_string(std::random_device{}());
-    out_.open(temp_, std::ios::binary | std::ios::trunc);
+  CsvWriter(const std::filesystem::path& path, const std::vector<std::string>& header) : path_(path) {
+    out_.open(path_, std::ios::binary | std::ios::trunc);
+    if (!out_) {
+      noteFailure();
+      return;
+    }
     out_.imbue(std::locale::classic());
     out_.precision(17);
     for (std::size_t k = 0; k < header.size(); ++k) out_ << (k ? "," : "") << csvCell(header[k]);
     out_ << '\n';
   }
-  ~CsvWriter() {
-    if (!committed_) {
-      out_.close();
-      std::error_code ec;
-      std::filesystem::remove(temp_, ec);
-    }
-  }
   CsvWriter(const CsvWriter&) = delete;
   CsvWriter& operator=(const CsvWriter&) = delete;
-  bool good() const { return static_cast<bool>(out_); }
-  const std::filesystem::path& path() const { return final_; }
+  // false once a write has failed; the first failure's reason stays in error()
+  bool good() {
+    if (!out_) noteFailure();
+    return error_ == 0;
+  }
+  const std::filesystem::path& path() const { return path_; }
   // one row: t, then the values of each block
   void row(double t, std::initializer_list<std::pair<const double*, std::size_t>> blocks) {
     out_ << t;
@@ -80,27 +82,30 @@ class CsvWriter {
     ++rows_;
   }
   long rows() const { return rows_; }
-  // flushes, closes and renames; false (the temporary removed) when any write failed
-  bool commit() {
-    out_.flush();
-    out_.close();
-    std::error_code ec;
-    if (!out_.good()) {
-      std::filesystem::remove(temp_, ec);
-      committed_ = true;
-      return false;
+  // flushes and closes; false when any write failed (error() says why)
+  bool close() {
+    if (out_.is_open()) {
+      out_.flush();
+      if (!out_) noteFailure();
+      out_.close();
+      if (!out_) noteFailure();
     }
-    std::filesystem::rename(temp_, final_, ec);
-    committed_ = !ec;
-    if (ec) std::filesystem::remove(temp_, ec);
-    return committed_;
+    return error_ == 0;
+  }
+  // "cannot write PATH: REASON" (the system's reason, strerror), or "" while every write succeeded
+  std::string error() const {
+    return error_ == 0 ? std::string() : "cannot write '" + path_.string() + "': " + std::strerror(error_);
   }
 
  private:
-  std::filesystem::path final_, temp_;
+  void noteFailure() {
+    if (error_ == 0) error_ = errno != 0 ? errno : EIO;
+  }
+
+  std::filesystem::path path_;
   std::ofstream out_;
   long rows_ = 0;
-  bool committed_ = false;
+  int error_ = 0;
 };
 
 inline std::string shellQuote(const std::string& s) {

@@ -33,6 +33,7 @@
 
 #include <mbkin/analysis/outputs.hpp>
 #include <mbkin/analysis/redundancy.hpp>
+#include <mbkin/io/output_set.hpp>
 #include <mbkin/linalg/classical_policy.hpp>
 #include <mbkin/linalg/eigen_policy.hpp>
 #include <mbkin/linalg/sparse_policy.hpp>
@@ -95,7 +96,7 @@ const char* const kSimulateUsage =
     "  --t0 SECONDS      start time (default: the file's t0)\n"
     "  --t1 SECONDS      end time, after t0\n"
     "  --dt SECONDS      time step, positive; at most 10,000,000 steps\n"
-    "  --out DIR         the output folder (created if missing)\n"
+    "  --out DIR         the output folder (created if missing; replaced whole by each run)\n"
     "  --policy NAME     linear algebra: sparse (default), eigen, classical\n"
     "  --no-plots        no outputs.gp and no pictures\n"
     "\n"
@@ -109,9 +110,14 @@ const char* const kSimulateUsage =
     "  outputs.gp, NAME.png\n"
     "                    a gnuplot script and, when gnuplot is on PATH, one picture per output:\n"
     "                    its value, rate and second rate against time\n"
-    "Each file is written under a temporary name and renamed when complete; when a step fails, the\n"
-    "steps solved before it are written and the failure is reported. Progress goes to stderr\n"
-    "(redrawn on a terminal, a line per 10 % otherwise).\n"
+    "  mbkin-run.json    the manifest, written last: the command, its arguments, the times, the\n"
+    "                    status (complete or partial) and every file with its size\n"
+    "The run writes into a temporary folder beside DIR and swaps it in whole at the end, so DIR\n"
+    "holds one run's whole set or what it held before (an interrupted run, a failed write);\n"
+    "concurrent runs into one DIR leave the last one's set. An existing DIR is replaced only when it\n"
+    "is empty or such a set. When a step fails, the steps solved before it are written as a\n"
+    "partial set, FAILED.txt holding the failure. Progress goes to stderr (redrawn on a terminal,\n"
+    "a line per 10 % otherwise).\n"
     "\n"
     "exit codes: 0 every step solved, 1 a step failed or the output could not be written,\n"
     "2 bad input (file, arguments)\n";
@@ -166,8 +172,7 @@ void writePlotScript(const std::filesystem::path& path, const std::string& model
   g.imbue(std::locale::classic());
   const long every = std::max(1L, rows / 2500);
   g << "# The named outputs of " << model << " against time, one picture each. Run in this folder:\n"
-    << "#   gnuplot outputs.gp\n# (mbkin simulate passes -e \"suffix='.part'\" and renames the finished pictures).\n"
-    << "if (!exists(\"suffix\")) suffix = ''\n"
+    << "#   gnuplot outputs.gp\n"
     << "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
     << "  set terminal pngcairo size 1000,900 enhanced font 'Sans,10' linewidth 1.2\n"
     << "} else {\n  set terminal png size 1000,900\n}\n"
@@ -188,7 +193,7 @@ void writePlotScript(const std::filesystem::path& path, const std::string& model
     g << "\nset datafile separator ','\nset table $d\nplot 'outputs.csv' every " << every << "::1 using " << using_
       << " with table\nunset table\nset datafile separator whitespace\n";
     int local = 2;  // the output's first column in $d
-    g << "\nset output '" << files[k] << "'.suffix\n"
+    g << "\nset output '" << files[k] << "'\n"
       << "set multiplot layout 3,1 title " << gnuplotText(o.name + " (" + what + ")" + (o.source.empty() ? "" : ", " + o.source)) << " noenhanced\n";
     const char* panels[3] = {point ? "position" : "value", "rate", "second rate"};
     for (int p = 0; p < 3; ++p) {
@@ -208,44 +213,51 @@ void writePlotScript(const std::filesystem::path& path, const std::string& model
   }
 }
 
-// Runs gnuplot on outputs.gp in \p dir and renames the finished pictures; the pictures made go to
-// \p made. Returns what to tell the user when some could not be made ("" when all were).
-std::string renderPlots(const std::filesystem::path& dir, const mbkin::Outputs& outputs,
-                        std::vector<std::filesystem::path>& made) {
-  const std::string manual = "cd " + shellQuote(dir.string()) + " && gnuplot outputs.gp";
+// Runs gnuplot on outputs.gp in \p dir (the output set's temporary folder, which no reader sees
+// until the set is swapped in) and keeps the pictures it finished: a picture it left empty, or any
+// when it failed, is removed. The pictures kept go to \p made. Returns what to tell the user when
+// some could not be made ("" when all were); \p shown is the folder as the user named it.
+std::string renderPlots(const std::filesystem::path& dir, const std::filesystem::path& shown,
+                        const mbkin::Outputs& outputs, std::vector<std::filesystem::path>& made) {
+  const std::string manual = "cd " + shellQuote(shown.string()) + " && gnuplot outputs.gp";
   if (!gnuplotOnPath()) return "gnuplot is not on PATH, so no pictures were drawn; to draw them: " + manual;
-  const std::string cmd = "cd " + shellQuote(dir.string()) + " && gnuplot -e \"suffix='.part'\" outputs.gp";
+  const std::string cmd = "cd " + shellQuote(dir.string()) + " && gnuplot outputs.gp";
   const int rc = std::system(cmd.c_str());
   std::string missing;
   for (const std::string& name : plotNames(outputs)) {
-    std::filesystem::path part = dir / name;
-    part += ".part";
     std::error_code ec;
-    if (rc == 0 && std::filesystem::exists(part, ec) && std::filesystem::file_size(part, ec) > 0) {
-      std::filesystem::rename(part, dir / name, ec);
-      if (!ec) {
-        made.push_back(dir / name);
-        continue;
-      }
+    if (rc == 0 && std::filesystem::is_regular_file(dir / name, ec) && std::filesystem::file_size(dir / name, ec) > 0) {
+      made.push_back(shown / name);
+      continue;
     }
-    std::filesystem::remove(part, ec);
+    std::filesystem::remove(dir / name, ec);
     missing += (missing.empty() ? "" : ", ") + name;
   }
   if (!missing.empty()) return "gnuplot failed (status " + std::to_string(rc) + "; missing " + missing + "); try: " + manual;
   return "";
 }
 
+// The simulation, written into \p set: whole (commit) when every step was solved, the steps solved
+// before a failure as a partial set (FAILED.txt holds the failure), nothing when a file cannot be
+// written or the run is interrupted (the previous set stays). \p shown is --out as given.
 template <class Policy>
 int runSimulation(const std::string& path, const mbkin::Model& model, const mbkin::TimeGrid& grid,
-                  const std::filesystem::path& outDir, int steps, bool plots) {
+                  mbkin::io::OutputSet& set, const std::filesystem::path& shown, int steps, bool plots) {
   const mbkin::RuntimeSystem& sys = model.system;
   const mbkin::Outputs& outputs = model.outputs;
   mbkin::KinematicSolver<mbkin::RuntimeSystem, Policy> solver(sys);
-  CsvWriter trajectory(outDir / "trajectory.csv", trajectoryHeader(sys));
+  CsvWriter trajectory(set.file("trajectory.csv"), trajectoryHeader(sys));
   std::unique_ptr<CsvWriter> named;
-  if (!outputs.empty()) named = std::make_unique<CsvWriter>(outDir / "outputs.csv", outputsHeader(outputs));
-  if (!trajectory.good() || (named && !named->good())) {
-    std::cerr << "mbkin simulate: cannot write in " << outDir.string() << ": " << std::strerror(errno) << '\n';
+  if (!outputs.empty()) named = std::make_unique<CsvWriter>(set.file("outputs.csv"), outputsHeader(outputs));
+  std::vector<CsvWriter*> files{&trajectory};
+  if (named) files.push_back(named.get());
+  const auto writeFailure = [&]() -> std::string {
+    for (CsvWriter* f : files)
+      if (!f->good()) return f->error();
+    return "";
+  };
+  if (const std::string e = writeFailure(); !e.empty()) {
+    std::cerr << "mbkin simulate: " << e << '\n';
     return kAnalysisFailed;
   }
   const std::size_t columns = static_cast<std::size_t>(outputs.columns());
@@ -270,36 +282,37 @@ int runSimulation(const std::string& path, const mbkin::Model& model, const mbki
       first = false;
     }
     progress.step(k++, s.t);
-    return trajectory.good() && (!named || named->good());
+    return trajectory.good() && (!named || named->good()) && mbkin::io::OutputSet::interrupted() == 0;
   });
   progress.done();
-  std::vector<CsvWriter*> files{&trajectory};
-  if (named) files.push_back(named.get());
   std::vector<std::filesystem::path> written;
   for (CsvWriter* f : files) {
-    if (!f->commit()) {
-      std::cerr << "mbkin simulate: writing " << f->path().string() << " failed (a full disk?); nothing was left "
-                << "under that name\n";
+    if (!f->close()) {
+      std::cerr << "mbkin simulate: " << f->error() << "; " << shown.string() << " was left as it was\n";
       return kAnalysisFailed;
     }
-    written.push_back(f->path());
+    written.push_back(shown / f->path().filename());
   }
-  if (!outputError.empty()) {
-    std::cerr << "mbkin simulate: " << path << ": an output cannot be evaluated: " << outputError << '\n';
-    return kAnalysisFailed;
-  }
+  std::string failure;
+  if (!outputError.empty())
+    failure = path + ": an output cannot be evaluated: " + outputError;
+  else if (!rep)
+    failure = path + ": " + rep.message;
   std::string plotNote;
-  if (named && plots && trajectory.rows() > 0) {
-    writePlotScript(outDir / "outputs.gp", model.name, outputs, named->rows());
-    written.push_back(outDir / "outputs.gp");
-    plotNote = renderPlots(outDir, outputs, written);
+  if (named && plots && trajectory.rows() > 0 && mbkin::io::OutputSet::interrupted() == 0) {
+    writePlotScript(set.file("outputs.gp"), model.name, outputs, named->rows());
+    written.push_back(shown / "outputs.gp");
+    plotNote = renderPlots(set.directory(), shown, outputs, written);
   }
-  if (!rep) {
-    std::cerr << "mbkin simulate: " << path << ": " << rep.message << '\n'
-              << "mbkin simulate: the files in " << outDir.string() << " hold the " << trajectory.rows()
-              << " step(s) solved before it\n";
+  if (!failure.empty()) {
+    set.commitPartial(failure + "\nThe files hold the " + std::to_string(trajectory.rows()) +
+                      " step(s) solved before it.");
+    std::cerr << "mbkin simulate: " << failure << '\n'
+              << "mbkin simulate: the files in " << shown.string() << " hold the " << trajectory.rows()
+              << " step(s) solved before it (a partial set: " << mbkin::io::kFailureName << " says why)\n";
     return kAnalysisFailed;
   }
+  set.commit();
   std::cout << "simulated " << model.name << ": " << trajectory.rows() << " steps from t = " << grid.t0 << " to "
             << grid.t1 << " s; written:\n";
   for (const std::filesystem::path& f : written) std::cout << "  " << f.string() << '\n';
@@ -386,18 +399,32 @@ int simulate(const std::vector<std::string>& args) {
               << " GB of trajectory.csv: take a larger --dt or a shorter span\n";
     return kBadInput;
   }
-  std::error_code ec;
-  std::filesystem::create_directories(outDir, ec);
-  if (ec || !std::filesystem::is_directory(outDir)) {
-    std::cerr << "mbkin simulate: cannot create the folder " << outDir << '\n';
+  // the run's own temporary folder beside --out, swapped in whole at the end (mbkin/io/output_set.hpp)
+  mbkin::io::OutputSet::catchInterrupts();
+  std::unique_ptr<mbkin::io::OutputSet> set;
+  try {
+    mbkin::io::OutputSetOptions o;
+    o.producer = "mbkin simulate";
+    o.arguments.assign(args.begin(), args.end());
+    o.arguments.insert(o.arguments.begin(), "mbkin");
+    set = std::make_unique<mbkin::io::OutputSet>(outDir, o);
+  } catch (const mbkin::io::OutputError& e) {
+    std::cerr << "mbkin simulate: " << e.what() << '\n';
     return kAnalysisFailed;
   }
   mbkin::TimeGrid grid{t0, t1, dt};
   const int steps = static_cast<int>(count);
   try {
-    if (policy == "eigen") return runSimulation<mbkin::EigenPolicy>(file, model, grid, outDir, steps, plots);
-    if (policy == "classical") return runSimulation<mbkin::ClassicalPolicy>(file, model, grid, outDir, steps, plots);
-    return runSimulation<mbkin::SparseLUPolicy>(file, model, grid, outDir, steps, plots);
+    if (policy == "eigen") return runSimulation<mbkin::EigenPolicy>(file, model, grid, *set, outDir, steps, plots);
+    if (policy == "classical")
+      return runSimulation<mbkin::ClassicalPolicy>(file, model, grid, *set, outDir, steps, plots);
+    return runSimulation<mbkin::SparseLUPolicy>(file, model, grid, *set, outDir, steps, plots);
+  } catch (const mbkin::io::Interrupted& e) {
+    std::cerr << "mbkin simulate: " << e.what() << '\n';
+    return 128 + e.signal();
+  } catch (const mbkin::io::OutputError& e) {
+    std::cerr << "mbkin simulate: " << e.what() << "; " << outDir << " was left as it was\n";
+    return kAnalysisFailed;
   } catch (const mbkin::Error& e) {
     std::cerr << "mbkin simulate: " << file << ": " << e.what() << '\n';
     return kBadInput;

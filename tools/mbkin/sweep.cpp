@@ -22,6 +22,7 @@
 
 #include <mbkin/analysis/outputs.hpp>
 #include <mbkin/batch/batch_solver.hpp>
+#include <mbkin/io/output_set.hpp>
 #include <mbkin/linalg/sparse_policy.hpp>
 #include <mbkin/model/model.hpp>
 #include <mbkin/solvers/kinematic_solver.hpp>
@@ -52,7 +53,8 @@ const char* const kSweepUsage =
     "                    COUNT evenly spaced values from MIN to MAX (COUNT >= 1); several --grid\n"
     "                    give every combination, walked so that neighbours are close\n"
     "  --samples FILE    a CSV table with a header row of NAMEs, one pose per row\n"
-    "  --out FILE        the result table (written under a temporary name, then renamed)\n"
+    "  --out FILE        the result table (written under a temporary name beside it, then\n"
+    "                    renamed over it: a reader finds the old table or the whole new one)\n"
     "  --t SECONDS       the time of every pose unless t varies (default: the file's t0)\n"
     "  --coordinates     add every coordinate of each pose to its row\n"
     "  --threads N       worker threads (default: one per core)\n"
@@ -351,9 +353,17 @@ int run(Plan& p, const std::string& outFile, bool coordinates, int threads, cons
   for (const std::string& c : outputs.columnNames()) header.push_back(c);
   if (coordinates)
     for (int c = 0; c < n; ++c) header.push_back(swept.system.describeCoordinate(c));
-  CsvWriter out(outFile, header);
+  // the table is written under a temporary name beside --out and renamed over it when whole
+  std::unique_ptr<mbkin::io::AtomicFile> file;
+  try {
+    file = std::make_unique<mbkin::io::AtomicFile>(outFile);
+  } catch (const mbkin::io::OutputError& e) {
+    std::cerr << "mbkin sweep: " << e.what() << '\n';
+    return kAnalysisFailed;
+  }
+  CsvWriter out(file->temporary(), header);
   if (!out.good()) {
-    std::cerr << "mbkin sweep: cannot write " << outFile << ": " << std::strerror(errno) << '\n';
+    std::cerr << "mbkin sweep: " << out.error() << '\n';
     return kAnalysisFailed;
   }
 
@@ -538,8 +548,14 @@ int run(Plan& p, const std::string& outFile, bool coordinates, int threads, cons
     if (!out.good()) break;
   }
   progress.done();
-  if (!out.commit()) {
-    std::cerr << "mbkin sweep: writing " << outFile << " failed (a full disk?); nothing was left under that name\n";
+  if (!out.close()) {
+    std::cerr << "mbkin sweep: " << out.error() << "; " << outFile << " was left as it was\n";
+    return kAnalysisFailed;
+  }
+  try {
+    file->commit();
+  } catch (const mbkin::io::OutputError& e) {
+    std::cerr << "mbkin sweep: " << e.what() << "; " << outFile << " was left as it was\n";
     return kAnalysisFailed;
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
