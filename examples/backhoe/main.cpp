@@ -26,6 +26,7 @@
 
 #include "backhoe_model.hpp"
 #include <mbkin/batch.hpp>
+#include <mbkin/io/output_set.hpp>
 
 namespace fs = std::filesystem;
 using namespace mbkin;
@@ -60,6 +61,7 @@ struct Options {
   std::vector<Waypoint> waypoints = diggingWaypoints();
   std::string waypointSource = "the built-in digging cycle";
   bool studies = true;  // the working envelope and the pin-tolerance study after the cycle
+  std::vector<std::string> arguments;  // the command line, for the output set's manifest
 };
 
 /// Bad command-line input: reported with the usage hint, exit code 2.
@@ -76,7 +78,8 @@ void printHelp(std::ostream& os) {
         "velocities and accelerations; then a sweep of the cylinder strokes maps the working envelope.\n"
         "\n"
         "Options:\n"
-        "  --out DIR         write the results to DIR (default backhoe-out; created if missing)\n"
+        "  --out DIR         write the results to DIR (default backhoe-out; created if missing, replaced\n"
+        "                    whole by each run)\n"
         "  --policy NAME     linear algebra: " << policyNames() << " (default sparse)\n"
         "  --step lu|inverse Newton step: LU solve at every iteration (default), or the kept\n"
         "                    inverse Jacobian of the paper (modified Newton)\n"
@@ -94,8 +97,14 @@ void printHelp(std::ostream& os) {
         "Outputs in DIR: trajectory.csv (time, 66 coordinates, velocities, accelerations),\n"
         "bucket_tip.csv (tip position/velocity/acceleration, cylinder lengths and rates, joint angles),\n"
         "envelope.csv, side_view.dat, plots.gp and, when gnuplot is on PATH, side_view.png,\n"
-        "cylinders.png and envelope.png (without the envelope's with --no-studies).\n"
-        "Exit status: 0 success, 1 the analysis or the output failed, 2 bad arguments.\n";
+        "cylinders.png and envelope.png (without the envelope's with --no-studies), and\n"
+        "mbkin-run.json, the manifest (arguments, times, status, every file with its size).\n"
+        "The run writes into a temporary folder beside DIR and swaps it in whole at the end: DIR holds\n"
+        "one run's whole set, or what it held before. When the cycle fails, the steps solved are\n"
+        "written as a partial set with the failure in FAILED.txt. An existing DIR is replaced only\n"
+        "when it is empty or such a set.\n"
+        "Exit status: 0 success, 1 the analysis or the output failed, 2 bad arguments,\n"
+        "128 + N interrupted by signal N (DIR unchanged).\n";
 }
 
 double parseNumber(const std::string& option, const std::string& text) {
@@ -222,46 +231,6 @@ Options parseArguments(int argc, char** argv, bool& help) {
 }
 
 // ------------------------------------------------------------------------------------------------
-// Output files: written under a temporary name and renamed into place when complete, so an
-// interrupted run never leaves a half-written file under the final name.
-// ------------------------------------------------------------------------------------------------
-
-class AtomicFile {
- public:
-  explicit AtomicFile(fs::path target) : target_(std::move(target)), temp_(target_) {
-    temp_ += ".part";
-    file_ = std::fopen(temp_.string().c_str(), "w");
-    if (!file_) throw std::runtime_error("cannot open " + temp_.string() + " for writing");
-    std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
-  }
-  AtomicFile(const AtomicFile&) = delete;
-  AtomicFile& operator=(const AtomicFile&) = delete;
-  ~AtomicFile() {
-    if (file_) std::fclose(file_);
-    if (!committed_) {
-      std::error_code ec;
-      fs::remove(temp_, ec);
-    }
-  }
-  FILE* get() const { return file_; }
-  /// Closes the file and renames it to its final name.
-  void commit() {
-    const bool bad = std::ferror(file_) != 0;
-    const bool closeFailed = std::fclose(file_) != 0;
-    file_ = nullptr;
-    if (bad || closeFailed) throw std::runtime_error("writing " + temp_.string() + " failed");
-    fs::rename(temp_, target_);
-    committed_ = true;
-  }
-  const fs::path& path() const { return target_; }
-
- private:
-  fs::path target_, temp_;
-  FILE* file_ = nullptr;
-  bool committed_ = false;
-};
-
-// ------------------------------------------------------------------------------------------------
 // The cycle run.
 // ------------------------------------------------------------------------------------------------
 
@@ -303,6 +272,7 @@ RunResult runCycle(const DiggingBackhoe& sys, const Options& opt) {
       while (100 * static_cast<long>(k) >= static_cast<long>(nextPercent) * n) nextPercent += every;
     }
     last = Clock::now();  // the observer's own work is not counted
+    return io::OutputSet::interrupted() == 0;  // a signal stops the cycle (mbkin/io/output_set.hpp)
   });
   if (progress && terminal) std::fprintf(stderr, "\n");
   return r;
@@ -447,7 +417,7 @@ Tolerance toleranceStudy(const Options& opt) {
 constexpr double kRad = 180.0 / 3.14159265358979323846;
 
 void writeTrajectory(const fs::path& path, const std::vector<State>& steps) {
-  AtomicFile f(path);
+  io::OutputFile f(path);
   static const char* const coord[] = {"x", "y", "z", "phi1", "phi2", "phi3"};
   std::fprintf(f.get(), "t");
   for (const char* suffix : {"", "d", "dd"})
@@ -460,11 +430,11 @@ void writeTrajectory(const fs::path& path, const std::vector<State>& steps) {
       for (int i = 0; i < v->size(); ++i) std::fprintf(f.get(), ",%.17g", (*v)[i]);
     std::fprintf(f.get(), "\n");
   }
-  f.commit();
+  f.close();
 }
 
 void writeBucketTip(const fs::path& path, const std::vector<State>& steps) {
-  AtomicFile f(path);
+  io::OutputFile f(path);
   std::fprintf(f.get(),
                "t,tip_x,tip_y,tip_z,tip_vx,tip_vy,tip_vz,tip_ax,tip_ay,tip_az,"
                "boom_cylinder_length,arm_cylinder_length,bucket_cylinder_length,"
@@ -481,15 +451,15 @@ void writeBucketTip(const fs::path& path, const std::vector<State>& steps) {
     for (const CylinderMotion& c : cyl) std::fprintf(f.get(), ",%.17g", c.rate);
     std::fprintf(f.get(), ",%.17g,%.17g,%.17g\n", ja.boom * kRad, ja.arm * kRad, ja.bucket * kRad);
   }
-  f.commit();
+  f.close();
 }
 
 void writeEnvelope(const fs::path& path, const Envelope& env) {
-  AtomicFile f(path);
+  io::OutputFile f(path);
   std::fprintf(f.get(), "boom_cylinder_length,arm_cylinder_length,bucket_cylinder_length,tip_x,tip_y,tip_z\n");
   for (const EnvelopePoint& p : env.points)
     std::fprintf(f.get(), "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", p.l1, p.l2, p.l3, p.tip.x(), p.tip.y(), p.tip.z());
-  f.commit();
+  f.close();
 }
 
 // Points used only for drawing the bucket's outline (bucket frame): the back of the bowl.
@@ -530,7 +500,7 @@ std::vector<Snapshot> snapshots(const std::vector<State>& steps, const std::vect
 // one block per line drawn. Three files: the rigid bodies (outlines between their pins), the cylinder
 // barrels, the cylinder rods.
 void writeSideView(const fs::path& dir, const std::vector<State>& steps, const std::vector<Snapshot>& snaps) {
-  AtomicFile bodies(dir / "side_view.dat"), barrels(dir / "side_view_barrels.dat"), rods(dir / "side_view_rods.dat");
+  io::OutputFile bodies(dir / "side_view.dat"), barrels(dir / "side_view_barrels.dat"), rods(dir / "side_view_rods.dat");
   auto polyline = [](FILE* f, std::initializer_list<Vec3> pts) {
     for (const Vec3& p : pts) std::fprintf(f, "%.6f,%.6f\n", p.x(), p.z());
     std::fprintf(f, "\n");
@@ -562,9 +532,9 @@ void writeSideView(const fs::path& dir, const std::vector<State>& steps, const s
     }
     for (FILE* f : {bodies.get(), barrels.get(), rods.get()}) std::fprintf(f, "\n");  // next index
   }
-  bodies.commit();
-  barrels.commit();
-  rods.commit();
+  bodies.close();
+  barrels.close();
+  rods.close();
 }
 
 // The pictures plots.gp draws: the envelope's only after the studies.
@@ -576,13 +546,11 @@ std::vector<const char*> pictures(bool studies) {
 
 void writeGnuplotScript(const fs::path& path, const std::vector<State>& steps, const std::vector<Snapshot>& snaps,
                         const std::vector<Waypoint>& waypoints, const Envelope* env, double duration) {
-  AtomicFile f(path);
+  io::OutputFile f(path);
   FILE* g = f.get();
   using namespace geometry;
   std::fprintf(g,
                "# Pictures of the backhoe example. Run in this directory: gnuplot plots.gp\n"
-               "# (the program passes -e \"suffix='.part'\" and renames the finished pictures).\n"
-               "if (!exists(\"suffix\")) suffix = ''\n"
                "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
                "  set terminal pngcairo size 1500,900 enhanced font 'Sans,11' linewidth 1.2\n"
                "} else {\n"
@@ -605,7 +573,7 @@ void writeGnuplotScript(const fs::path& path, const std::vector<State>& steps, c
   // (a) side view, one panel per instant
   std::fprintf(g,
                "\n# (a) side view at several instants, each with the whole bucket-tip path\n"
-               "set output 'side_view.png'.suffix\n"
+               "set output 'side_view.png'\n"
                "set multiplot layout %d,%d title \"{/:Bold Backhoe excavator, side view (x-z)}\\n"
                "grey: boom, arm, bucket, H-link, side link (outlines between their pins); blue: cylinder barrels; "
                "light grey: rods; dashed: bucket-tip path; dots: chassis pins C, D and the bucket tip\"\n"
@@ -632,7 +600,7 @@ void writeGnuplotScript(const fs::path& path, const std::vector<State>& steps, c
   // (b) cylinder lengths and tip speed
   std::fprintf(g,
                "\n# (b) cylinder lengths and bucket-tip speed over time\n"
-               "set output 'cylinders.png'.suffix\n"
+               "set output 'cylinders.png'\n"
                "set multiplot title '{/:Bold Digging cycle: cylinder lengths and bucket-tip speed}'\n"
                "set lmargin at screen 0.07\nset rmargin at screen 0.79\n"
                "set xrange [0:%g]\nset key outside right top box opaque\n",
@@ -669,7 +637,7 @@ void writeGnuplotScript(const fs::path& path, const std::vector<State>& steps, c
   if (env)
     std::fprintf(g,
                "\n# (c) working envelope: the bucket tip over a grid of cylinder strokes\n"
-               "set output 'envelope.png'.suffix\n"
+               "set output 'envelope.png'\n"
                "set title \"{/:Bold Working envelope}: bucket tip over a 12 x 12 x 6 grid of cylinder strokes "
                "(%d solved, %d failed)\\nboom %.3f-%.3f m, arm %.3f-%.3f m, bucket %.3f-%.3f m; the excavator at t = 0\"\n"
                "set xlabel 'x (m), forward'\nset ylabel 'z (m), up'\n"
@@ -686,7 +654,7 @@ void writeGnuplotScript(const fs::path& path, const std::vector<State>& steps, c
                "unset output\n",
                static_cast<int>(env->points.size()), env->failed, kBoomStroke.min, kBoomStroke.max, kArmStroke.min,
                kArmStroke.max, kBucketWorkingMin, kBucketStroke.max);
-  f.commit();
+  f.close();
 }
 
 std::string shellQuote(const std::string& s) {
@@ -697,22 +665,22 @@ std::string shellQuote(const std::string& s) {
 
 bool gnuplotOnPath() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
-// Runs gnuplot on plots.gp in dir; renames the finished pictures. Returns a message for the summary.
-std::string renderPictures(const fs::path& dir, const std::vector<const char*>& names, std::vector<fs::path>& made) {
-  const std::string manual = "cd " + shellQuote(dir.string()) + " && gnuplot plots.gp";
+// Runs gnuplot on plots.gp in \p dir (the output set's temporary folder, unseen until the swap) and
+// keeps the pictures it finished, removing any it left empty, or all when it failed; \p shown is the
+// folder as the user named it. Returns a message for the summary.
+std::string renderPictures(const fs::path& dir, const fs::path& shown, const std::vector<const char*>& names,
+                           std::vector<fs::path>& made) {
+  const std::string manual = "cd " + shellQuote(shown.string()) + " && gnuplot plots.gp";
   if (!gnuplotOnPath()) return "gnuplot is not on PATH; to render the pictures: " + manual;
-  const std::string cmd = "cd " + shellQuote(dir.string()) + " && gnuplot -e \"suffix='.part'\" plots.gp";
+  const std::string cmd = "cd " + shellQuote(dir.string()) + " && gnuplot plots.gp";
   const int rc = std::system(cmd.c_str());
   std::string missing;
   for (const char* name : names) {
-    fs::path part = dir / name;
-    part += ".part";
     std::error_code ec;
-    if (rc == 0 && fs::exists(part, ec) && fs::file_size(part, ec) > 0) {
-      fs::rename(part, dir / name);
-      made.push_back(dir / name);
+    if (rc == 0 && fs::is_regular_file(dir / name, ec) && fs::file_size(dir / name, ec) > 0) {
+      made.push_back(shown / name);
     } else {
-      fs::remove(part, ec);
+      fs::remove(dir / name, ec);
       missing += std::string(missing.empty() ? "" : ", ") + name;
     }
   }
@@ -744,20 +712,40 @@ int runWith(const Options& opt) {
               opt.duration);
   std::fflush(stdout);
 
+  // The results go into an output set (mbkin/io/output_set.hpp): written in a temporary folder beside
+  // --out and swapped in whole at the end; a --out that holds other files is refused before the run.
+  io::OutputSetOptions setOptions;
+  setOptions.producer = "backhoe";
+  setOptions.arguments = opt.arguments;
+  io::OutputSet set(opt.out, setOptions);
+
   const RunResult run = runCycle<Policy>(sys, opt);
+  set.throwIfInterrupted();
   if (!run.report) {
-    std::fprintf(stderr, "backhoe: the cycle failed after %zu solved steps (%s):\n  %s\n", run.steps.size(),
-                 toString(run.report.status), run.report.message.c_str());
+    char line[512];
+    std::snprintf(line, sizeof line, "the cycle failed after %zu solved steps (%s):\n  ", run.steps.size(),
+                  toString(run.report.status));
+    std::string failure = line + run.report.message + "\n";
     // Say in words whether the lengths asked for at that time admit any assembly at all.
     const double t = run.report.t;
     try {
       const double l1 = cycle.boom(t).f, l2 = cycle.arm(t).f, l3 = cycle.bucket(t).f;
-      std::fprintf(stderr, "  cylinder lengths asked for at t = %.6g s: boom %.6g m, arm %.6g m, bucket %.6g m\n", t,
-                   l1, l2, l3);
+      std::snprintf(line, sizeof line, "  cylinder lengths asked for at t = %.6g s: boom %.6g m, arm %.6g m, bucket %.6g m\n",
+                    t, l1, l2, l3);
+      failure += line;
       planarPose(l1, l2, l3);
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "  cause: %s\n", e.what());
+      failure += std::string("  cause: ") + e.what() + "\n";
     }
+    std::fprintf(stderr, "backhoe: %s", failure.c_str());
+    // what was solved, as a partial set: the steps' files and FAILED.txt with the message above
+    if (!run.steps.empty()) {
+      writeTrajectory(set.file("trajectory.csv"), run.steps);
+      writeBucketTip(set.file("bucket_tip.csv"), run.steps);
+    }
+    set.commitPartial(failure);
+    std::fprintf(stderr, "backhoe: the %zu solved steps are in %s (trajectory.csv, bucket_tip.csv), a partial set: %s"
+                 " holds the failure\n", run.steps.size(), opt.out.string().c_str(), io::kFailureName);
     return 1;
   }
   const Envelope env = opt.studies ? sweepEnvelope<Policy>(opt) : Envelope{};
@@ -794,31 +782,27 @@ int runWith(const Options& opt) {
     envMaxZ = std::max(envMaxZ, p.tip.z());
   }
 
-  // Outputs.
+  // Outputs, written into the set's temporary folder; the paths shown are those they get at the swap.
+  set.throwIfInterrupted();
   std::vector<fs::path> files;
-  std::string pictureNote;
-  try {
-    fs::create_directories(opt.out);
-    writeTrajectory(opt.out / "trajectory.csv", run.steps);
-    files.push_back(opt.out / "trajectory.csv");
-    writeBucketTip(opt.out / "bucket_tip.csv", run.steps);
-    files.push_back(opt.out / "bucket_tip.csv");
-    if (opt.studies) {
-      writeEnvelope(opt.out / "envelope.csv", env);
-      files.push_back(opt.out / "envelope.csv");
-    }
-    const std::vector<Snapshot> snaps = snapshots(run.steps, opt.waypoints, opt.dt);
-    writeSideView(opt.out, run.steps, snaps);
-    for (const char* name : {"side_view.dat", "side_view_barrels.dat", "side_view_rods.dat"})
-      files.push_back(opt.out / name);
-    writeGnuplotScript(opt.out / "plots.gp", run.steps, snaps, opt.waypoints, opt.studies ? &env : nullptr,
-                       run.steps.back().t);
-    files.push_back(opt.out / "plots.gp");
-    pictureNote = renderPictures(opt.out, pictures(opt.studies), files);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "backhoe: writing the results to %s failed: %s\n", opt.out.string().c_str(), e.what());
-    return 1;
+  writeTrajectory(set.file("trajectory.csv"), run.steps);
+  files.push_back(opt.out / "trajectory.csv");
+  writeBucketTip(set.file("bucket_tip.csv"), run.steps);
+  files.push_back(opt.out / "bucket_tip.csv");
+  if (opt.studies) {
+    writeEnvelope(set.file("envelope.csv"), env);
+    files.push_back(opt.out / "envelope.csv");
   }
+  const std::vector<Snapshot> snaps = snapshots(run.steps, opt.waypoints, opt.dt);
+  writeSideView(set.directory(), run.steps, snaps);
+  for (const char* name : {"side_view.dat", "side_view_barrels.dat", "side_view_rods.dat"})
+    files.push_back(opt.out / name);
+  writeGnuplotScript(set.file("plots.gp"), run.steps, snaps, opt.waypoints, opt.studies ? &env : nullptr,
+                     run.steps.back().t);
+  files.push_back(opt.out / "plots.gp");
+  const std::string pictureNote = renderPictures(set.directory(), opt.out, pictures(opt.studies), files);
+  set.commit();
+  files.push_back(opt.out / io::kManifestName);
 
   const long timeSteps = static_cast<long>(n) - 1;
   std::printf("\nSummary\n");
@@ -873,7 +857,15 @@ int main(int argc, char** argv) {
       printHelp(std::cout);
       return 0;
     }
+    opt.arguments.assign(argv, argv + argc);
+    io::OutputSet::catchInterrupts();
     return dispatch(opt);
+  } catch (const io::Interrupted& e) {
+    std::fprintf(stderr, "backhoe: %s\n", e.what());
+    return 128 + e.signal();
+  } catch (const io::OutputError& e) {
+    std::fprintf(stderr, "backhoe: writing the results to %s failed: %s\n", opt.out.string().c_str(), e.what());
+    return 1;
   } catch (const UsageError& e) {
     std::fprintf(stderr, "backhoe: %s\nTry 'backhoe --help' for the options.\n", e.what());
     return 2;

@@ -376,6 +376,16 @@ class OutputSet {
   }
   /// \brief The signal that interrupted the run, or 0.
   static int interrupted() noexcept { return static_cast<int>(detail::output_set::interruptSignal); }
+  /// \brief When a signal has come (catchInterrupts()), removes the temporary and throws
+  ///        Interrupted: the program's way out of a long computation that polls.
+  void throwIfInterrupted() {
+    if (const int sig = interrupted()) {
+      discard();
+      dir_.clear();
+      throw Interrupted(sig, "interrupted by signal " + std::to_string(sig) + " (" + ::strsignal(sig) + "): " +
+                                 detail::output_set::quoted(target_) + " keeps what it held");
+    }
+  }
 
  private:
   void discard() noexcept {
@@ -384,15 +394,6 @@ class OutputSet {
     if (!committed_ && !dir_.empty()) {
       std::error_code ec;
       std::filesystem::remove_all(dir_, ec);
-    }
-  }
-
-  void throwIfInterrupted() {
-    if (const int sig = interrupted()) {
-      discard();
-      dir_.clear();
-      throw Interrupted(sig, "interrupted by signal " + std::to_string(sig) + " (" + ::strsignal(sig) + "): " +
-                                 detail::output_set::quoted(target_) + " keeps what it held");
     }
   }
 
