@@ -187,8 +187,9 @@ inline double ageSeconds(const std::filesystem::path& p) {
 // Removes the temporaries that dead runs left beside \p target: "<.name>.tmp-<pid>-<random>" that
 // no process holds locked and whose pid is gone (or that are older than \p staleAfter seconds:
 // the pid reused), and "<.name>.old-<pid>-<random>" (an old set renamed aside) whose pid is gone
-// or that are older than that. Another run's live temporary is never touched. Returns how many
-// were removed.
+// or that are older than that; such an old set is renamed back when the target is absent (its run
+// died between the rename-aside swap's two steps). Another run's live temporary is never touched.
+// Returns how many were removed.
 inline int removeStale(const std::filesystem::path& target, double staleAfter) {
   namespace fs = std::filesystem;
   const std::string base = "." + target.filename().string();
@@ -218,6 +219,8 @@ inline int removeStale(const std::filesystem::path& target, double staleAfter) {
     // unlocked: a dead run's, or a live run's in the instant between creating and locking it (its
     // pid is alive then, and it is young)
     if (pid != static_cast<long>(::getpid()) && (!processAlive(pid) || ageSeconds(p) > staleAfter)) {
+      // a set renamed aside by a run that died before it put its own in place: the target's set again
+      if (!isTemp && ::rename(p.c_str(), target.c_str()) == 0) continue;
       fs::remove_all(p, ec);
       if (!ec) ++removed;
     }
