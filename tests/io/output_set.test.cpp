@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -320,4 +321,90 @@ TEST_CASE("a set renamed aside by a run that died before its own was in place is
   }
   CHECK(names(s.dir) == std::vector<std::string>{"run"});
   CHECK(names(target) == std::vector<std::string>{"a.csv", "mbkin-run.json"});
+}
+
+namespace {
+
+// A child process that writes a set of \p k rows into \p target and commits it, then exits.
+pid_t startChild(const fs::path& target, int k, bool exchange) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    for (int sig = 1; sig < NSIG; ++sig)  // not Catch's handlers: a killed child reports nothing
+      if (sig != SIGKILL && sig != SIGSTOP) std::signal(sig, SIG_DFL);
+    try {
+      OutputSetOptions o;
+      o.atomicExchange = exchange;
+      o.sync = false;
+      OutputSet set(target, o);
+      for (const char* name : {"a.csv", "b.csv"}) {
+        OutputFile f(set, name);
+        for (int r = 0; r <= k; ++r) std::fprintf(f.get(), "%d\n", k);
+        f.close();
+      }
+      set.commit();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "child %d: %s\n", k, e.what());
+      ::_exit(1);
+    }
+    ::_exit(0);
+  }
+  return pid;
+}
+
+// "" when \p dir is one child's whole set: both files of k + 1 rows "k", as the manifest lists them.
+std::string childSetProblem(const fs::path& dir) {
+  const std::string m = readText(dir / "mbkin-run.json");
+  if (m.empty()) return "no manifest";
+  std::string first;
+  for (const char* name : {"a.csv", "b.csv"}) {
+    const std::string text = readText(dir / name);
+    if (m.find(std::string("{\"name\": \"") + name + "\", \"bytes\": " + std::to_string(text.size()) + "}") ==
+        std::string::npos)
+      return std::string(name) + " is not as the manifest lists it";
+    if (first.empty()) first = text;
+    if (text != first) return "a.csv and b.csv are of two runs";
+  }
+  return names(dir) == std::vector<std::string>{"a.csv", "b.csv", "mbkin-run.json"} ? "" : "other files";
+}
+
+}  // namespace
+
+TEST_CASE("concurrent and killed swaps leave one whole set, by the exchange and by the rename aside", "[io]") {
+  Scratch s("concurrent");
+  const fs::path target = s.dir / "run";
+  const bool exchange = GENERATE(true, false);
+  CAPTURE(exchange);
+  std::vector<pid_t> children;
+  for (int k = 0; k < 20; ++k) children.push_back(startChild(target, 10 + k, exchange));
+  int ok = 0;
+  for (pid_t pid : children) {
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    ok += WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  }
+  CHECK(ok == 20);
+  CHECK(childSetProblem(target) == "");
+  CHECK(names(s.dir) == std::vector<std::string>{"run"});
+
+  // killed at random moments: whole (or, by the rename aside, absent until the next start)
+  std::mt19937 random(Catch::rngSeed());
+  std::uniform_int_distribution<int> micros(0, 3000);
+  int absent = 0;
+  for (int k = 0; k < 20; ++k) {
+    const pid_t pid = startChild(target, 100 + k, exchange);
+    ::usleep(static_cast<useconds_t>(micros(random)));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    if (!fs::exists(target)) {
+      ++absent;
+      continue;
+    }
+    CAPTURE(k);
+    CHECK(childSetProblem(target) == "");
+  }
+  if (exchange) CHECK(absent == 0);
+  { OutputSet next(target); }  // its start removes the temporaries, and puts an old set back
+  CHECK(childSetProblem(target) == "");
+  CHECK(names(s.dir) == std::vector<std::string>{"run"});
 }

@@ -38,6 +38,7 @@
 ///
 /// POSIX only (open, flock, fsync, kill, sigaction); nothing of the library's core depends on it.
 
+#include <dirent.h>
 #include <fcntl.h>
 #include <sys/file.h>
 #include <sys/stat.h>
@@ -229,12 +230,30 @@ inline int removeStale(const std::filesystem::path& target, double staleAfter) {
   return removed;
 }
 
-// true when \p dir may be replaced: an empty folder, or an output set (it holds the manifest)
+// true when \p dir may be replaced: an empty folder, an output set (it holds the manifest), or
+// nothing (another run's swap has just moved it aside). One open folder is looked at, so that a swap
+// between two looks cannot make a set seem a folder of other files.
 inline bool replaceable(const std::filesystem::path& dir) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (fs::is_regular_file(dir / kManifestName, ec)) return true;
-  return fs::is_empty(dir, ec) && !ec;
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return errno == ENOENT;
+  struct stat st {};
+  if (::fstatat(fd, kManifestName, &st, AT_SYMLINK_NOFOLLOW) == 0 && S_ISREG(st.st_mode)) {
+    ::close(fd);
+    return true;
+  }
+  DIR* d = ::fdopendir(fd);  // owns fd from here
+  if (!d) {
+    ::close(fd);
+    return false;
+  }
+  bool empty = true;
+  while (const dirent* e = ::readdir(d))
+    if (std::strcmp(e->d_name, ".") != 0 && std::strcmp(e->d_name, "..") != 0) {
+      empty = false;
+      break;
+    }
+  ::closedir(d);
+  return empty;
 }
 
 inline void refuseForeign(const std::filesystem::path& target) {
