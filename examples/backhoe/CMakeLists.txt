@@ -61,7 +61,7 @@ if(DEFINED mbkin_SOURCE_DIR AND MBKIN_BUILD_TESTS AND BUILD_TESTING)
                    -DEXPECT_EXIT=0
                    "-DEXPECT_REGEX=steps solved +501 "
                    "-DCLEAN_DIR=${_bh_work}/short"
-                   "-DEXPECT_FILES=trajectory.csv|bucket_tip.csv|envelope.csv|side_view.dat|plots.gp|${_bh_pictures}"
+                   "-DEXPECT_FILES=trajectory.csv|bucket_tip.csv|envelope.csv|side_view.dat|plots.gp|mbkin-run.json|${_bh_pictures}"
                    "-DEXPECT_ROWS=trajectory.csv=502|bucket_tip.csv=502"
                    -P "${_bh_check}")
   # --no-studies: the cycle's files only, no envelope
@@ -71,16 +71,19 @@ if(DEFINED mbkin_SOURCE_DIR AND MBKIN_BUILD_TESTS AND BUILD_TESTING)
                    -DEXPECT_EXIT=0
                    "-DEXPECT_REGEX=steps solved +201 .*studies +none \\(--no-studies\\)"
                    "-DCLEAN_DIR=${_bh_work}/cycle"
-                   "-DEXPECT_FILES=trajectory.csv|bucket_tip.csv|side_view.dat|plots.gp${_bh_cycle_pictures}"
+                   "-DEXPECT_FILES=trajectory.csv|bucket_tip.csv|side_view.dat|plots.gp|mbkin-run.json${_bh_cycle_pictures}"
                    "-DEXPECT_ROWS=trajectory.csv=202|bucket_tip.csv=202"
                    -P "${_bh_check}")
   # Runs that must stop with a clear error (exit status 1): the bucket cylinder driven below the
-  # linkage toggle, and the boom cylinder driven out of its stroke.
+  # linkage toggle (the steps solved before it left as a partial set, FAILED.txt saying why), and
+  # the boom cylinder driven out of its stroke.
   add_test(NAME backhoe/cli/toggle
            COMMAND "${CMAKE_COMMAND}" "-DPROGRAM=$<TARGET_FILE:backhoe>"
                    "-DARGS=--waypoints|${mbkin_SOURCE_DIR}/tests/backhoe/toggle_waypoints.csv|--out|${_bh_work}/toggle"
                    -DEXPECT_EXIT=1
-                   "-DEXPECT_REGEX=position analysis failed at t = 0\\.[0-9]+ s: (no convergence|the Jacobian Phi_q is singular).*bucket cylinder is shorter than the linkage toggle"
+                   "-DEXPECT_REGEX=position analysis failed at t = 0\\.[0-9]+ s: (no convergence|the Jacobian Phi_q is singular).*bucket cylinder is shorter than the linkage toggle.*solved steps are in .*a partial set"
+                   "-DCLEAN_DIR=${_bh_work}/toggle"
+                   "-DEXPECT_FILES=FAILED.txt|mbkin-run.json|trajectory.csv|bucket_tip.csv"
                    -P "${_bh_check}")
   add_test(NAME backhoe/cli/stroke
            COMMAND "${CMAKE_COMMAND}" "-DPROGRAM=$<TARGET_FILE:backhoe>"

@@ -170,6 +170,8 @@ TEST_CASE("a set dropped before its commit, or interrupted, leaves the target as
   CHECK_FALSE(set.committed());
   CHECK(names(s.dir) == std::vector<std::string>{"run"});
   CHECK(names(target) == std::vector<std::string>{"mbkin-run.json", "old.csv"});
+  OutputSet::clearInterrupted();
+  CHECK(OutputSet::interrupted() == 0);
   std::signal(SIGTERM, SIG_DFL);
 }
 

@@ -179,7 +179,7 @@ TEST_CASE("mbkin simulate runs killed at random moments leave a whole set, and t
   REQUIRE(setProblem(out, pid) == "");
   std::mt19937 random(Catch::rngSeed());
   std::uniform_real_distribution<double> moment(0.0, 1.2 * one);
-  int replaced = 0, leftTemporaries = 0;
+  int replaced = 0, leftTemporaries = 0, stopped = 0;
   start = std::chrono::steady_clock::now();
   for (int k = 0; k < kRuns; ++k) {
     const long before = pid;
@@ -196,6 +196,12 @@ TEST_CASE("mbkin simulate runs killed at random moments leave a whole set, and t
       CHECK(problem.empty());
       replaced += pid != before;
     }
+    // a run that SIGTERM stopped (rather than killed before its handler was in place) has removed
+    // its own temporary, and had removed those of the runs killed before it when it started
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 128 + SIGTERM) {
+      ++stopped;
+      CHECK(temporaries(root.dir).empty());
+    }
     leftTemporaries += !temporaries(root.dir).empty();
   }
   const double killed = secondsSince(start);
@@ -205,5 +211,6 @@ TEST_CASE("mbkin simulate runs killed at random moments leave a whole set, and t
   CHECK(problem.empty());
   CHECK(temporaries(root.dir).empty());  // the last run removed what the killed ones left
   WARN(kRuns << " runs killed in " << killed << " s (one run " << one << " s): " << replaced
-             << " had swapped their set in, " << leftTemporaries << " times a temporary was left until the next start");
+             << " had swapped their set in, " << stopped << " were stopped by SIGTERM's handler, "
+             << leftTemporaries << " times a temporary was left until the next start");
 }

@@ -112,7 +112,7 @@ inline std::string reason(int err) { return std::strerror(err); }
 inline std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
 
 inline std::string randomTag() {
-  static std::mt19937_64 gen{std::random_device{}() ^
+  thread_local std::mt19937_64 gen{std::random_device{}() ^
                              static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count())};
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(gen()));
@@ -398,6 +398,9 @@ class OutputSet {
   }
   /// \brief The signal that interrupted the run, or 0.
   static int interrupted() noexcept { return static_cast<int>(detail::output_set::interruptSignal); }
+  /// \brief Forgets a signal that came: for a program that has handled the interruption and goes
+  ///        on to write other sets (a test, an interactive program).
+  static void clearInterrupted() noexcept { detail::output_set::interruptSignal = 0; }
   /// \brief When a signal has come (catchInterrupts()), removes the temporary and throws
   ///        Interrupted: the program's way out of a long computation that polls.
   void throwIfInterrupted() {
