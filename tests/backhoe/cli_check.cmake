@@ -8,7 +8,8 @@
 #
 # Passes (prints "cli_check: passed") only if the exit status is EXPECT_EXIT, the combined output
 # matches EXPECT_REGEX, and every file of EXPECT_FILES exists in CLEAN_DIR, is not empty, has no
-# leftover temporary (.part) twin, and has the number of lines EXPECT_ROWS gives.
+# leftover temporary (.part) twin, and has the number of lines EXPECT_ROWS gives, and no temporary
+# folder of the run (.NAME.tmp-*, .NAME.old-*) is left beside CLEAN_DIR.
 
 foreach(var PROGRAM EXPECT_EXIT EXPECT_REGEX)
   if(NOT DEFINED ${var})
@@ -56,6 +57,16 @@ foreach(f IN LISTS EXPECT_FILES)
     message(FATAL_ERROR "cli_check: temporary file ${p}.part was left behind")
   endif()
 endforeach()
+
+# the run's temporary folder (an output set's, mbkin/io/output_set.hpp) is not left beside the set
+if(DEFINED CLEAN_DIR AND NOT CLEAN_DIR STREQUAL "")
+  get_filename_component(_parent "${CLEAN_DIR}" DIRECTORY)
+  get_filename_component(_name "${CLEAN_DIR}" NAME)
+  file(GLOB _left LIST_DIRECTORIES true "${_parent}/.${_name}.tmp-*" "${_parent}/.${_name}.old-*")
+  if(_left)
+    message(FATAL_ERROR "cli_check: temporaries were left beside ${CLEAN_DIR}: ${_left}")
+  endif()
+endif()
 
 foreach(entry IN LISTS EXPECT_ROWS)
   string(REPLACE "=" ";" pair "${entry}")
