@@ -81,7 +81,7 @@ if(DEFINED mbkin_SOURCE_DIR AND MBKIN_BUILD_TESTS AND BUILD_TESTING)
            COMMAND "${CMAKE_COMMAND}" "-DPROGRAM=$<TARGET_FILE:backhoe>"
                    "-DARGS=--waypoints|${mbkin_SOURCE_DIR}/tests/backhoe/toggle_waypoints.csv|--out|${_bh_work}/toggle"
                    -DEXPECT_EXIT=1
-                   "-DEXPECT_REGEX=position analysis failed at t = 0\\.[0-9]+ s: (no convergence|the Jacobian Phi_q is singular).*bucket cylinder is shorter than the linkage toggle.*solved steps are in .*a partial set"
+                   "-DEXPECT_REGEX=position analysis failed at t = 0\\.[0-9]+ s: lock-up at t = 0\\.79[0-9]+ s: the mechanism reaches a toggle.*DistanceDriver 'bucket cylinder' \\(body 7 - body 8\\) = 1\\.0767[0-9]* \\(asked .* beyond its reach\\).*solved steps are in .*a partial set"
                    "-DCLEAN_DIR=${_bh_work}/toggle"
                    "-DEXPECT_FILES=FAILED.txt|mbkin-run.json|trajectory.csv|bucket_tip.csv"
                    -P "${_bh_check}")

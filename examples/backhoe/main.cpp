@@ -726,18 +726,9 @@ int runWith(const Options& opt) {
     char line[512];
     std::snprintf(line, sizeof line, "the cycle failed after %zu solved steps (%s):\n  ", run.steps.size(),
                   toString(run.report.status));
-    std::string failure = line + run.report.message + "\n";
-    // Say in words whether the lengths asked for at that time admit any assembly at all.
-    const double t = run.report.t;
-    try {
-      const double l1 = cycle.boom(t).f, l2 = cycle.arm(t).f, l3 = cycle.bucket(t).f;
-      std::snprintf(line, sizeof line, "  cylinder lengths asked for at t = %.6g s: boom %.6g m, arm %.6g m, bucket %.6g m\n",
-                    t, l1, l2, l3);
-      failure += line;
-      planarPose(l1, l2, l3);
-    } catch (const std::exception& e) {
-      failure += std::string("  cause: ") + e.what() + "\n";
-    }
+    // the solver's diagnosis says why: a toggle bracketed in time, with the cylinder and its last
+    // reachable length, or a plain convergence failure
+    const std::string failure = line + run.report.message + "\n";
     std::fprintf(stderr, "backhoe: %s", failure.c_str());
     // what was solved, as a partial set: the steps' files and FAILED.txt with the message above
     if (!run.steps.empty()) {

@@ -38,10 +38,12 @@ TEMPLATE_TEST_CASE("monitor: a slider driven through dead centre is a LockUp at 
     opt.step = step;
     KinematicSolver<decltype(sys), TestType> solver(sys, opt);
     const TimeGrid grid{0.0, 1.0, 0.01};
-    // without the monitor the run just fails (no LockUp status, no joints named)
+    // the plain simulate diagnoses the failure too (KinematicSolver::diagnose): the same lock-up,
+    // bracketed to x = l + r, the driver named; the monitor adds the joints and bodies of the SVD
     const SimulationResult plain = solver.simulate(sliderCrankGuess(g, th0), grid);
     CHECK_FALSE(plain);
-    CHECK(plain.report.status != Status::LockUp);
+    CHECK(plain.report.status == Status::LockUp);
+    CHECK(std::abs(0.2 + 0.1 * plain.report.limitTime - (g.l + g.r)) < 1e-9);
 
     solver.reset();
     MonitorOptions mo;

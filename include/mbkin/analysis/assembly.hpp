@@ -39,6 +39,25 @@ struct AssemblyOptions {
   double initialDamping = 1e-3;      ///< Levenberg-Marquardt parameter, relative to each diagonal entry of J^T J
 };
 
+/// \brief What is wrong with \p o, naming the field ("" when it is usable): every tolerance, step
+///        limit and the damping finite and positive, maxIterations 0 or more. assemble() fails with
+///        Status::InvalidInput and this text rather than iterate with them.
+inline std::string checkOptions(const AssemblyOptions& o) {
+  const auto positive = [](double v, const char* name) -> std::string {
+    if (std::isfinite(v) && v > 0.0) return "";
+    std::ostringstream s;
+    s << "AssemblyOptions::" << name << " is " << v << ": it must be a finite number > 0";
+    return s.str();
+  };
+  for (const std::string& e : {positive(o.residualTolerance, "residualTolerance"), positive(o.stepTolerance, "stepTolerance"),
+                               positive(o.maxTranslationStep, "maxTranslationStep"),
+                               positive(o.maxRotationStep, "maxRotationStep"), positive(o.initialDamping, "initialDamping")})
+    if (!e.empty()) return e;
+  if (o.maxIterations < 0)
+    return "AssemblyOptions::maxIterations is " + std::to_string(o.maxIterations) + ": it must be 0 or more";
+  return "";
+}
+
 /// \brief The outcome of assemble(): a SolveReport plus how far the bodies moved from the guess.
 struct AssemblyReport {
   SolveReport report;              ///< status, iterations, residual, worst equation, message
@@ -86,6 +105,10 @@ AssemblyReport assemble(const Sys& sys, Eigen::VectorXd& q, double t, const Asse
   rep.t = t;
   if (!std::isfinite(t)) {
     detail::assemblyFail(rep, Status::InvalidInput, "the time is not finite");
+    return out;
+  }
+  if (const std::string bad = checkOptions(options); !bad.empty()) {
+    detail::assemblyFail(rep, Status::InvalidInput, bad);
     return out;
   }
   if (q.size() != n) {

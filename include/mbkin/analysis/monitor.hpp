@@ -132,6 +132,23 @@ struct MonitorOptions {
   std::vector<std::string> bodyNames;
 };
 
+/// \brief What is wrong with \p o, naming the field ("" when it is usable): lockUpReciprocalCondition in
+///        [0, 1), eulerSingularityMeasure and involvedShare in [0, 1]. simulateMonitored() fails with
+///        Status::InvalidInput and this text before the first step.
+inline std::string checkOptions(const MonitorOptions& o) {
+  const auto inRange = [](double v, double hi, bool closed, const char* name) -> std::string {
+    if (v >= 0.0 && (closed ? v <= hi : v < hi)) return "";
+    std::ostringstream s;
+    s << "MonitorOptions::" << name << " is " << v << ": it must be in [0, " << hi << (closed ? "]" : ")");
+    return s.str();
+  };
+  for (const std::string& e : {inRange(o.lockUpReciprocalCondition, 1.0, false, "lockUpReciprocalCondition"),
+                               inRange(o.eulerSingularityMeasure, 1.0, true, "eulerSingularityMeasure"),
+                               inRange(o.involvedShare, 1.0, true, "involvedShare")})
+    if (!e.empty()) return e;
+  return "";
+}
+
 /// \brief The joints and bodies of a lock-up.
 struct LockUp {
   double t = 0.0;                     ///< time at which the lock-up was detected, s
@@ -237,6 +254,11 @@ MonitoredRun simulateMonitored(Solver& solver, const Eigen::VectorXd& guess, con
   const Sys& sys = solver.system();
   MonitoredRun run;
   run.report.t = grid.t0;
+  if (const std::string bad = checkOptions(options); !bad.empty()) {
+    run.report.status = Status::InvalidInput;
+    run.report.message = "monitored simulation refused: " + bad;
+    return run;
+  }
   int n = 0;
   try {
     n = grid.size();

@@ -74,6 +74,20 @@ struct BatchOptions {
   bool localityOrder = true;
 };
 
+/// \brief What is wrong with \p o, naming the field ("" when it is usable): the solver's options as
+///        checkOptions(SolverOptions) has them, threads in [0, 4096], minPosesPerThread 1 or more.
+///        BatchSolver::solve() refuses a batch with such options (BatchResult::error) before solving.
+inline std::string checkOptions(const BatchOptions& o) {
+  const std::string solver = checkOptions(o.solver);
+  if (!solver.empty()) return "BatchOptions::solver: " + solver;
+  if (o.threads < 0 || o.threads > 4096)
+    return "BatchOptions::threads is " + std::to_string(o.threads) +
+           ": it must be 0 (one per hardware thread) or a count up to 4096";
+  if (o.minPosesPerThread < 1)
+    return "BatchOptions::minPosesPerThread is " + std::to_string(o.minPosesPerThread) + ": it must be 1 or more";
+  return "";
+}
+
 /// \brief The results of a batch: positions, velocities and accelerations (n x N, one column per
 ///        pose) and a status, iteration count, residual and message per pose.
 ///
@@ -327,6 +341,12 @@ class BatchSolver {
   ///        on the geometry \p variants when they are given.
   void solve(const BatchInputs& in, BatchResult& out, const BatchVariants<Sys>& variants = {}) {
     const Eigen::Index nv = variants.given() ? variants.size() : -1;
+    const std::string badOptions = checkOptions(opt_);
+    if (!badOptions.empty()) {
+      out.resize(n_, 0);
+      out.error = "mbkin::BatchSolver: " + badOptions;
+      return;
+    }
     const std::string bad = detail::checkBatchShape(in, n_, nv);
     if (!bad.empty()) {
       out.resize(n_, 0);

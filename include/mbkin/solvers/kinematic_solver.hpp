@@ -496,6 +496,7 @@ class SolverCore {
       }
       if (!std::isfinite(hi)) return failure;  // solvable all the way: the ill-conditioning is the finding
     }
+    const double tBeyond = hi;  // the first time found that cannot be reached: what was asked there
     const double tol = 1e-12 * std::max(1.0, std::abs(hi));
     for (int k = 0; k < 200 && hi - lo.t > tol; ++k) {
       const double mid = lo.t + 0.5 * (hi - lo.t);
@@ -524,11 +525,11 @@ class SolverCore {
       m << "lock-up at t = " << lo.t << " s: the mechanism reaches a toggle (limit position) there and cannot follow "
         << "its drivers further: Phi_q becomes singular (reciprocal condition estimate " << num(rcLimit) << ", against "
         << num(rcFrom) << " at t = " << tFrom << " s); nearest to singular: " << describeRows(rows)
-        << "; at the limit: " << driverValues(rows, lo.t, tFailed);
+        << "; at the limit: " << driverValues(rows, lo.t, tBeyond);
     } else {
       out.status = Status::NoConvergence;
       State again = lo;
-      const bool smaller = failure.status != Status::IllConditioned && reach(again, tFailed);
+      const bool smaller = failure.status != Status::IllConditioned && reach(again, tBeyond);
       m << "not a toggle: Phi_q stays regular (reciprocal condition estimate " << num(rcLimit) << ") up to t = " << lo.t
         << " s, ";
       if (smaller)
