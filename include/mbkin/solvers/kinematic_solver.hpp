@@ -16,6 +16,7 @@
 
 #include "../body/kinematics.hpp"
 #include "../core/error.hpp"
+#include "../core/resources.hpp"
 #include "../linalg/sparse_policy.hpp"
 #include "../system/system.hpp"
 #include "../time/input.hpp"
@@ -98,11 +99,16 @@ struct SolverOptions {
   /// largest velocity \f$\|\dot q\|_\infty\f$ (for the accelerations: \f$\max(\|\ddot q\|_\infty,
   /// \|\dot q\|_\infty^2)\f$, docs/robustness.md).
   double resultTolerance = 1e-6;
+  /// The most memory, in bytes, the storing simulate(guess, grid) may keep: it estimates its states
+  /// (grid.size() times sizeof(State) and three vectors of the coordinates) before solving and,
+  /// above this, returns Status::InvalidInput stating the estimate, solving nothing. The observer
+  /// overload stores nothing and is not limited. 0 means no limit; the default is 4 GiB.
+  double maxStoredBytes = 4.0 * kGiB;
 };
 
 /// \brief What is wrong with \p o, naming the field ("" when every field is usable): the tolerances
 ///        finite and positive (singularTolerance below 1), maxIterations 0 or more, refreshRatio in
-///        (0, 1], conditionCheck in [0, 1]. Every solve checks its options first and fails with Status::InvalidInput and this
+///        (0, 1], conditionCheck in [0, 1], maxStoredBytes 0 or more (not NaN). Every solve checks its options first and fails with Status::InvalidInput and this
 ///        text rather than iterate with them.
 inline std::string checkOptions(const SolverOptions& o) {
   const auto number = [](double x) {
@@ -124,6 +130,8 @@ inline std::string checkOptions(const SolverOptions& o) {
     return "SolverOptions::conditionCheck is " + number(o.conditionCheck) + ": it must be in [0, 1]";
   if (!(std::isfinite(o.resultTolerance) && o.resultTolerance > 0.0))
     return "SolverOptions::resultTolerance is " + number(o.resultTolerance) + ": it must be a finite number > 0";
+  if (!(o.maxStoredBytes >= 0.0))
+    return "SolverOptions::maxStoredBytes is " + number(o.maxStoredBytes) + ": it must be 0 (no limit) or more bytes";
   return "";
 }
 
@@ -420,8 +428,37 @@ class SolverCore {
   }
 
   /// \brief Kinematic simulation that keeps every state (see the observer overload).
+  ///
+  /// The states are estimated first: grid.size() times (sizeof(State) and three vectors of the
+  /// coordinates, each with its heap block's bookkeeping), storedBytes(). Above
+  /// SolverOptions::maxStoredBytes (4 GiB by default; 0: no limit) nothing is solved or allocated and
+  /// the report is Status::InvalidInput, stating the estimate, the steps and the coordinates, and
+  /// the ways on: the observer overload (which stores nothing), a coarser grid, or a larger limit.
+  /// Within it the steps are reserved up front; with no limit they grow as the run goes, as the
+  /// estimate may be beyond what the machine has.
   SimulationResult simulate(const Eigen::VectorXd& guess, const TimeGrid& grid) {
     SimulationResult out;
+    int points = 0;
+    try {
+      points = grid.size();
+    } catch (const ModelError&) {
+      points = 0;  // the observer overload reports the grid
+    }
+    if (points > 0) {
+      const double bytes = storedBytes(points);
+      if (opt_.maxStoredBytes > 0.0 && bytes > opt_.maxStoredBytes) {
+        out.report = begin(Analysis::Position, grid.t0);
+        std::ostringstream m;
+        m << "simulate(guess, grid) would keep about " << formatBytes(bytes) << " (" << points << " steps of "
+          << table_->size << " coordinates, their positions, velocities and accelerations), more than "
+          << "SolverOptions::maxStoredBytes = " << formatBytes(opt_.maxStoredBytes)
+          << ": use simulate(guess, grid, observer), which stores nothing, a coarser grid, or raise "
+             "SolverOptions::maxStoredBytes (0: no limit)";
+        fail(out.report, Status::InvalidInput, m.str());
+        return out;
+      }
+      if (opt_.maxStoredBytes > 0.0) out.steps.reserve(static_cast<std::size_t>(points));  // checked above
+    }
     out.report = simulate(guess, grid, [&](const State& s) {
       out.steps.push_back(s);
       out.totalIterations += s.iterations;
@@ -429,6 +466,14 @@ class SolverCore {
       out.maxResidual = std::max(out.maxResidual, s.residual);
     });
     return out;
+  }
+
+  /// \brief The memory, in bytes, the storing simulate() keeps for \p steps states of this system:
+  ///        each a State and its three vectors of coordinates (q, qd, qdd), with about 16 bytes of
+  ///        heap bookkeeping per vector (what SolverOptions::maxStoredBytes is compared with).
+  double storedBytes(double steps) const {
+    const double perVector = 8.0 * table_->size + 16.0;
+    return steps * (static_cast<double>(sizeof(State)) + 3.0 * perVector);
   }
 
   /// \brief Why a simulation failed (the monitor's and simulate()'s diagnosis): brackets the failure
@@ -619,7 +664,7 @@ class SolverCore {
         opt_.stepTolerance < std::numeric_limits<double>::infinity() && opt_.refreshRatio > 0.0 &&
         opt_.refreshRatio <= 1.0 && opt_.singularTolerance >= 0.0 && opt_.singularTolerance < 1.0 &&
         opt_.conditionCheck >= 0.0 && opt_.conditionCheck <= 1.0 && opt_.resultTolerance > 0.0 &&
-        opt_.resultTolerance < std::numeric_limits<double>::infinity())
+        opt_.resultTolerance < std::numeric_limits<double>::infinity() && opt_.maxStoredBytes >= 0.0)
       return true;
     fail(rep, Status::InvalidInput, checkOptions(opt_));
     return false;
