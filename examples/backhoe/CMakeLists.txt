@@ -94,4 +94,41 @@ if(DEFINED mbkin_SOURCE_DIR AND MBKIN_BUILD_TESTS AND BUILD_TESTING)
   set_tests_properties(backhoe/cli/bad_duration backhoe/cli/unknown_option backhoe/cli/bad_policy
                        backhoe/cli/short_run backhoe/cli/no_studies backhoe/cli/toggle backhoe/cli/stroke
                        PROPERTIES LABELS backhoe PASS_REGULAR_EXPRESSION "cli_check: passed" TIMEOUT 300)
+  # Resource guards (docs/robustness.md): a run beyond --max-memory or --max-output is refused
+  # before it starts, stating both estimates; a waypoints file is read with a line and a size limit,
+  # so that /dev/zero or a line without end fails at once (hence the short timeouts).
+  add_test(NAME backhoe/cli/dt_too_small
+           COMMAND "${CMAKE_COMMAND}" "-DPROGRAM=$<TARGET_FILE:backhoe>"
+                   "-DARGS=--dt|1e-6|--out|${_bh_work}/huge"
+                   -DEXPECT_EXIT=2
+                   "-DEXPECT_REGEX=run of 10000001 steps .* would keep about 1[0-9.]+ GiB in memory \\(limit 2 GiB, --max-memory\\) and write about [0-9.]+ GiB to .* \\(limit 1 GiB, --max-output\\): take a larger --dt or a shorter --duration, or raise the limits \\(--max-memory [0-9]+G, --max-output [0-9]+G; 0 is no limit\\)"
+                   -P "${_bh_check}")
+  add_test(NAME backhoe/cli/max_output
+           COMMAND "${CMAKE_COMMAND}" "-DPROGRAM=$<TARGET_FILE:backhoe>"
+                   "-DARGS=--duration|0.5|--no-studies|--max-output|1M|--out|${_bh_work}/limited"
+                   -DEXPECT_EXIT=2
+                   "-DEXPECT_REGEX=run of 501 steps .*write about [0-9.]+ MiB to .*limit 1 MiB, --max-output\\).*raise the limit \\(--max-output 1G; 0 is no limit\\)"
+                   -P "${_bh_check}")
+  add_test(NAME backhoe/cli/bad_max_memory
+           COMMAND "${CMAKE_COMMAND}" "-DPROGRAM=$<TARGET_FILE:backhoe>"
+                   "-DARGS=--max-memory|lots"
+                   -DEXPECT_EXIT=2
+                   "-DEXPECT_REGEX=--max-memory needs a byte count such as 4G, 512M or 0 \\(no limit\\), not 'lots'"
+                   -P "${_bh_check}")
+  add_test(NAME backhoe/cli/waypoints_dev_zero
+           COMMAND "${CMAKE_COMMAND}" "-DPROGRAM=$<TARGET_FILE:backhoe>"
+                   "-DARGS=--waypoints|/dev/zero|--out|${_bh_work}/zero"
+                   -DEXPECT_EXIT=2
+                   "-DEXPECT_REGEX=--waypoints: /dev/zero line 1: the line is longer than the limit of 64 KiB"
+                   -P "${_bh_check}")
+  add_test(NAME backhoe/cli/waypoints_long_line
+           COMMAND "${CMAKE_COMMAND}" "-DPROGRAM=$<TARGET_FILE:backhoe>"
+                   "-DARGS=--waypoints|${_bh_work}/long_line.csv|--out|${_bh_work}/long"
+                   "-DLONG_LINE_FILE=${_bh_work}/long_line.csv"
+                   -DEXPECT_EXIT=2
+                   "-DEXPECT_REGEX=--waypoints: .*long_line.csv line 1: the line is longer than the limit of 64 KiB"
+                   -P "${_bh_check}")
+  set_tests_properties(backhoe/cli/dt_too_small backhoe/cli/max_output backhoe/cli/bad_max_memory
+                       backhoe/cli/waypoints_dev_zero backhoe/cli/waypoints_long_line
+                       PROPERTIES LABELS backhoe PASS_REGULAR_EXPRESSION "cli_check: passed" TIMEOUT 10)
 endif()

@@ -27,6 +27,7 @@
 #include <mbkin/linalg/eigen_policy.hpp>
 #include "backhoe_model.hpp"
 #include <mbkin/batch.hpp>
+#include <mbkin/core/resources.hpp>
 #include <mbkin/io/output_set.hpp>
 
 namespace fs = std::filesystem;
@@ -62,6 +63,8 @@ struct Options {
   std::vector<Waypoint> waypoints = diggingWaypoints();
   std::string waypointSource = "the built-in digging cycle";
   bool studies = true;  // the working envelope and the pin-tolerance study after the cycle
+  double maxMemory = 2.0 * kGiB;  // the run's limits (0: none), checked before it starts
+  double maxOutput = 1.0 * kGiB;
   std::vector<std::string> arguments;  // the command line, for the output set's manifest
 };
 
@@ -93,6 +96,13 @@ void printHelp(std::ostream& os) {
         "                    the first at t = 0, times increasing; '#' starts a comment. Cubic splines\n"
         "                    with zero end slopes join them, as for the built-in cycle.\n"
         "  --no-studies      the digging cycle only: no working envelope, no pin-tolerance study\n"
+        "  --max-memory BYTES\n"
+        "                    the most memory the run may keep (it keeps every step; default 2G)\n"
+        "  --max-output BYTES\n"
+        "                    the most it may write to DIR (default 1G). BYTES: a number with an optional\n"
+        "                    K, M, G or T (binary: 4G = 4 GiB); 0 is no limit. Both are estimated before\n"
+        "                    the run (about 1.7 KiB of memory and 4 KiB of trajectory.csv and\n"
+        "                    bucket_tip.csv a step) and a run beyond either is refused (exit status 2)\n"
         "  -h, --help        show this help and exit\n"
         "\n"
         "Outputs in DIR: trajectory.csv (time, 66 coordinates, velocities, accelerations),\n"
@@ -121,6 +131,13 @@ double parseNumber(const std::string& option, const std::string& text) {
   return v;
 }
 
+// The limits of a waypoints file: a line of 't, boom, arm, bucket' takes some 40 bytes, so these
+// leave room for any hand-written or generated file and stop a wrong one (a binary file, a device
+// such as /dev/zero that never ends, a line without end) before it is held in memory.
+constexpr std::size_t kMaxWaypointLine = 64 * 1024;         // bytes in one line
+constexpr std::size_t kMaxWaypointFile = 16 * 1024 * 1024;  // bytes in the file
+constexpr std::size_t kMaxWaypoints = 100000;
+
 // Reads 't, boom, arm, bucket' lines (commas or blanks between the numbers, '#' comments).
 std::vector<Waypoint> readWaypoints(const std::string& file) {
   std::FILE* f = std::fopen(file.c_str(), "r");
@@ -128,10 +145,23 @@ std::vector<Waypoint> readWaypoints(const std::string& file) {
   std::vector<Waypoint> w;
   std::string line;
   int number = 0;
+  std::size_t bytes = 0;
   for (int c = 0; c != EOF;) {
     line.clear();
-    while ((c = std::fgetc(f)) != EOF && c != '\n') line += static_cast<char>(c);
     ++number;
+    while ((c = std::fgetc(f)) != EOF && c != '\n') {
+      if (++bytes > kMaxWaypointFile || line.size() >= kMaxWaypointLine) {
+        std::fclose(f);
+        const std::string where = "--waypoints: " + file + " line " + std::to_string(number);
+        if (bytes > kMaxWaypointFile)
+          throw UsageError(where + ": the file is larger than the limit of " + formatBytes(kMaxWaypointFile) +
+                           " for a waypoints file");
+        throw UsageError(where + ": the line is longer than the limit of " + formatBytes(kMaxWaypointLine) +
+                         " (one waypoint a line: 't, boom, arm, bucket'); is it a waypoints file?");
+      }
+      line += static_cast<char>(c);
+    }
+    ++bytes;  // the newline
     if (line.find('#') != std::string::npos) line.erase(line.find('#'));
     for (char& ch : line)
       if (ch == ',' || ch == ';' || ch == '\t' || ch == '\r') ch = ' ';
@@ -160,11 +190,61 @@ std::vector<Waypoint> readWaypoints(const std::string& file) {
       std::fclose(f);
       throw UsageError(where + ": the first waypoint must be at t = 0 and the times must increase");
     }
+    if (w.size() >= kMaxWaypoints) {
+      std::fclose(f);
+      throw UsageError(where + ": more waypoints than the limit of " + std::to_string(kMaxWaypoints));
+    }
     w.push_back(p);
   }
   std::fclose(f);
   if (w.size() < 2) throw UsageError("--waypoints: '" + file + "' has fewer than 2 waypoints");
   return w;
+}
+
+// What a run keeps and writes, estimated before it starts. Memory: every step's State with its three
+// vectors of 66 coordinates (each with its heap block's bookkeeping) and its step time. Output: the
+// rows of trajectory.csv (199 numbers) and bucket_tip.csv (19) at the mean bytes a row of the
+// digging cycle takes (%.17g: 3755 and 384 over the whole cycle at dt = 0.001 s, 3760 and 385 over
+// its first 0.5 s), and the other files, which do not grow with the steps (kOtherBytes: some
+// 350 KiB with the envelope and the pictures).
+constexpr double kTrajectoryRowBytes = 3760.0;
+constexpr double kTipRowBytes = 385.0;
+constexpr double kOtherBytes = 512.0 * 1024.0;
+
+struct Estimate {
+  double steps = 0.0;
+  double memory = 0.0;  // bytes
+  double output = 0.0;  // bytes
+};
+
+Estimate estimate(const Options& o) {
+  Estimate e;
+  e.steps = std::floor(o.duration / o.dt + 1e-9) + 1.0;  // as TimeGrid::size() counts them
+  const double perVector = 8.0 * kCoordinates + 16.0;
+  e.memory = e.steps * (static_cast<double>(sizeof(State)) + 3.0 * perVector + sizeof(double));
+  e.output = (e.steps + 1.0) * (kTrajectoryRowBytes + kTipRowBytes) + kOtherBytes;
+  return e;
+}
+
+// Refuses a run beyond --max-memory or --max-output (bad arguments: exit status 2), stating both
+// estimates and how to go past them.
+void checkResources(const Options& o) {
+  const Estimate e = estimate(o);
+  const bool memory = o.maxMemory > 0.0 && e.memory > o.maxMemory;
+  const bool output = o.maxOutput > 0.0 && e.output > o.maxOutput;
+  if (!memory && !output) return;
+  const auto limit = [](double x) { return x > 0.0 ? "limit " + formatBytes(x) : std::string("no limit"); };
+  const auto gibs = [](double x) { return std::to_string(static_cast<long long>(std::ceil(x / kGiB))) + "G"; };
+  std::ostringstream m;
+  m.precision(12);
+  m << "the run of " << e.steps << " steps (t = 0 .. " << o.duration << " s at dt = " << o.dt << " s) would keep about "
+    << formatBytes(e.memory) << " in memory (" << limit(o.maxMemory) << ", --max-memory) and write about "
+    << formatBytes(e.output) << " to " << o.out.string() << " (" << limit(o.maxOutput)
+    << ", --max-output): take a larger --dt or a shorter --duration, or raise the limit"
+    << (memory && output ? "s" : "") << " (" << (memory ? "--max-memory " + gibs(e.memory) : "")
+    << (memory && output ? ", " : "") << (output ? "--max-output " + gibs(e.output) : "")
+    << "; 0 is no limit)";
+  throw UsageError(m.str());
 }
 
 Options parseArguments(int argc, char** argv, bool& help) {
@@ -189,7 +269,8 @@ Options parseArguments(int argc, char** argv, bool& help) {
       inlineValue = true;
     }
     const bool known = name == "--out" || name == "--policy" || name == "--step" || name == "--dt" ||
-                       name == "--duration" || name == "--waypoints";
+                       name == "--duration" || name == "--waypoints" || name == "--max-memory" ||
+                       name == "--max-output";
     if (!known) throw UsageError("unknown option '" + a + "'");
     if (!inlineValue) {
       if (i + 1 >= argc) throw UsageError(name + " needs a value");
@@ -213,6 +294,10 @@ Options parseArguments(int argc, char** argv, bool& help) {
     } else if (name == "--duration") {
       durationText = value;
       o.duration = parseNumber(name, value);
+    } else if (name == "--max-memory" || name == "--max-output") {
+      double& limit = name == "--max-memory" ? o.maxMemory : o.maxOutput;
+      if (!parseByteCount(value, limit))
+        throw UsageError(name + " needs a byte count such as 4G, 512M or 0 (no limit), not '" + value + "'");
     } else if (name == "--waypoints") {
       o.waypoints = readWaypoints(value);
       o.waypointSource = "the waypoints of " + value;
@@ -228,6 +313,7 @@ Options parseArguments(int argc, char** argv, bool& help) {
     throw UsageError(s.str());
   }
   if (o.dt > o.duration) throw UsageError("--dt must not exceed --duration");
+  checkResources(o);
   return o;
 }
 

@@ -2,7 +2,11 @@
 # registered in examples/backhoe/CMakeLists.txt).
 #
 #   cmake -DPROGRAM=<exe> -DARGS=<a|b|c> -DEXPECT_EXIT=<n> -DEXPECT_REGEX=<regex>
-#         [-DCLEAN_DIR=<dir>] [-DEXPECT_FILES=<f1|f2>] [-DEXPECT_ROWS=<file=n|...>] -P cli_check.cmake
+#         [-DCLEAN_DIR=<dir>] [-DEXPECT_FILES=<f1|f2>] [-DEXPECT_ROWS=<file=n|...>]
+#         [-DLONG_LINE_FILE=<path>] -P cli_check.cmake
+#
+# LONG_LINE_FILE: written before the run, one line of 80 KiB ("0,0,0,..."), for the waypoint
+# reader's line-length limit (made here rather than kept in the source tree).
 #
 # Lists are separated by '|', since add_test splits its arguments at ';'.
 #
@@ -25,6 +29,11 @@ endforeach()
 
 if(DEFINED CLEAN_DIR AND NOT CLEAN_DIR STREQUAL "")
   file(REMOVE_RECURSE "${CLEAN_DIR}")
+endif()
+
+if(DEFINED LONG_LINE_FILE AND NOT LONG_LINE_FILE STREQUAL "")
+  string(REPEAT "0," 40960 _line)
+  file(WRITE "${LONG_LINE_FILE}" "${_line}\n")
 endif()
 
 execute_process(COMMAND "${PROGRAM}" ${ARGS}
