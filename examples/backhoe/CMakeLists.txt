@@ -128,7 +128,14 @@ if(DEFINED mbkin_SOURCE_DIR AND MBKIN_BUILD_TESTS AND BUILD_TESTING)
                    -DEXPECT_EXIT=2
                    "-DEXPECT_REGEX=--waypoints: .*long_line.csv line 1: the line is longer than the limit of 64 KiB"
                    -P "${_bh_check}")
+  add_test(NAME backhoe/cli/waypoints_big_file
+           COMMAND "${CMAKE_COMMAND}" "-DPROGRAM=$<TARGET_FILE:backhoe>"
+                   "-DARGS=--waypoints|${_bh_work}/big.csv|--out|${_bh_work}/big"
+                   "-DBIG_FILE=${_bh_work}/big.csv"
+                   -DEXPECT_EXIT=2
+                   "-DEXPECT_REGEX=--waypoints: .*big.csv line 524289: the file is larger than the limit of 16 MiB"
+                   -P "${_bh_check}")
   set_tests_properties(backhoe/cli/dt_too_small backhoe/cli/max_output backhoe/cli/bad_max_memory
-                       backhoe/cli/waypoints_dev_zero backhoe/cli/waypoints_long_line
+                       backhoe/cli/waypoints_dev_zero backhoe/cli/waypoints_long_line backhoe/cli/waypoints_big_file
                        PROPERTIES LABELS backhoe PASS_REGULAR_EXPRESSION "cli_check: passed" TIMEOUT 10)
 endif()

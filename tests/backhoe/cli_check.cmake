@@ -3,10 +3,11 @@
 #
 #   cmake -DPROGRAM=<exe> -DARGS=<a|b|c> -DEXPECT_EXIT=<n> -DEXPECT_REGEX=<regex>
 #         [-DCLEAN_DIR=<dir>] [-DEXPECT_FILES=<f1|f2>] [-DEXPECT_ROWS=<file=n|...>]
-#         [-DLONG_LINE_FILE=<path>] -P cli_check.cmake
+#         [-DLONG_LINE_FILE=<path>] [-DBIG_FILE=<path>] -P cli_check.cmake
 #
-# LONG_LINE_FILE: written before the run, one line of 80 KiB ("0,0,0,..."), for the waypoint
-# reader's line-length limit (made here rather than kept in the source tree).
+# Written before the run, for the waypoint reader's limits (made here rather than kept in the
+# source tree): LONG_LINE_FILE one line of 80 KiB ("0,0,0,..."), BIG_FILE 16 MiB of comment lines
+# and one line more.
 #
 # Lists are separated by '|', since add_test splits its arguments at ';'.
 #
@@ -34,6 +35,10 @@ endif()
 if(DEFINED LONG_LINE_FILE AND NOT LONG_LINE_FILE STREQUAL "")
   string(REPEAT "0," 40960 _line)
   file(WRITE "${LONG_LINE_FILE}" "${_line}\n")
+endif()
+if(DEFINED BIG_FILE AND NOT BIG_FILE STREQUAL "")
+  string(REPEAT "# a comment line of 32 bytes...\n" 524288 _lines)  # 32 bytes x 2^19 = 16 MiB
+  file(WRITE "${BIG_FILE}" "${_lines}# and one more line\n")
 endif()
 
 execute_process(COMMAND "${PROGRAM}" ${ARGS}
