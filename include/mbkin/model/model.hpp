@@ -24,6 +24,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -32,6 +33,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <utility>
 #include <vector>
 
@@ -43,6 +45,7 @@
 #include "../constraints/primitives.hpp"
 #include "../core/error.hpp"
 #include "../core/math.hpp"
+#include "../core/resources.hpp"
 #include "../drivers/drivers.hpp"
 #include "../system/runtime_system.hpp"
 #include "../time/any_function.hpp"
@@ -102,10 +105,57 @@ struct Model {
   Outputs outputs;        ///< the named outputs (points, distances, joint angles and slides), in the file's order
 };
 
+/// \brief The largest model file loadModel() reads, and the largest table file a model names:
+///        64 MiB (the largest model of models/, backhoe.json, has 12 KB). loadModel() and
+///        readModelText() take another limit as an argument.
+inline constexpr std::size_t kMaxModelFileBytes = std::size_t{64} << 20;
+
 namespace detail {
 namespace model_file {
 
 using Json = nlohmann::json;
+
+/// \brief Reads the file at \p path into \p text, at most \p maxBytes of it: false, with \p why
+///        saying so, when it cannot be opened or read or holds more. A regular file's size is
+///        checked before reading; any other (a FIFO, /dev/zero) is read in blocks and stopped at
+///        the limit, so that no file makes the text grow without end (a FIFO with no writer still
+///        waits for one at the open, as for any reader). \p raise says how to raise the limit (ends
+///        the message of a file beyond it).
+inline bool readCapped(const std::filesystem::path& path, std::size_t maxBytes, const std::string& raise,
+                       std::string& text, std::string& why) {
+  std::error_code ec;
+  const bool regular = std::filesystem::is_regular_file(path, ec);
+  if (regular) {
+    const std::uintmax_t size = std::filesystem::file_size(path, ec);
+    if (!ec && size > maxBytes) {
+      why = "the file holds " + formatBytes(static_cast<double>(size)) + " (" + std::to_string(size) +
+            " bytes), more than the limit of " + formatBytes(static_cast<double>(maxBytes)) + raise;
+      return false;
+    }
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    why = "cannot open the file";
+    return false;
+  }
+  text.clear();
+  std::string block(65536, '\0');
+  while (in) {
+    in.read(&block[0], static_cast<std::streamsize>(block.size()));
+    const std::size_t got = static_cast<std::size_t>(in.gcount());
+    if (got > maxBytes - text.size()) {
+      why = std::string(regular ? "the file grew" : "the file is not a regular file and gave") +
+            " more than the limit of " + formatBytes(static_cast<double>(maxBytes)) + " without ending" + raise;
+      return false;
+    }
+    text.append(block, 0, got);
+  }
+  if (in.bad()) {
+    why = "cannot read the file";
+    return false;
+  }
+  return true;
+}
 
 /// \brief Keys allowed in every object of a model file, which the loader does not read.
 inline bool isFreeKey(const std::string& key) { return key == "$schema" || key == "description" || key == "comment"; }
@@ -865,8 +915,10 @@ class Reader {
   void readTable(const std::string& file, const std::string& timeColumn, const std::string& valueColumn,
                  const std::string& ptr, std::vector<double>& times, std::vector<double>& values) const {
     const std::filesystem::path path = folder_ / file;
-    std::ifstream in(path);
-    if (!in) fail(ptr + "/file", "cannot read the table \"" + file + "\" (looked for " + path.string() + ")");
+    std::string text, why;
+    if (!readCapped(path, kMaxModelFileBytes, " (mbkin::kMaxModelFileBytes)", text, why))
+      fail(ptr + "/file", "cannot read the table \"" + file + "\" (looked for " + path.string() + "): " + why);
+    std::istringstream in(text);
     std::string line;
     std::size_t lineNo = 0, timeAt = 0, valueAt = 0, columns = 0, lastTimeLine = 0;
     bool header = false;
@@ -930,15 +982,24 @@ inline Model parseModel(const std::string& text, const std::string& sourceName, 
   return reader.read(root);
 }
 
+/// \brief The text of the model file at \p path, refused beyond \p maxBytes (see kMaxModelFileBytes)
+///        before it is read whole; a FIFO or a device such as /dev/zero is read only up to the limit.
+/// \throws ModelFileError naming the file, its size (or that it gave more) and the limit, or that it
+///         cannot be opened or read
+inline std::string readModelText(const std::string& path, std::size_t maxBytes = kMaxModelFileBytes) {
+  std::string text, why;
+  const std::string raise = " (mbkin::kMaxModelFileBytes; loadModel's maxBytes argument sets another)";
+  if (!detail::model_file::readCapped(path, maxBytes, raise, text, why)) throw ModelFileError(path, "", why);
+  return text;
+}
+
 /// \brief The mechanism of the model file at \p path (table files are read relative to its folder).
-/// \throws ModelFileError when the file cannot be read or is not a valid, kinematically determined model
-inline Model loadModel(const std::string& path, bool requireDetermined = true) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ModelFileError(path, "", "cannot open the file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw ModelFileError(path, "", "cannot read the file");
-  return parseModel(text.str(), path, requireDetermined);
+///        Files larger than \p maxBytes (64 MiB, kMaxModelFileBytes) are refused before they are read.
+/// \throws ModelFileError when the file cannot be read, is too large, or is not a valid,
+///         kinematically determined model
+inline Model loadModel(const std::string& path, bool requireDetermined = true,
+                       std::size_t maxBytes = kMaxModelFileBytes) {
+  return parseModel(readModelText(path, maxBytes), path, requireDetermined);
 }
 
 }  // namespace mbkin
