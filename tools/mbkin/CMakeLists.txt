@@ -76,6 +76,22 @@ message(STATUS "${out}${err}")
                  simulate "${_src}/tests/model/data/overreach.json" --t1 1 --dt 0.01 --out "${_sim}")
   mbkin_cli_test(simulate_too_many_steps 2 "more than 1e\\+07.*GB of trajectory.csv"
                  simulate "${_src}/models/fourbar.json" --t1 10 --dt 1e-7 --out "${_sim}")
+  # resource guards (docs/robustness.md): the output estimated before the run and refused beyond
+  # --max-output (1 GiB by default); model files read with a size limit, /dev/zero included
+  mbkin_cli_test(simulate_output_limit 2
+                 "1000001 steps .* of 18 coordinates would write about [0-9.]+ GiB \\(trajectory.csv and outputs.csv\\), more than the limit of 1 GiB: .*--max-output [0-9]+G"
+                 simulate "${_src}/models/fourbar.json" --t1 1 --dt 1e-6 --out "${_sim}")
+  mbkin_cli_test(simulate_max_output 2 "would write about [0-9.]+ KiB .*more than the limit of 10 KiB"
+                 simulate "${_src}/models/fourbar.json" --t1 1 --dt 0.01 --out "${_sim}" --max-output 10K)
+  mbkin_cli_test(simulate_max_output_raised 0 "simulated four-bar: 101 steps"
+                 simulate "${_src}/models/fourbar.json" --t1 1 --dt 0.01 --out "${_sim}" --max-output 1M --no-plots)
+  mbkin_cli_test(simulate_bad_max_output 2 "--max-output needs a byte count such as 4G, 512M or 0 \\(no limit\\), not 'lots'"
+                 simulate "${_src}/models/fourbar.json" --t1 1 --dt 0.01 --out "${_sim}" --max-output lots)
+  mbkin_cli_test(check_dev_zero 2 "/dev/zero: the file is not a regular file and gave more than the limit of 64 MiB without ending"
+                 check /dev/zero)
+  mbkin_cli_test(simulate_dev_zero 2 "/dev/zero: the file is not a regular file and gave more than the limit of 64 MiB"
+                 simulate /dev/zero --t1 1 --dt 0.01 --out "${_sim}")
+  set_tests_properties(tools.mbkin.check_dev_zero tools.mbkin.simulate_dev_zero PROPERTIES TIMEOUT 10)
   mbkin_cli_test(simulate_bad_policy 2 "unknown policy 'dense'"
                  simulate "${_src}/models/fourbar.json" --t1 1 --dt 0.01 --out "${_sim}" --policy dense)
   mbkin_cli_test(simulate_missing_arguments 2 "needs a model file, --t1, --dt and --out"
@@ -119,6 +135,14 @@ message(STATUS "${out}${err}")
                  sweep "${_fourbar}" --grid "crank drive=0:1:2.5" --out "${_swept}")
   mbkin_cli_test(sweep_too_many 2 "the grid has 100000000 poses, more than 10,000,000"
                  sweep "${_fourbar}" --grid "crank drive=0:1:10000" --grid t=0:1:10000 --out "${_swept}")
+  mbkin_cli_test(sweep_output_limit 2
+                 "9000000 poses of 18 coordinates would write about [0-9.]+ GiB to .* columns a row; limit 1 GiB, --max-output\\).*leave out --coordinates, or raise the limit \\(--max-output [0-9]+G; 0: no limit\\)"
+                 sweep "${_fourbar}" --grid "crank drive=0:1:3000" --grid t=0:1:3000 --coordinates --out "${_swept}")
+  mbkin_cli_test(sweep_memory_limit 2 "keep about [0-9.]+ KiB in memory \\(solved in chunks of 4 poses; limit 1 KiB, --max-memory\\)"
+                 sweep "${_fourbar}" --grid "crank drive=0:1:4" --out "${_swept}" --max-memory 1K)
+  mbkin_cli_test(sweep_dev_zero 2 "/dev/zero: the file is not a regular file and gave more than the limit of 64 MiB"
+                 sweep /dev/zero --grid "t=0:1:2" --out "${_swept}")
+  set_tests_properties(tools.mbkin.sweep_dev_zero PROPERTIES TIMEOUT 10)
   mbkin_cli_test(sweep_twice 2 "'crank drive' is swept twice"
                  sweep "${_fourbar}" --grid "crank drive=0:1:2" --grid "crank drive=0:1:2" --out "${_swept}")
   mbkin_cli_test(sweep_grid_and_samples 2 "give either --grid or --samples, not both"

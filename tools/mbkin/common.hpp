@@ -19,6 +19,8 @@
 #include <utility>
 #include <vector>
 
+#include <mbkin/core/resources.hpp>
+
 namespace mbkin_cli {
 
 inline constexpr int kOk = 0;
@@ -26,6 +28,25 @@ inline constexpr int kAnalysisFailed = 1;
 inline constexpr int kBadInput = 2;
 
 inline bool isHelp(const std::string& a) { return a == "-h" || a == "--help"; }
+
+// The resource guards' defaults (docs/robustness.md, "Resource guards"), changed by --max-output
+// and --max-memory (0: no limit).
+inline constexpr double kDefaultMaxOutput = 1.0 * mbkin::kGiB;
+inline constexpr double kDefaultMaxMemory = 2.0 * mbkin::kGiB;
+// Bytes a number takes in a CSV row (17 significant digits, a sign, a point, an exponent at times,
+// the comma): 20, about the mean where every coordinate moves (mbkin simulate of models/backhoe.json:
+// 18.9 in trajectory.csv, 20.6 in outputs.csv). A planar model's zeros take 2 bytes, so for one the
+// estimate is high (models/fourbar.json: 7.0 in trajectory.csv).
+inline constexpr double kCsvNumberBytes = 20.0;
+
+// A limit as a suggestion for the command line: \p bytes rounded up to whole GiB ("37G").
+inline std::string wholeGiB(double bytes) {
+  return std::to_string(static_cast<long long>(std::ceil(bytes / mbkin::kGiB))) + "G";
+}
+// A limit as a message shows it: "limit 1 GiB", or "no limit" for 0.
+inline std::string limitText(double bytes) {
+  return bytes > 0.0 ? "limit " + mbkin::formatBytes(bytes) : std::string("no limit");
+}
 
 // A number argument: finite, all of the text read.
 inline bool parseNumber(const std::string& text, double& x) {

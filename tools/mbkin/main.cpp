@@ -87,6 +87,7 @@ const char* const kCheckUsage =
 
 const char* const kSimulateUsage =
     "usage: mbkin simulate MODEL.json --t1 T --dt H --out DIR [--t0 T0] [--policy NAME] [--no-plots]\n"
+    "                      [--max-output BYTES]\n"
     "\n"
     "Kinematic simulation of MODEL.json over the time grid T0, T0 + H, ..., T (T0: the file's\n"
     "\"t0\", else 0; s): every step solved for positions, velocities and accelerations, each\n"
@@ -99,6 +100,11 @@ const char* const kSimulateUsage =
     "  --out DIR         the output folder (created if missing; replaced whole by each run)\n"
     "  --policy NAME     linear algebra: sparse (default), eigen, classical\n"
     "  --no-plots        no outputs.gp and no pictures\n"
+    "  --max-output BYTES\n"
+    "                    the most the run may write (default 1G; K, M, G, T: binary units; 0: no\n"
+    "                    limit): estimated before the run (about 20 bytes a number, a row of\n"
+    "                    1 + 3 x coordinates numbers per step), a run beyond it is refused (status 2).\n"
+    "                    The steps are streamed to the files: memory does not grow with them\n"
     "\n"
     "Output in DIR:\n"
     "  trajectory.csv    one row per step: t, then every coordinate (\"boom x\", ..., \"boom phi3\"),\n"
@@ -322,7 +328,7 @@ int runSimulation(const std::string& path, const mbkin::Model& model, const mbki
 
 int simulate(const std::vector<std::string>& args) {
   std::string file, outDir, policy = "sparse";
-  double t0 = 0.0, t1 = 0.0, dt = 0.0;
+  double t0 = 0.0, t1 = 0.0, dt = 0.0, maxOutput = kDefaultMaxOutput;
   bool haveT0 = false, haveT1 = false, haveDt = false, plots = true;
   for (std::size_t k = 1; k < args.size(); ++k) {
     const std::string& a = args[k];
@@ -357,6 +363,14 @@ int simulate(const std::vector<std::string>& args) {
       const std::string* v = value("--policy");
       if (!v) return kBadInput;
       policy = *v;
+    } else if (a == "--max-output") {
+      const std::string* v = value("--max-output");
+      if (!v) return kBadInput;
+      if (!mbkin::parseByteCount(*v, maxOutput)) {
+        std::cerr << "mbkin simulate: --max-output needs a byte count such as 4G, 512M or 0 (no limit), not '" << *v
+                  << "'\n";
+        return kBadInput;
+      }
     } else if (a == "--no-plots") {
       plots = false;
     } else if (!a.empty() && a[0] == '-') {
@@ -398,6 +412,23 @@ int simulate(const std::vector<std::string>& args) {
               << " s) is more than " << kMaxSteps << ", about " << bytes / 1e9
               << " GB of trajectory.csv: take a larger --dt or a shorter span\n";
     return kBadInput;
+  }
+  // The output, estimated before the run: a row of trajectory.csv per step (t and three numbers per
+  // coordinate) and of outputs.csv (t and the outputs' columns). The steps are streamed to the files
+  // (the solver's observer overload), so memory does not grow with them.
+  {
+    const double n = model.system.coordinates(), outputColumns = model.outputs.columns();
+    const double bytes = (count + 1.0) * (1.0 + 3.0 * n) * kCsvNumberBytes +
+                         (outputColumns > 0 ? (count + 1.0) * (1.0 + outputColumns) * kCsvNumberBytes : 0.0);
+    if (maxOutput > 0.0 && bytes > maxOutput) {
+      std::cerr << "mbkin simulate: " << static_cast<long long>(count) << " steps (t0 = " << t0 << " s to t1 = " << t1
+                << " s at dt = " << dt << " s) of " << n << " coordinates would write about " << mbkin::formatBytes(bytes)
+                << " (trajectory.csv" << (outputColumns > 0 ? " and outputs.csv" : "")
+                << "), more than the limit of " << mbkin::formatBytes(maxOutput)
+                << ": take a larger --dt or a shorter span, or raise the limit with --max-output " << wholeGiB(bytes)
+                << " (0: no limit)\n";
+      return kBadInput;
+    }
   }
   // the run's own temporary folder beside --out, swapped in whole at the end (mbkin/io/output_set.hpp)
   mbkin::io::OutputSet::catchInterrupts();

@@ -60,11 +60,19 @@ const char* const kSweepUsage =
     "  --threads N       worker threads (default: one per core)\n"
     "  --device NAME     cpu (default), or opencl: the OpenCL device batch (a GPU if there is one,\n"
     "                    else any OpenCL device), when this mbkin was built with OpenCL\n"
+    "  --max-output BYTES\n"
+    "                    the most the table may take (default 1G; K, M, G, T: binary units; 0: no\n"
+    "                    limit), estimated before the sweep at about 20 bytes a column\n"
+    "  --max-memory BYTES\n"
+    "                    the most memory the sweep may keep (default 2G): the poses are solved in\n"
+    "                    chunks of 65,536 (2,048 geometry variants), a samples table is held whole.\n"
+    "                    A sweep beyond either is refused (exit status 2)\n"
     "\n"
     "Every pose starts from the pose assembled at the nominal driver values (the file's laws at T)\n"
     "from the file's guess. The table's columns: pose, the NAMEs, status, iterations, residual,\n"
     "message (empty on success), the named outputs' columns (as mbkin simulate's outputs.csv),\n"
-    "and with --coordinates the coordinates. At most 10,000,000 poses.\n"
+    "and with --coordinates the coordinates. At most 10,000,000 poses; a samples table of at most\n"
+    "256 MiB, lines of at most 1 MiB.\n"
     "\n"
     "exit codes: 0 every pose solved, 1 some pose failed (the table holds them all with their\n"
     "status) or the table could not be written, 2 bad input (file, arguments)\n";
@@ -166,8 +174,9 @@ void readSamples(const std::string& file, std::vector<std::string>& header, std:
   std::ifstream in(file, std::ios::binary);
   if (!in) throw BadInput{"cannot read the samples table " + file + ": " + std::strerror(errno)};
   constexpr std::size_t kMaxLine = 1 << 20;
+  constexpr std::size_t kMaxFile = std::size_t{256} << 20;  // 10,000,000 rows of some 25 bytes
   std::string line;
-  std::size_t lineNo = 0;
+  std::size_t lineNo = 0, bytes = 0;
   const auto cells = [](const std::string& l) {
     std::vector<std::string> c;
     std::string cell;
@@ -184,8 +193,10 @@ void readSamples(const std::string& file, std::vector<std::string>& header, std:
     line.clear();
     char ch;
     bool any = false;
-    while (in.get(ch) && ch != '\n') {
+    while (in.get(ch) && ++bytes && ch != '\n') {
       any = true;
+      if (bytes > kMaxFile)
+        throw BadInput{file + ":" + std::to_string(lineNo + 1) + ": the samples table is larger than the limit of 256 MiB"};
       if (line.size() >= kMaxLine)
         throw BadInput{file + ":" + std::to_string(lineNo + 1) + ": a line longer than 1 MiB: not a samples table"};
       line += ch;
@@ -322,7 +333,14 @@ bool walkTo(const Plan& p, const mbkin::RuntimeSystem& sys, const Eigen::VectorX
   return true;
 }
 
-int run(Plan& p, const std::string& outFile, bool coordinates, int threads, const std::string& device) {
+// The limits of a sweep's table and memory (docs/robustness.md, "Resource guards").
+struct Limits {
+  double maxOutput = kDefaultMaxOutput;
+  double maxMemory = kDefaultMaxMemory;
+};
+
+int run(Plan& p, const std::string& outFile, bool coordinates, int threads, const std::string& device,
+        const Limits& limits) {
   const auto start = std::chrono::steady_clock::now();
   mbkin::Model nominal, swept;
   try {
@@ -353,6 +371,32 @@ int run(Plan& p, const std::string& outFile, bool coordinates, int threads, cons
   for (const std::string& c : outputs.columnNames()) header.push_back(c);
   if (coordinates)
     for (int c = 0; c < n; ++c) header.push_back(swept.system.describeCoordinate(c));
+  // What the sweep writes and keeps, estimated before it starts. The table: a row per pose of the
+  // header's columns at about kCsvNumberBytes each (the status a word, the message empty on success).
+  // Memory: the poses are solved in chunks of `chunk`, each pose's positions, velocities and
+  // accelerations (3 x n doubles) with its time, inputs, iterations, residual and message kept for
+  // its chunk; a samples table is held whole (each row a vector of its numbers).
+  const long chunk = p.geometry ? 2048 : 65536;
+  {
+    const double poses = static_cast<double>(p.poses), perChunk = static_cast<double>(std::min(chunk, p.poses));
+    const double output = (poses + 1.0) * static_cast<double>(header.size()) * kCsvNumberBytes;
+    const double memory = perChunk * (8.0 * (3.0 * n + 3.0 + p.slots) + sizeof(std::string) + sizeof(int)) +
+                          static_cast<double>(p.rows.size()) * (sizeof(std::vector<double>) + 16.0 + 8.0 * nc);
+    const bool tooLarge = limits.maxOutput > 0.0 && output > limits.maxOutput;
+    const bool tooMuch = limits.maxMemory > 0.0 && memory > limits.maxMemory;
+    if (tooLarge || tooMuch) {
+      std::cerr << "mbkin sweep: " << p.poses << " poses of " << n << " coordinates would write about "
+                << mbkin::formatBytes(output) << " to " << outFile << " (" << header.size()
+                << " columns a row; " << limitText(limits.maxOutput) << ", --max-output) and keep about "
+                << mbkin::formatBytes(memory) << " in memory (solved in chunks of " << std::min(chunk, p.poses)
+                << (p.rows.empty() ? " poses" : " poses, the samples table whole") << "; "
+                << limitText(limits.maxMemory) << ", --max-memory): take fewer poses"
+                << (coordinates ? " or leave out --coordinates" : "") << ", or raise the limit ("
+                << (tooLarge ? "--max-output " + wholeGiB(output) : "") << (tooLarge && tooMuch ? ", " : "")
+                << (tooMuch ? "--max-memory " + wholeGiB(memory) : "") << "; 0: no limit)\n";
+      return kBadInput;
+    }
+  }
   // the table is written under a temporary name beside --out and renamed over it when whole
   std::unique_ptr<mbkin::io::AtomicFile> file;
   try {
@@ -389,7 +433,6 @@ int run(Plan& p, const std::string& outFile, bool coordinates, int threads, cons
   Eigen::VectorXd lastQ;
   std::vector<double> lastV;
 
-  const long chunk = p.geometry ? 2048 : 65536;
   long failed = 0, solved = 0;
   std::map<std::string, long> byStatus;
   Progress progress(static_cast<int>(std::min<long>(p.poses, 2147483647L)), "sweeping", "pose");
@@ -605,6 +648,7 @@ int sweep(const std::vector<std::string>& args) {
   double t = 0.0;
   bool haveT = false, coordinates = false;
   int threads = 0;
+  Limits limits;
   for (std::size_t k = 1; k < args.size(); ++k) {
     const std::string& a = args[k];
     const auto value = [&](const char* name) -> const std::string* {
@@ -646,6 +690,12 @@ int sweep(const std::vector<std::string>& args) {
         std::cerr << "mbkin sweep: unknown device '" << device << "': cpu or opencl\n";
         return kBadInput;
       }
+    } else if (a == "--max-output" || a == "--max-memory") {
+      if (!(v = value(a.c_str()))) return kBadInput;
+      if (!mbkin::parseByteCount(*v, a == "--max-output" ? limits.maxOutput : limits.maxMemory)) {
+        std::cerr << "mbkin sweep: " << a << " needs a byte count such as 4G, 512M or 0 (no limit), not '" << *v << "'\n";
+        return kBadInput;
+      }
     } else if (a == "--coordinates") {
       coordinates = true;
     } else if (!a.empty() && a[0] == '-') {
@@ -669,11 +719,7 @@ int sweep(const std::vector<std::string>& args) {
   Plan p;
   p.modelFile = file;
   try {
-    std::ifstream in(file, std::ios::binary);
-    if (!in) throw mbkin::ModelFileError(file, "", "cannot open the file");
-    std::ostringstream text;
-    text << in.rdbuf();
-    p.root = mbkin::detail::model_file::parseText(text.str(), file);
+    p.root = mbkin::detail::model_file::parseText(mbkin::readModelText(file), file);
     p.patched = p.root;
     // the file's own input laws hold their fallback values, as in mbkin check and simulate: the
     // sweep's input slots are its own
@@ -715,7 +761,7 @@ int sweep(const std::vector<std::string>& args) {
     return kBadInput;
   }
   p.t = haveT ? t : p.root.value("t0", 0.0);
-  return run(p, outFile, coordinates, threads, device);
+  return run(p, outFile, coordinates, threads, device, limits);
 }
 
 }  // namespace mbkin_cli
