@@ -1,15 +1,25 @@
 // The model loader's size guard (issue 17): a file beyond the limit (kMaxModelFileBytes, 64 MiB, or
 // loadModel's maxBytes) is refused before it is read whole, naming the file, its size and the
 // limit; a device that never ends (/dev/zero) is read only up to the limit, as a model file and as
-// a table file a model names. The files are made here: a sparse file stands for a large one.
+// a table file a model names, and so is a FIFO whose writer never stops. The files are made here: a
+// sparse file stands for a large one.
 
 #include <catch2/catch.hpp>
 
 #include <chrono>
+#include <csignal>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
+#include <vector>
+
+#if defined(__unix__) || defined(__APPLE__)
+#include <sys/stat.h>  // mkfifo
+#define MBKIN_TEST_HAVE_FIFO 1
+#endif
 
 #include <nlohmann/json.hpp>
 
@@ -109,3 +119,28 @@ TEST_CASE("model files: /dev/zero is read only up to the limit, as a model file 
   }
   CHECK(secondsSince(start) < 30.0);  // 64 MiB read: not forever, whatever the build
 }
+
+#ifdef MBKIN_TEST_HAVE_FIFO
+TEST_CASE("model files: a FIFO whose writer never stops is read only up to the limit", "[model][resources]") {
+  Scratch s;
+  const fs::path fifo = s.dir / "endless.json";
+  REQUIRE(mkfifo(fifo.c_str(), 0600) == 0);
+  // the writer sends blocks until the reader closes its end (a failed write, not SIGPIPE, ends it)
+  const auto previous = std::signal(SIGPIPE, SIG_IGN);
+  std::thread writer([&] {
+    std::FILE* f = std::fopen(fifo.c_str(), "w");
+    if (!f) return;
+    std::setvbuf(f, nullptr, _IONBF, 0);
+    const std::vector<char> block(65536, ' ');
+    while (std::fwrite(block.data(), 1, block.size(), f) == block.size()) {
+    }
+    std::fclose(f);
+  });
+  const auto start = std::chrono::steady_clock::now();
+  const std::string e = errorOfLoad(fifo.string(), 4 << 20);
+  writer.join();
+  std::signal(SIGPIPE, previous);
+  CHECK(secondsSince(start) < 30.0);
+  CHECK_THAT(e, Contains("endless.json: the file is not a regular file and gave more than the limit of 4 MiB without ending"));
+}
+#endif
