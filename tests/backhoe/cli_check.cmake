@@ -2,7 +2,12 @@
 # registered in examples/backhoe/CMakeLists.txt).
 #
 #   cmake -DPROGRAM=<exe> -DARGS=<a|b|c> -DEXPECT_EXIT=<n> -DEXPECT_REGEX=<regex>
-#         [-DCLEAN_DIR=<dir>] [-DEXPECT_FILES=<f1|f2>] [-DEXPECT_ROWS=<file=n|...>] -P cli_check.cmake
+#         [-DCLEAN_DIR=<dir>] [-DEXPECT_FILES=<f1|f2>] [-DEXPECT_ROWS=<file=n|...>]
+#         [-DLONG_LINE_FILE=<path>] [-DBIG_FILE=<path>] -P cli_check.cmake
+#
+# Written before the run, for the waypoint reader's limits (made here rather than kept in the
+# source tree): LONG_LINE_FILE one line of 80 KiB ("0,0,0,..."), BIG_FILE 16 MiB of comment lines
+# and one line more.
 #
 # Lists are separated by '|', since add_test splits its arguments at ';'.
 #
@@ -25,6 +30,15 @@ endforeach()
 
 if(DEFINED CLEAN_DIR AND NOT CLEAN_DIR STREQUAL "")
   file(REMOVE_RECURSE "${CLEAN_DIR}")
+endif()
+
+if(DEFINED LONG_LINE_FILE AND NOT LONG_LINE_FILE STREQUAL "")
+  string(REPEAT "0," 40960 _line)
+  file(WRITE "${LONG_LINE_FILE}" "${_line}\n")
+endif()
+if(DEFINED BIG_FILE AND NOT BIG_FILE STREQUAL "")
+  string(REPEAT "# a comment line of 32 bytes...\n" 524288 _lines)  # 32 bytes x 2^19 = 16 MiB
+  file(WRITE "${BIG_FILE}" "${_lines}# and one more line\n")
 endif()
 
 execute_process(COMMAND "${PROGRAM}" ${ARGS}
