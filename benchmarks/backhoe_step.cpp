@@ -15,6 +15,9 @@
 // step/opencl-gpu/* (built with mbkin::opencl) are the OpenCL policies: the products of the Newton
 // step (the kept inverse's, and the refinement's) on the device, the LU on the host.
 //
+// step/fourbar-<policy>/lu: a full step of examples/fourbar's four-bar (18 coordinates) at 1 ms along
+// its crank revolution: the mechanism that chose the solver's default policy (design.md).
+//
 // iteration/<policy>/<lu|inverse>: one Newton iteration in context, at the predicted pose of a step
 // in the reach-out phase: evaluate Phi and Phi_q, factorize, solve (lu), or evaluate Phi and apply
 // the kept inverse (inverse, the paper's product).
@@ -79,6 +82,48 @@ void fullStep(benchmark::State& st, NewtonStep stepKind, Policy policy = Policy(
     benchmark::DoNotOptimize(s.qdd.data());
   }
   st.counters["newton_iterations_per_step"] = static_cast<double>(iterations) / static_cast<double>(st.iterations());
+}
+
+// The four-bar of examples/fourbar, one full step per iteration around its crank revolution.
+template <class Policy>
+void fourBarStep(benchmark::State& st) {
+  constexpr Ground ground;
+  constexpr Body<0, Cardan123> crank;
+  constexpr Body<1, Cardan123> coupler;
+  constexpr Body<2, Cardan123> rocker;
+  constexpr double kOB = 0.05, kBC = 0.15, kDC = 0.09, kOD = 0.12;
+  const auto sys = makeSystem(Revolute(ground, crank, {0, 0, 0}, {0, 0, 0}, axisZ, axisZ).named("O"),
+                              Spherical(crank, coupler, {kOB, 0, 0}, {0, 0, 0}).named("B"),
+                              Universal(coupler, rocker, {kBC, 0, 0}, {kDC, 0, 0}, axisY, axisZ).named("C"),
+                              Revolute(ground, rocker, {kOD, 0, 0}, {0, 0, 0}, axisZ, axisZ).named("D"),
+                              RotationDriver(ground, crank, axisZ, linear(0.5, 10.0)).named("crank motor"));
+  KinematicSolver<std::decay_t<decltype(sys)>, Policy> solver(sys);
+  State start;
+  start.q = Eigen::VectorXd::Zero(18);
+  setCoordinates(crank, start.q, {0, 0, 0}, {0, 0, 0.5});
+  setCoordinates(coupler, start.q, {0.044, 0.024, 0}, {0, 0, 0.3});
+  setCoordinates(rocker, start.q, {kOD, 0, 0}, {0, 0, 1.6});
+  if (!solver.solve(start, 0.0)) {
+    st.SkipWithError("the four-bar does not assemble at t = 0");
+    return;
+  }
+  constexpr double h = 1e-3;
+  constexpr int steps = 628;  // one revolution at 10 rad/s
+  State s = start;
+  int k = 0;
+  for (auto _ : st) {
+    if (++k > steps) {
+      k = 1;
+      s = start;
+    }
+    s.q += h * s.qd + (0.5 * h * h) * s.qdd;
+    const SolveReport rep = solver.solve(s, k * h);
+    if (!rep) {
+      st.SkipWithError(rep.message.c_str());
+      return;
+    }
+    benchmark::DoNotOptimize(s.qdd.data());
+  }
 }
 
 // One Newton iteration at the predicted pose of the step to t = 1.001 s (reach-out phase).
@@ -157,6 +202,9 @@ void registerAll() {
                                  [k](benchmark::State& st) { fullStep<EigenPolicy, RuntimeSystem>(st, k); })
         ->Unit(benchmark::kMicrosecond);
   }
+  benchmark::RegisterBenchmark("step/fourbar-sparse/lu", fourBarStep<SparseLUPolicy>)->Unit(benchmark::kMicrosecond);
+  benchmark::RegisterBenchmark("step/fourbar-eigen/lu", fourBarStep<EigenPolicy>)->Unit(benchmark::kMicrosecond);
+  benchmark::RegisterBenchmark("step/fourbar-classical/lu", fourBarStep<ClassicalPolicy>)->Unit(benchmark::kMicrosecond);
   benchmark::RegisterBenchmark("step/sparse-structural/lu", [](benchmark::State& st) {
     SparseLUPolicy structural;
     structural.useNumericZeros(false);
