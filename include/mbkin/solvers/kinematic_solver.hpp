@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "../body/kinematics.hpp"
+#include "../core/config.hpp"
 #include "../core/error.hpp"
 #include "../core/resources.hpp"
 #include "../linalg/sparse_policy.hpp"
@@ -491,8 +492,8 @@ class SolverCore {
   /// \p tEnd, positions only, to the first time that cannot be solved; if there is none, it stands.
   /// InvalidInput failures are returned as they are. SolveReport::limitTime is t*; \p limit, when
   /// given, gets the pose there.
-  SolveReport diagnose(const State& solved, double tFailed, const SolveReport& failure, double tEnd, double step,
-                       State* limit = nullptr) {
+  MBKIN_NOINLINE SolveReport diagnose(const State& solved, double tFailed, const SolveReport& failure, double tEnd,
+                                      double step, State* limit = nullptr) {
     if (failure.status == Status::InvalidInput || failure.status == Status::Success) return failure;
     const SolverOptions saved = opt_;
     struct Restore {
@@ -1025,6 +1026,17 @@ class SolverCore {
   bool sensitivityCheck(const Eigen::VectorXd& q, double t, const Eigen::VectorXd& qd, const Eigen::VectorXd* qdd,
                         bool fixedVelocity, SolveReport& rep) {
     if (!(lastRc_ < opt_.conditionCheck) || !haveFactors_) return true;
+    // No solve at all where the estimate itself says that the conditioning is not much worse than
+    // at the last check (the same cube law as the move's, below, on the estimate's ratio)
+    if (checkedMove_ > 0.0) {
+      const double r = std::max(1.0, checkedRc_ / lastRc_);
+      if (std::max(checkedChange_, kChangeFloor) * r * r * r < kCheckMargin * opt_.resultTolerance) return true;
+    }
+    return checkSensitivity(q, t, qd, qdd, fixedVelocity, rep);
+  }
+  // The check itself, out of line: it runs at few steps, and inlined it would crowd the step's code.
+  MBKIN_NOINLINE bool checkSensitivity(const Eigen::VectorXd& q, double t, const Eigen::VectorXd& qd,
+                                       const Eigen::VectorXd* qdd, bool fixedVelocity, SolveReport& rep) {
     const int n = table_->size;
     const double tau = opt_.residualTolerance;
     probe_.resize(n);
@@ -1070,6 +1082,7 @@ class SolverCore {
     velocityChange_ = dv;
     rep.sensitivity = std::max(dv, da);
     checkedMove_ = move;
+    checkedRc_ = lastRc_;
     checkedChange_ = rep.sensitivity;
     if (rep.sensitivity <= opt_.resultTolerance) return true;
     const bool velocities = dv >= da;
@@ -1123,6 +1136,7 @@ class SolverCore {
   Eigen::VectorXd probe_, shifted_, shiftedQd_, shiftedQdd_;  // the sensitivity check's pose and results
   double velocityChange_ = 0.0;                // the check's change of the velocities
   double checkedMove_ = -1.0, checkedChange_ = 0.0;  // the move (per unit tolerance) and the change of the last check
+  double checkedRc_ = 0.0;                           // ... and the estimate there
   static constexpr double kCheckMargin = 0.01;     // a skipped check's predicted change: below this * resultTolerance
   static constexpr double kChangeFloor = 1e-14;    // a measured change counts as at least this (round-off)
   std::string illConditionedWhy_;              // ... and its message
