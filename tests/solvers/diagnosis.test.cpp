@@ -24,10 +24,13 @@ TEMPLATE_TEST_CASE("a four-bar driven past its toggle is a lock-up at the closed
   const auto sys = makeFourBar(g, linear(th0, w));
   const double dt = GENERATE(1e-2, 1e-3, 1e-5);
   INFO("policy " << TestType::kName << ", dt = " << dt);
-  const TimeGrid grid{0.0, 0.1, dt};
+  // the finest step starts 8 ms before the toggle (about 800 steps; the sanitizer job runs this at -O0)
+  const double t0 = dt < 1e-4 ? 0.03 : 0.0;
+  const TimeGrid grid{t0, 0.1, dt};
+  const Eigen::VectorXd guess = fourBarGuess(g, th0 + w * t0);
 
   KinematicSolver<std::decay_t<decltype(sys)>, TestType> solver(sys);
-  const SimulationResult run = solver.simulate(fourBarGuess(g, th0), grid);
+  const SimulationResult run = solver.simulate(guess, grid);
   INFO(run.error());
   REQUIRE(run.report.status == Status::LockUp);
   CHECK(std::abs(th0 + w * run.report.limitTime - toggle) < 1e-6);
@@ -38,7 +41,7 @@ TEMPLATE_TEST_CASE("a four-bar driven past its toggle is a lock-up at the closed
 
   // the monitor reports the same lock-up, with the joints of the singular direction
   KinematicSolver<std::decay_t<decltype(sys)>, TestType> watched(sys);
-  const MonitoredRun m = simulateMonitored(watched, fourBarGuess(g, th0), grid);
+  const MonitoredRun m = simulateMonitored(watched, guess, grid);
   INFO(m.report.message);
   REQUIRE(m.lockedUp);
   CHECK(m.report.status == Status::LockUp);
@@ -51,11 +54,13 @@ TEMPLATE_TEST_CASE("a slider driven past dead centre is a lock-up at x = l + r, 
                    MBKIN_TEST_POLICIES) {
   const SliderCrankGeometry g;  // r = 0.05, l = 0.2: dead centre at x = 0.25 m, reached at t = 0.5 s
   const auto sys = makeSliderDrivenSliderCrank(g, linear(0.2, 0.1));
-  const double th0 = std::acos((g.r * g.r + 0.2 * 0.2 - g.l * g.l) / (2 * g.r * 0.2));
   const double dt = GENERATE(1e-2, 1e-3, 1e-5);
   INFO("policy " << TestType::kName << ", dt = " << dt);
+  // the finest step starts 20 ms before the dead centre (2,000 steps), the others at t = 0
+  const double t0 = dt < 1e-4 ? 0.48 : 0.0, x0 = 0.2 + 0.1 * t0;
+  const double th0 = std::acos((g.r * g.r + x0 * x0 - g.l * g.l) / (2 * g.r * x0));
   KinematicSolver<std::decay_t<decltype(sys)>, TestType> solver(sys);
-  const SimulationResult run = solver.simulate(sliderCrankGuess(g, th0), TimeGrid{0.0, 1.0, dt});
+  const SimulationResult run = solver.simulate(sliderCrankGuess(g, th0), TimeGrid{t0, 1.0, dt});
   INFO(run.error());
   REQUIRE(run.report.status == Status::LockUp);
   CHECK(std::abs(0.2 + 0.1 * run.report.limitTime - (g.l + g.r)) < 1e-9);

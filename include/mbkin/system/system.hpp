@@ -71,7 +71,11 @@ struct KinematicallyDetermined<Coordinates<C>, JointEquations<J>, DriverEquation
                 "must equal the number of coordinates (6 per moving body). The counts are the template "
                 "arguments of mbkin::detail::KinematicallyDetermined<Coordinates<...>, JointEquations<...>, "
                 "DriverEquations<...>> in the compiler's \"In instantiation of\" line: the joints leave Coordinates - JointEquations "
-                "degrees of freedom, and the drivers must fix exactly that many.");
+                "degrees of freedom, and the drivers must fix exactly that many. More equations than coordinates "
+                "can still be a consistent set with redundant joints (four revolutes closing a loop in space): "
+                "build it with mbkin::makeRedundantSystem(mbkin::AllowRedundant{}, ...) and solve it with "
+                "mbkin::solvePositionLeastSquares (mbkin/analysis/redundancy.hpp), or use joints with fewer "
+                "equations (docs/user-guide.md, \"Redundant joints\").");
   static constexpr bool value = true;
 };
 
