@@ -24,8 +24,8 @@ TEMPLATE_TEST_CASE("a four-bar driven past its toggle is a lock-up at the closed
   const auto sys = makeFourBar(g, linear(th0, w));
   const double dt = GENERATE(1e-2, 1e-3, 1e-5);
   INFO("policy " << TestType::kName << ", dt = " << dt);
-  // the finest step starts 8 ms before the toggle (about 800 steps; the sanitizer job runs this at -O0)
-  const double t0 = dt < 1e-4 ? 0.03 : 0.0;
+  // the finest step starts 1.6 ms before the toggle (about 160 steps; the sanitizer job runs this at -O0)
+  const double t0 = dt < 1e-4 ? 0.036 : 0.0;
   const TimeGrid grid{t0, 0.1, dt};
   const Eigen::VectorXd guess = fourBarGuess(g, th0 + w * t0);
 
@@ -56,8 +56,8 @@ TEMPLATE_TEST_CASE("a slider driven past dead centre is a lock-up at x = l + r, 
   const auto sys = makeSliderDrivenSliderCrank(g, linear(0.2, 0.1));
   const double dt = GENERATE(1e-2, 1e-3, 1e-5);
   INFO("policy " << TestType::kName << ", dt = " << dt);
-  // the finest step starts 20 ms before the dead centre (2,000 steps), the others at t = 0
-  const double t0 = dt < 1e-4 ? 0.48 : 0.0, x0 = 0.2 + 0.1 * t0;
+  // the finest step starts 5 ms before the dead centre (500 steps), the others at t = 0
+  const double t0 = dt < 1e-4 ? 0.495 : 0.0, x0 = 0.2 + 0.1 * t0;
   const double th0 = std::acos((g.r * g.r + x0 * x0 - g.l * g.l) / (2 * g.r * x0));
   KinematicSolver<std::decay_t<decltype(sys)>, TestType> solver(sys);
   const SimulationResult run = solver.simulate(sliderCrankGuess(g, th0), TimeGrid{t0, 1.0, dt});

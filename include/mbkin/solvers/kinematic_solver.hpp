@@ -286,6 +286,7 @@ class SolverCore {
     if (!optionsUsable(rep)) return rep;
     if (!checkVector(q, "the position guess q", rep)) return rep;
     double lastStep = 0.0, lastResidual = std::numeric_limits<double>::infinity();
+    double earlier[3] = {lastResidual, lastResidual, lastResidual};  // the residuals of the last three iterates
     // Full Newton needs Phi_q at every iterate, and the velocity solve needs it at the last one:
     // evaluating both together shares the point and vector terms. nu comes along (the drivers' rows
     // only, a few operations with the time functions' values at hand), so that the last iterate's
@@ -306,6 +307,14 @@ class SolverCore {
           if (!why.empty()) return fail(rep, Status::NoConvergence, why);
         }
         return rep;
+      }
+      // diagnose()'s bisection gives up on an iteration that stalls: beyond a toggle there is no root,
+      // and the iterates wander until maxIterations. Newton converging to a root, even to the double
+      // root at a toggle (linear, ratio 1/2), cuts the residual far below 0.9 in three iterations.
+      if (stallStop_) {
+        if (k >= 3 && rep.residual > 0.9 * earlier[k % 3])
+          return fail(rep, Status::NoConvergence, "the iteration stalls: residual " + num(rep.residual));
+        earlier[k % 3] = rep.residual;
       }
       if (k == opt_.maxIterations) {
         return fail(rep, Status::NoConvergence,
@@ -504,6 +513,10 @@ class SolverCore {
     opt_.conditionCheck = 0.0;  // positions and the predictor's velocities only
     opt_.maxIterations = std::max(opt_.maxIterations, 50);
     opt_.step = NewtonStep::LUSolve;
+    struct StallRestore {
+      bool& on;
+      ~StallRestore() { on = false; }
+    } stallRestore{stallStop_};
     const int n = table_->size;
     State lo;
     lo.t = solved.t;
@@ -542,6 +555,9 @@ class SolverCore {
       }
       if (!std::isfinite(hi)) return failure;  // solvable all the way: the ill-conditioning is the finding
     }
+    // the bisection's solves that fail (all those beyond the toggle) stop as soon as they stall; the
+    // step back above needs every iteration, from a pose that may be the toggle itself
+    stallStop_ = true;
     const double tBeyond = hi;  // the first time found that cannot be reached: what was asked there
     const double tol = 1e-12 * std::max(1.0, std::abs(hi));
     for (int k = 0; k < 200 && hi - lo.t > tol; ++k) {
@@ -1132,6 +1148,7 @@ class SolverCore {
   mutable bool denseJacobianStale_ = false;  // ... and data_->J is not that Phi_q
   double jacobianTime_ = 0.0;                // the time of that evaluation
   double lastRc_ = -1.0;                      // the reciprocal condition estimate of the factors in use
+  bool stallStop_ = false;                    // diagnose(): solvePosition() stops a stalled iteration
   Eigen::VectorXd lastQ_, trialQ_;            // simulate(): the last solved pose; diagnose(): a trial pose
   Eigen::VectorXd probe_, shifted_, shiftedQd_, shiftedQdd_;  // the sensitivity check's pose and results
   double velocityChange_ = 0.0;                // the check's change of the velocities
