@@ -5,6 +5,7 @@
 #include <mbkin/analysis.hpp>
 
 #include <Eigen/LU>
+#include <Eigen/SVD>
 #include <map>
 #include <string>
 
@@ -164,6 +165,24 @@ TEST_CASE("least squares: consistent redundant systems are solved, inconsistent 
     REQUIRE(a);
     CHECK(qdd[6 * 2 + 5] == Approx(x.a4).epsilon(1e-8));
     CHECK(qdd[6 * 1 + 5] == Approx(x.a3).epsilon(1e-8));
+    // each solve reports the reciprocal condition of the rank-18 part it inverted (1-norm); the
+    // 2-norm's sigma_18 / sigma_1 from an SVD bounds it within a factor of n = 18 either way
+    typename std::decay_t<decltype(sys)>::Data data;
+    sys.evaluate(q, 0.0, kEvalJacobian, data);
+    const Eigen::MatrixXd J = data.J;
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J);
+    const double rc2 = svd.singularValues()[17] / svd.singularValues()[0];
+    REQUIRE(svd.singularValues().size() == 18);  // 21 rows of rank 18: full column rank
+    REQUIRE(rc2 > 1e-9);
+    for (const SolveReport* r : {&v, &a}) {
+      CHECK(r->reciprocalCondition > rc2 / 18);
+      CHECK(r->reciprocalCondition < rc2 * 18);
+    }
+    CHECK(v.reciprocalCondition == a.reciprocalCondition);  // the same Phi_q
+    Eigen::VectorXd again = q;
+    const SolveReport p = solvePositionLeastSquares(sys, again, 0.0);
+    REQUIRE(p);
+    CHECK(p.reciprocalCondition == Approx(v.reciprocalCondition).epsilon(1e-6));
     const RedundancyReport r = checkRedundancy(sys, q, 0.0);
     CHECK(r.redundantCount() == 3);
     for (const RedundantEquation& e : r.redundant) CHECK_THAT(e.description, Contains("rocker pin"));

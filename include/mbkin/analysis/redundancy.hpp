@@ -238,6 +238,21 @@ inline bool lsCheck(const Eigen::VectorXd& v, int n, const char* what, SolveRepo
     }
   return true;
 }
+// The reciprocal condition number, in the 1-norm, of the part of Phi_q that a least-squares solve
+// inverts: the r x r triangle T of the complete orthogonal decomposition J = Q [T 0; 0 0] Z^T
+// (r = the numerical rank), which has J's r nonzero singular values. 1 / (||T||_1 ||T^-1||_1), with
+// T^-1 formed (O(r^3), as the decomposition itself); 0 when the rank is 0.
+inline double codReciprocalCondition(const Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd>& cod) {
+  const Eigen::Index r = cod.rank();
+  if (r == 0) return 0.0;
+  const Eigen::MatrixXd t = cod.matrixT().topLeftCorner(r, r).triangularView<Eigen::Upper>();
+  Eigen::MatrixXd inverse = Eigen::MatrixXd::Identity(r, r);
+  t.triangularView<Eigen::Upper>().solveInPlace(inverse);
+  const double norm = t.cwiseAbs().colwise().sum().maxCoeff();
+  const double inverseNorm = inverse.cwiseAbs().colwise().sum().maxCoeff();
+  const double rc = 1.0 / (norm * inverseNorm);
+  return std::isfinite(rc) ? rc : 0.0;
+}
 }  // namespace detail
 
 /// \brief Position analysis of a (possibly redundant) system by Gauss-Newton with minimum-norm
@@ -246,7 +261,9 @@ inline bool lsCheck(const Eigen::VectorXd& v, int n, const char* what, SolveRepo
 /// A consistent redundant system (the redundant equations hold wherever the others do, as for a
 /// planar loop built of spatial joints) converges like Newton. An inconsistent one (a mis-sized
 /// link) stalls with a residual above tolerance and is reported as NoConvergence naming the worst
-/// equation: never Success with a residual above tolerance.
+/// equation: never Success with a residual above tolerance. SolveReport::reciprocalCondition is the
+/// reciprocal condition number (1-norm) of the rank-r part of \f$\Phi_q\f$ at the last correction
+/// (the velocity and acceleration solves report it for theirs).
 template <class Sys>
 SolveReport solvePositionLeastSquares(const Sys& sys, Eigen::VectorXd& q, double t,
                                       const LeastSquaresOptions& options = {}) {
@@ -268,7 +285,10 @@ SolveReport solvePositionLeastSquares(const Sys& sys, Eigen::VectorXd& q, double
     rep.residual = data.phi.cwiseAbs().maxCoeff(&rep.worstEquation);
     if (!data.phi.allFinite() || !data.J.allFinite())
       return detail::lsFail(rep, Status::InvalidInput, "non-finite residual or Jacobian near " + sys.describeEquation(rep.worstEquation));
-    if (rep.residual <= options.residualTolerance && lastStep <= options.stepTolerance) return rep;
+    if (rep.residual <= options.residualTolerance && lastStep <= options.stepTolerance) {
+      rep.reciprocalCondition = detail::codReciprocalCondition(cod);  // k > 0: lastStep is finite
+      return rep;
+    }
     if (k == options.maxIterations)
       return detail::lsFail(rep, Status::NoConvergence,
                             "no convergence after " + std::to_string(k) + " iterations: residual " +
@@ -295,6 +315,7 @@ SolveReport lsLinear(const Sys& sys, const Eigen::MatrixXd& J, const Eigen::Vect
   cod.setThreshold(options.relativeRankTolerance);
   cod.compute(J);
   rep.factorizations = 1;
+  rep.reciprocalCondition = codReciprocalCondition(cod);
   x = cod.solve(b);
   const Eigen::VectorXd r = J * x - b;
   rep.residual = r.cwiseAbs().maxCoeff(&rep.worstEquation);
