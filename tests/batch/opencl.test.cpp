@@ -105,6 +105,23 @@ TEST_CASE("OpenCL batch (PoCL): the slider-crank's rotation driver, N = 0 and N 
   CHECK(worstDeviceVsCpu(d1, BatchSolver<Sys>(sys).solve(one)) < 1e-10);
 }
 
+TEST_CASE("OpenCL batch (PoCL): unusable BatchOptions refuse the batch, naming the field", "[batch][opencl]") {
+  const mbkin_test::SliderCrankGeometry g;
+  const auto sys = mbkin_test::makeSliderCrank(g, linear(0.5, 0.0));
+  using Sys = std::decay_t<decltype(sys)>;
+  BatchInputs in;
+  in.times = Eigen::VectorXd::Zero(4);
+  in.guess = mbkin_test::sliderCrankGuess(g, 0.5);
+  BatchOptions o;
+  o.solver.maxIterations = -5;
+  opencl::DeviceBatchSolver<Sys> dev(sys, cpuDevice(), o);
+  const BatchResult r = dev.solve(in);
+  INFO(r.error);
+  CHECK(r.size() == 0);
+  CHECK(r.error == "mbkin::opencl::DeviceBatchSolver: " + checkOptions(o));
+  CHECK_THAT(r.error, Catch::Matchers::Contains("SolverOptions::maxIterations is -5"));
+}
+
 TEST_CASE("OpenCL batch (PoCL): pinned and pageable transfers give the same poses", "[batch][opencl]") {
   const auto sys = makeInputBackhoe();
   const BatchInputs in = randomInputs(300, 61u, true);

@@ -269,6 +269,12 @@ class DeviceBatchSolver {
   void solve(const BatchInputs& in, BatchResult& out, const BatchVariants<Sys>& variants = {}) {
     timing_ = BatchTiming{};
     const Eigen::Index nv = variants.given() ? variants.size() : -1;
+    const std::string badOptions = checkOptions(opt_);
+    if (!badOptions.empty()) {
+      out.resize(n_, 0);
+      out.error = "mbkin::opencl::DeviceBatchSolver: " + badOptions;
+      return;
+    }
     const std::string bad = mbkin::detail::checkBatchShape(in, n_, nv);
     if (!bad.empty()) {
       out.resize(n_, 0);
