@@ -135,7 +135,15 @@ if(DEFINED mbkin_SOURCE_DIR AND MBKIN_BUILD_TESTS AND BUILD_TESTING)
                    -DEXPECT_EXIT=2
                    "-DEXPECT_REGEX=--waypoints: .*big.csv line 524289: the file is larger than the limit of 16 MiB"
                    -P "${_bh_check}")
+  add_test(NAME backhoe/cli/waypoints_too_many
+           COMMAND "${CMAKE_COMMAND}" "-DPROGRAM=$<TARGET_FILE:backhoe>"
+                   "-DARGS=--waypoints|${_bh_work}/many.csv|--out|${_bh_work}/many"
+                   "-DMANY_WAYPOINTS_FILE=${_bh_work}/many.csv"
+                   -DEXPECT_EXIT=2
+                   "-DEXPECT_REGEX=--waypoints: .*many.csv line 100001: more waypoints than the limit of 100000"
+                   -P "${_bh_check}")
   set_tests_properties(backhoe/cli/dt_too_small backhoe/cli/max_output backhoe/cli/bad_max_memory
                        backhoe/cli/waypoints_dev_zero backhoe/cli/waypoints_long_line backhoe/cli/waypoints_big_file
+                       backhoe/cli/waypoints_too_many
                        PROPERTIES LABELS backhoe PASS_REGULAR_EXPRESSION "cli_check: passed" TIMEOUT 10)
 endif()

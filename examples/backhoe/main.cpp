@@ -169,7 +169,7 @@ std::vector<Waypoint> readWaypoints(const std::string& file) {
     std::vector<std::string> fields;
     for (std::string x; in >> x;) fields.push_back(x);
     if (fields.empty()) continue;
-    const std::string where = file + " line " + std::to_string(number);
+    const std::string where = "--waypoints: " + file + " line " + std::to_string(number);
     if (fields.size() != 4) {
       std::fclose(f);
       throw UsageError(where + ": expected 4 numbers (t, boom, arm, bucket), found " + std::to_string(fields.size()) +

@@ -3,11 +3,11 @@
 #
 #   cmake -DPROGRAM=<exe> -DARGS=<a|b|c> -DEXPECT_EXIT=<n> -DEXPECT_REGEX=<regex>
 #         [-DCLEAN_DIR=<dir>] [-DEXPECT_FILES=<f1|f2>] [-DEXPECT_ROWS=<file=n|...>]
-#         [-DLONG_LINE_FILE=<path>] [-DBIG_FILE=<path>] -P cli_check.cmake
+#         [-DLONG_LINE_FILE=<path>] [-DBIG_FILE=<path>] [-DMANY_WAYPOINTS_FILE=<path>] -P cli_check.cmake
 #
 # Written before the run, for the waypoint reader's limits (made here rather than kept in the
 # source tree): LONG_LINE_FILE one line of 80 KiB ("0,0,0,..."), BIG_FILE 16 MiB of comment lines
-# and one line more.
+# and one line more, MANY_WAYPOINTS_FILE 101,000 waypoints at t = 0, 1, 2, ... s (1.6 MB).
 #
 # Lists are separated by '|', since add_test splits its arguments at ';'.
 #
@@ -39,6 +39,20 @@ endif()
 if(DEFINED BIG_FILE AND NOT BIG_FILE STREQUAL "")
   string(REPEAT "# a comment line of 32 bytes...\n" 524288 _lines)  # 32 bytes x 2^19 = 16 MiB
   file(WRITE "${BIG_FILE}" "${_lines}# and one more line\n")
+endif()
+
+if(DEFINED MANY_WAYPOINTS_FILE AND NOT MANY_WAYPOINTS_FILE STREQUAL "")
+  # 101 blocks of 1,000 lines "<i><jjj>,1.6,1.6,1.3": one string(APPEND) a line would take minutes
+  set(_block "")
+  foreach(j RANGE 1000 1999)
+    string(SUBSTRING "${j}" 1 3 _j)
+    string(APPEND _block "@${_j},1.6,1.6,1.3\n")
+  endforeach()
+  file(WRITE "${MANY_WAYPOINTS_FILE}" "")
+  foreach(i RANGE 0 100)
+    string(REPLACE "@" "${i}" _lines "${_block}")
+    file(APPEND "${MANY_WAYPOINTS_FILE}" "${_lines}")
+  endforeach()
 endif()
 
 execute_process(COMMAND "${PROGRAM}" ${ARGS}

@@ -3,7 +3,8 @@
 
 #include <catch2/catch.hpp>
 
-#include <unistd.h>  // getpid
+#include <sys/wait.h>  // WIFEXITED
+#include <unistd.h>    // getpid
 
 #include <algorithm>
 #include <cmath>
@@ -76,4 +77,39 @@ TEST_CASE("mbkin simulate writes outputs.csv as the closed form has it, and the 
   for (const auto& e : fs::directory_iterator(out)) CHECK(e.path().string().find(".part") == std::string::npos);
   fs::remove_all(out);
   fs::remove(out.string() + ".log");
+}
+
+TEST_CASE("mbkin simulate that cannot write its files says why and leaves the previous set as it was",
+          "[tools]") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("mbkin-write-failure-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path out = dir / "run", log = dir / "log.txt";
+  const auto simulate = [&](const std::string& limits, const std::string& args) {
+    // the shell's file-size limit (ulimit -f, KiB) with SIGXFSZ ignored: a write beyond it fails with
+    // EFBIG, as a full disk fails with ENOSPC, and the program goes on to handle it
+    const std::string cmd = "bash -c \"" + limits + "'" + MBKIN_CLI + "' simulate '" + kModels + "/backhoe.json' " +
+                            args + " --out '" + out.string() + "'\" > '" + log.string() + "' 2>&1";
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  REQUIRE(simulate("", "--t1 0.05 --dt 0.01") == 0);  // the previous set: 6 steps
+  const std::string manifest = readText((out / "mbkin-run.json").string());
+  const std::string trajectory = readText((out / "trajectory.csv").string());
+  REQUIRE(!manifest.empty());
+
+  const int rc = simulate("trap '' XFSZ; ulimit -f 64; ", "--t1 2 --dt 1e-3");  // ~2.6 MB of trajectory
+  const std::string said = readText(log.string());
+  INFO(said);
+  CHECK(rc == 1);
+  CHECK_THAT(said, Contains("cannot write '") && Contains("trajectory.csv': File too large") &&
+                       Contains(out.string() + " was left as it was"));
+  CHECK(readText((out / "mbkin-run.json").string()) == manifest);
+  CHECK(readText((out / "trajectory.csv").string()) == trajectory);
+  for (const auto& e : fs::directory_iterator(dir)) {  // no temporary folder of the failed run
+    CAPTURE(e.path().string());
+    CHECK((e.path() == out || e.path() == log));
+  }
+  fs::remove_all(dir);
 }

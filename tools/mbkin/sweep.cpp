@@ -11,6 +11,7 @@
 
 #include <chrono>
 #include <cstring>
+#include <filesystem>
 #include <functional>
 #include <iostream>
 #include <map>
@@ -175,6 +176,13 @@ void readSamples(const std::string& file, std::vector<std::string>& header, std:
   if (!in) throw BadInput{"cannot read the samples table " + file + ": " + std::strerror(errno)};
   constexpr std::size_t kMaxLine = 1 << 20;
   constexpr std::size_t kMaxFile = std::size_t{256} << 20;  // 10,000,000 rows of some 25 bytes
+  // a regular file says its size: one beyond the limit is refused before it is read (a pipe is
+  // counted as it is read, below)
+  std::error_code sizeError;
+  const std::uintmax_t size = std::filesystem::file_size(file, sizeError);
+  if (!sizeError && size > kMaxFile)
+    throw BadInput{file + ": the samples table has " + mbkin::formatBytes(static_cast<double>(size)) +
+                   ", more than the limit of 256 MiB"};
   std::string line;
   std::size_t lineNo = 0, bytes = 0;
   const auto cells = [](const std::string& l) {
