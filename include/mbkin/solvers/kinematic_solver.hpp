@@ -383,10 +383,7 @@ class SolverCore {
     rep.factorizations += v.factorizations + a.factorizations;
     // the estimate of the factors the velocities and accelerations were solved with
     rep.reciprocalCondition = lastRc_;
-    if (!sensitivityCheck(s.q, t, s.qd, &s.qdd, false, rep)) {
-      rep.analysis = rep.sensitivity == velocityChange_ ? Analysis::Velocity : Analysis::Acceleration;
-      fail(rep, Status::IllConditioned, illConditionedWhy_);
-    }
+    sensitivityCheck(s.q, t, s.qd, &s.qdd, false, rep);  // fails rep as the velocity or acceleration analysis
     return rep;
   }
 
@@ -414,8 +411,8 @@ class SolverCore {
       const double tLast = s.t;
       if (k > 0) {
         const double h = t - s.t;
-        lastQ_ = s.q;  // the solved pose, for diagnose() if this step fails
-        s.q += h * s.qd + (0.5 * h * h) * s.qdd;
+        lastQ_.swap(s.q);  // the solved pose, kept for diagnose() if this step fails
+        s.q = lastQ_ + h * s.qd + (0.5 * h * h) * s.qdd;
       }
       rep = solve(s, t);
       if (!rep) {
@@ -978,14 +975,17 @@ class SolverCore {
     return out;
   }
 
+  // The constraint's part of an equation's description: describeEquation() words a row as "<constraint>"
+  // or "<constraint>, equation k of m (...)" (System::describeEquation, RuntimeSystem's alike).
+  static std::string constraintLabel(const std::string& equation) { return equation.substr(0, equation.find(", equation")); }
+
   std::string describeRows(const std::vector<int>& rows) const {
     if (rows.empty()) return "(the policy has no transposed solve: mbkin::explainSingularity names the joints)";
     // each constraint once, by its label ("Revolute 'crank pin' (ground - body 0)")
     std::vector<std::string> seen;
     std::string out;
     for (int r : rows) {
-      const std::string d = describeEquation(r);
-      const std::string label = d.substr(0, d.find(", equation"));
+      const std::string label = constraintLabel(describeEquation(r));
       if (std::find(seen.begin(), seen.end(), label) != seen.end()) continue;
       seen.push_back(label);
       out += (out.empty() ? "" : ", ") + label;
@@ -1010,8 +1010,7 @@ class SolverCore {
     std::string lastLabel;
     bool first = true;
     for (int r : drivers) {
-      const std::string label = table_->describeEquation(system_, r);
-      const std::string name = label.substr(0, label.find(", equation"));
+      const std::string name = constraintLabel(table_->describeEquation(system_, r));
       if (name == lastLabel) continue;
       lastLabel = name;
       m << (first ? "" : "; ") << name << " = " << drivenValue(r, tLimit) << " (asked " << drivenValue(r, tAsked)
@@ -1034,9 +1033,9 @@ class SolverCore {
   // condition estimate below conditionCheck, solves the velocities (and, with qdd, the accelerations)
   // again at q + dq, where Phi_q dq = tau e: a pose whose residual is within the position tolerance
   // tau (e: a fixed pattern of signs), that the position solve could as well have returned. When
-  // they change by more than resultTolerance, the solve cannot vouch for them: false, with
-  // rep.sensitivity the change and illConditionedWhy_ the cause naming the equations near singularity
-  // (for standalone solves, rep is failed here). \p fixedVelocity: the accelerations of the given qd
+  // they change by more than resultTolerance, the solve cannot vouch for them: false, with rep failed
+  // as IllConditioned (the analysis whose results changed most, the equations near singularity named)
+  // and rep.sensitivity the change. \p fixedVelocity: the accelerations of the given qd
   // (solveAcceleration), not of the velocities solved at q + dq. Leaves the workspace evaluated at
   // q (and qd) again; the factors are those of q + dq, which the next solve refines or refreshes.
   bool sensitivityCheck(const Eigen::VectorXd& q, double t, const Eigen::VectorXd& qd, const Eigen::VectorXd* qdd,
@@ -1068,7 +1067,7 @@ class SolverCore {
       const double r = std::max(1.0, move / checkedMove_);
       if (std::max(checkedChange_, kChangeFloor) * r * r * r < kCheckMargin * opt_.resultTolerance) return true;
     }
-    const std::string nearSingular = describeRows(weakestRows());
+    const std::vector<int> weakest = weakestRows();  // with the factors of q, before those of q + dq
     shifted_ = q + dq_;
     SolveReport scratch = begin(rep.analysis, t);
     bool solved = evaluate(shifted_, fixedVelocity ? &qd : nullptr, t,
@@ -1095,7 +1094,6 @@ class SolverCore {
       evaluate(q, &qd, t, kEvalJacobian | kEvalNu | kEvalGamma, back);
     else
       evaluate(q, nullptr, t, kEvalJacobian | kEvalNu, back);
-    velocityChange_ = dv;
     rep.sensitivity = std::max(dv, da);
     checkedMove_ = move;
     checkedRc_ = lastRc_;
@@ -1110,10 +1108,10 @@ class SolverCore {
       m << rep.sensitivity << " of their size";
     else
       m << "more than they can be solved";
-    m << " (resultTolerance " << opt_.resultTolerance << "), so they are not trusted; nearest to singular: " << nearSingular
-      << " (a toggle or dead centre, a driven distance near 0, or joints that leave a direction free)";
-    illConditionedWhy_ = m.str();
-    if (qdd == nullptr || fixedVelocity) fail(rep, Status::IllConditioned, illConditionedWhy_);
+    m << " (resultTolerance " << opt_.resultTolerance << "), so they are not trusted; nearest to singular: "
+      << describeRows(weakest) << " (a toggle or dead centre, a driven distance near 0, or joints that leave a direction free)";
+    rep.analysis = velocities ? Analysis::Velocity : Analysis::Acceleration;
+    fail(rep, Status::IllConditioned, m.str());
     return false;
   }
 
@@ -1151,12 +1149,10 @@ class SolverCore {
   bool stallStop_ = false;                    // diagnose(): solvePosition() stops a stalled iteration
   Eigen::VectorXd lastQ_, trialQ_;            // simulate(): the last solved pose; diagnose(): a trial pose
   Eigen::VectorXd probe_, shifted_, shiftedQd_, shiftedQdd_;  // the sensitivity check's pose and results
-  double velocityChange_ = 0.0;                // the check's change of the velocities
   double checkedMove_ = -1.0, checkedChange_ = 0.0;  // the move (per unit tolerance) and the change of the last check
   double checkedRc_ = 0.0;                           // ... and the estimate there
   static constexpr double kCheckMargin = 0.01;     // a skipped check's predicted change: below this * resultTolerance
   static constexpr double kChangeFloor = 1e-14;    // a measured change counts as at least this (round-off)
-  std::string illConditionedWhy_;              // ... and its message
   InputFrame inputs_{};                      // the input values of setInputs() (the arrays are the caller's)
   bool haveInputs_ = false;                  // setInputs() was called (and not clearInputs())
 };
