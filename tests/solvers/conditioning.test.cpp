@@ -8,6 +8,7 @@
 #include <cmath>
 #include <random>
 
+#include "../../examples/backhoe/backhoe_model.hpp"
 #include "../support/mechanisms.hpp"
 
 using namespace mbkin;
@@ -193,4 +194,66 @@ TEMPLATE_TEST_CASE("near the four-bar's toggle and the slider-crank's dead centr
   CHECK(illConditioned >= 10);  // ... nor nothing
   WARN("policy " << TestType::kName << ": " << successes << " Success (none wrong), " << illConditioned
                  << " IllConditioned, " << other << " other of 120 near-singular poses");
+}
+
+TEMPLATE_TEST_CASE("near the backhoe's bucket-linkage toggle no Success is wrong", "[solvers][conditioning]",
+                   MBKIN_TEST_POLICIES) {
+  // The bucket cylinder's length l(b) over the bucket's angle b to the arm (arm frame, the closed form
+  // of backhoe::bucketToggleLength) has its minimum at the toggle, about 1.0767 m. With the boom and
+  // arm cylinders held, the cylinder l3(t) = l(b) + v t turns the bucket at b' = v / l_b and
+  // b'' = -l_bb b'^2 / l_b; l_b and l_bb by five-point differences of l(b), which is smooth in b
+  // (h = 1e-3: truncation and round-off near 1e-13 m).
+  using namespace mbkin::backhoe;
+  using namespace mbkin::backhoe::geometry;
+  const auto lengthAt = [](double b) {
+    const PlanePoint L = backhoe::detail::plus(kM, backhoe::detail::rotated(b, kL));
+    const PlanePoint J = backhoe::detail::circleIntersection(kK, kHLinkLength, L, kSideLinkLength, true, "bucket four-bar");
+    return backhoe::detail::length(backhoe::detail::minus(J, kI));
+  };
+  const double l1 = 1.6, l2 = 1.6, lmin = bucketToggleLength();
+  CHECK(lmin == Approx(1.0767).margin(1e-4));
+  const SolverOptions opt;
+  // A cylinder length within round-off of the minimum is still some 1e-5 rad from the toggle, so the
+  // rates' errors stay near resultTolerance (3.5e-6 at most unchecked, conditionCheck = 0) instead
+  // of reaching order 1 as at the four-bar's toggle: here a Success is wrong above resultTolerance.
+  const double wrongAbove = opt.resultTolerance;
+  std::mt19937 rng(20261222);
+  std::uniform_real_distribution<double> exponent(2.0, 11.0), rate(1.0, 30.0), unit(0.0, 1.0);
+  int successes = 0, illConditioned = 0, other = 0, wrong = 0;
+  const int samples = 40;
+  for (int k = 0; k < samples; ++k) {
+    const PlanarPose pose = planarPose(l1, l2, lmin + std::pow(10.0, -exponent(rng)));
+    const double b = pose.angle[backhoe::bucket.kId] - pose.angle[backhoe::arm.kId];
+    const double l3 = lengthAt(b), v = (unit(rng) < 0.5 ? -1 : 1) * rate(rng) * 0.01;
+    const double h = 1e-3;
+    const double fp2 = lengthAt(b + 2 * h), fp1 = lengthAt(b + h), fm1 = lengthAt(b - h), fm2 = lengthAt(b - 2 * h);
+    const double lb = (-fp2 + 8 * fp1 - 8 * fm1 + fm2) / (12 * h);
+    const double lbb = (-fp2 + 16 * fp1 - 30 * l3 + 16 * fm1 - fm2) / (12 * h * h);
+    const double bd = v / lb, bdd = -lbb * bd * bd / lb;
+    const auto sys = makeBackhoe(constant(l1), constant(l2), linear(l3, v));
+    KinematicSolver<std::decay_t<decltype(sys)>, TestType> solver(sys);
+    State s;
+    s.q = coordinates(pose);
+    const SolveReport rep = solver.solve(s, 0.0);
+    const int angle = 6 * backhoe::bucket.kId + 5;  // the third 3-1-3 angle: the planar angle (planarAngles)
+    if (rep.status == Status::Success && std::abs(s.q[angle] - pose.angle[backhoe::bucket.kId]) < 1e-6) {
+      ++successes;
+      const double e = relativeError(s, std::vector<int>{angle}, {bd}, {bdd});
+      INFO("backhoe bucket cylinder " << l3 - lmin << " m above the toggle, error " << e << ", rcond "
+                                      << rep.reciprocalCondition);
+      if (e > wrongAbove) ++wrong;
+      CHECK(e <= wrongAbove);
+    } else if (rep.status == Status::IllConditioned) {
+      ++illConditioned;
+      CHECK_THAT(rep.message, Contains("bucket") || Contains("H-link") || Contains("side link"));
+    } else {
+      ++other;  // a failed position solve, or the linkage's other branch
+    }
+  }
+  INFO(successes << " successes, " << illConditioned << " ill-conditioned, " << other << " other");
+  CHECK(wrong == 0);
+  CHECK(successes > 5);
+  CHECK(illConditioned >= 5);
+  WARN("policy " << TestType::kName << ": " << successes << " Success (none wrong), " << illConditioned
+                 << " IllConditioned, " << other << " other of " << samples << " poses near the bucket toggle");
 }
