@@ -16,16 +16,25 @@
 //            off): the baseline of the locality order
 //   near_pageable (device) the near poses through pageable host memory: the baseline of the pinned
 //            transfers
+//   near_one_piece (device) the near poses pinned, but uploaded, solved and downloaded in one piece
+//            (setChunk(0)): the baseline of the pipeline in chunks of 65,536 poses over three queues
 //   pin_variants the near poses, each on its own geometry variant (every pin and both links within
 //            +-1 mm: a Monte-Carlo tolerance set), BatchVariants
 //   schedule (CPU) the digging cycle (spline drivers) in 1 ms steps (back and forth), chained: each
 //            pose from the one before by q + h qd + h^2/2 qdd, as a simulation does
-// Counters: poses_per_s (the figure), newton_per_pose, host_poses (device poses the host redid).
+// Counters: poses_per_s (the figure), newton_per_pose, host_poses (device poses the host redid),
+// bytes_per_pose (what crosses the bus both ways), chunks.
+//
+// And the bus itself: bus/device/<write|read>_<pinned|pageable>/MiB, one buffer of that many MiB
+// to (write) or from (read) the device, enqueue to finish; pinned: CL_MEM_ALLOC_HOST_PTR, mapped
+// (what the batch's pinned transfers use), pageable: a std::vector. Counter GB_per_s (1e9 bytes).
 #include <benchmark/benchmark.h>
 
 #include <mbkin/batch/batch_solver.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <map>
 #include <memory>
@@ -200,7 +209,8 @@ void cpuVariants(benchmark::State& st) {
 }
 
 #ifdef MBKIN_BENCH_OPENCL
-void deviceBatch(benchmark::State& st, Guess g, int mode = 0) {  // mode 0: pinned, 1: pageable, 2: pin variants
+// mode 0: pinned, 1: pageable, 2: pin variants, 3: pinned in one piece (no pipeline)
+void deviceBatch(benchmark::State& st, Guess g, int mode = 0) {
   const long N = st.range(0);
   const BatchInputs& in = inputs(N, g);
   const std::vector<Sys>* var = mode == 2 ? &pinVariants(N) : nullptr;
@@ -215,6 +225,7 @@ void deviceBatch(benchmark::State& st, Guess g, int mode = 0) {  // mode 0: pinn
     return;
   }
   solver->setPinnedTransfers(mode != 1);
+  solver->setChunk(mode == 3 ? 0 : opencl::DeviceBatchSolver<Sys>::kChunk);
   const BatchVariants<Sys> variants = var ? BatchVariants<Sys>(*var) : BatchVariants<Sys>();
   BatchResult res;
   solver->solve(in, res, variants);  // warm-up: the kernel build, the buffers
@@ -237,7 +248,48 @@ void deviceBatch(benchmark::State& st, Guess g, int mode = 0) {  // mode 0: pinn
   st.counters["us_kernel"] = 1e6 * kern / n;
   st.counters["us_download"] = 1e6 * down / n;
   st.counters["us_host"] = 1e6 * host / n;
+  st.counters["chunks"] = static_cast<double>(solver->timing().chunks);
+  // up: the driver values (3 a driver), the guess, the varied model numbers; down: q, qd, qdd, the
+  // status, the iterations and the residual
+  const double upBytes = 8.0 * (3 * 3 + (in.guesses.size() > 0 ? Sys::kCoordinates : 0) + solver->variantNumbers() * (var ? 1 : 0));
+  const double downBytes = 8.0 * 3 * Sys::kCoordinates + 4 + 4 + 8;
+  st.counters["bytes_per_pose"] = upBytes + downBytes;
   st.SetLabel(solver->runtime().info().name + " / " + solver->runtime().info().driverVersion);
+}
+
+// One buffer of st.range(0) MiB to or from the device, enqueue to finish.
+void bus(benchmark::State& st, bool write, bool pinned) {
+  const std::size_t bytes = static_cast<std::size_t>(st.range(0)) << 20;
+  std::shared_ptr<opencl::Runtime> rt;
+  try {
+    rt = opencl::Runtime::shared(deviceSelector());
+  } catch (const opencl::Error& e) {
+    st.SkipWithError(e.what());
+    return;
+  }
+  cl::Buffer device = rt->allocate(bytes, write ? CL_MEM_READ_ONLY : CL_MEM_WRITE_ONLY);
+  std::vector<double> pageable;
+  std::unique_ptr<opencl::detail::PinnedStaging> staging;
+  double* host = nullptr;
+  if (pinned) {
+    staging = std::make_unique<opencl::detail::PinnedStaging>(*rt);
+    host = staging->ensure(bytes);
+  } else {
+    pageable.assign(bytes / sizeof(double), 1.0);
+    host = pageable.data();
+  }
+  std::fill_n(host, bytes / sizeof(double), 1.0);  // touched: no first-touch page faults in the timing
+  cl::CommandQueue& q = rt->queue();
+  const auto once = [&] {
+    const cl_int e = write ? q.enqueueWriteBuffer(device, CL_TRUE, 0, bytes, host)
+                           : q.enqueueReadBuffer(device, CL_TRUE, 0, bytes, host);
+    if (e != CL_SUCCESS) st.SkipWithError("the transfer failed");
+  };
+  once();  // warm-up
+  for (auto _ : st) once();
+  st.SetBytesProcessed(static_cast<std::int64_t>(st.iterations()) * static_cast<std::int64_t>(bytes));
+  st.counters["GB_per_s"] = benchmark::Counter(static_cast<double>(bytes) / 1e9, benchmark::Counter::kIsIterationInvariantRate);
+  st.SetLabel(rt->info().name);
 }
 #endif
 
@@ -262,6 +314,17 @@ void registerAll() {
                                           [](benchmark::State& st) { deviceBatch(st, Guess::Near, 2); });
   dv->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
   for (long N : {1000L, 10000L, 100000L, 1000000L}) dv->Arg(N);
+  auto* whole = benchmark::RegisterBenchmark("batch/device/near_one_piece",
+                                             [](benchmark::State& st) { deviceBatch(st, Guess::Near, 3); });
+  whole->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
+  for (long N : {100000L, 1000000L}) whole->Arg(N);
+  for (const bool write : {true, false})
+    for (const bool pinned : {true, false}) {
+      const std::string name = std::string("bus/device/") + (write ? "write" : "read") + (pinned ? "_pinned" : "_pageable");
+      auto* b = benchmark::RegisterBenchmark(name.c_str(), [write, pinned](benchmark::State& st) { bus(st, write, pinned); });
+      b->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
+      for (long mib : {1L, 16L, 256L}) b->Arg(mib);
+    }
 #endif
   const std::pair<const char*, Guess> guesses[] = {
       {"exact", Guess::Exact}, {"near", Guess::Near}, {"chain", Guess::Chain}, {"nominal", Guess::Nominal}};

@@ -143,6 +143,46 @@ TEST_CASE("OpenCL batch (PoCL): pinned and pageable transfers give the same pose
   CHECK(worstDeviceVsCpu(dev.solve(more), BatchSolver<InputBackhoe>(sys).solve(more)) < 1e-10);
 }
 
+TEST_CASE("OpenCL batch (PoCL): a batch pipelined in chunks over three queues gives the poses of one piece",
+          "[batch][opencl]") {
+  const auto sys = makeInputBackhoe();
+  BatchInputs in = randomInputs(450, 63u, true);
+  in.inputs(0, 130) = 2.5;  // out of stroke, in the third chunk: the host answers
+  opencl::DeviceBatchSolver<InputBackhoe> dev(sys, cpuDevice());
+  CHECK(dev.chunk() == opencl::DeviceBatchSolver<InputBackhoe>::kChunk);  // the default
+  dev.setChunk(0);
+  const BatchResult whole = dev.solve(in);
+  CHECK(dev.timing().chunks == 1);
+  for (const bool pinned : {true, false}) {
+    INFO((pinned ? "pinned" : "pageable") << " transfers");
+    dev.setPinnedTransfers(pinned);
+    dev.setChunk(64);  // 8 chunks, the last of 2 poses
+    const BatchResult piped = dev.solve(in);
+    CHECK(dev.timing().chunks == 8);
+    CHECK(dev.timing().upload == 0.0);
+    CHECK(dev.timing().download == 0.0);
+    CHECK(piped.q == whole.q);
+    CHECK(piped.qd == whole.qd);
+    CHECK(piped.qdd == whole.qdd);
+    CHECK(piped.iterations == whole.iterations);
+    CHECK(piped.residual == whole.residual);
+    CHECK(piped.status == whole.status);
+    CHECK(piped.failed() == 1);
+    CHECK(piped.status[130] == Status::InvalidInput);
+  }
+  // a common guess (written once, before the chunks' kernels) and times
+  BatchInputs common = randomInputs(200, 64u, false);
+  common.guess = backhoe::initialGuess(1.65, 1.75, 1.30);
+  dev.setChunk(0);
+  const BatchResult one = dev.solve(common);
+  dev.setChunk(50);
+  const BatchResult four = dev.solve(common);
+  CHECK(dev.timing().chunks == 4);
+  CHECK(four.q == one.q);
+  CHECK(four.qdd == one.qdd);
+  CHECK(worstDeviceVsCpu(four, BatchSolver<InputBackhoe>(sys).solve(common)) < 1e-10);
+}
+
 #else
 
 TEST_CASE("OpenCL batch: not built (mbkin::opencl is off)", "[batch][opencl]") {

@@ -68,6 +68,14 @@ TEST_CASE("OpenCL batch variants (PoCL): Monte-Carlo pins equal each variant sol
   // and the earlier set runs on the larger kernel too (its other numbers are the nominal ones)
   CHECK(worstAgainstAloneVariants<SparseLUPolicy>(variants, in, dev.solve(in, variants)) < 1e-10);
   CHECK(dev.variantNumbers() == 23);
+
+  // in chunks of 10 poses over three queues, each chunk's model numbers with it: the same poses
+  dev.setChunk(10);
+  const BatchResult piped = dev.solve(in, allVariants);
+  CHECK(dev.timing().chunks == 7);
+  CHECK(piped.q == d2.q);
+  CHECK(piped.qdd == d2.qdd);
+  CHECK(piped.status == d2.status);
 }
 
 TEST_CASE("OpenCL batch variants (PoCL): failing variants fail alone, with the CPU's words", "[batch][opencl]") {

@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstring>
 #include <memory>
@@ -46,6 +47,10 @@ struct BatchTiming {
   double download = 0.0;      ///< poses, statuses and residuals back
   double host = 0.0;          ///< poses solved again on the host
   Eigen::Index hostPoses = 0;  ///< how many poses the host solved again
+  /// The chunks the poses crossed the bus and were solved in (DeviceBatchSolver::setChunk). With
+  /// more than one, uploads, kernels and downloads overlap: kernel is their time together, from the
+  /// first upload to the last pose copied out, and upload and download are 0.
+  int chunks = 1;
 };
 
 namespace detail {
@@ -333,25 +338,39 @@ class DeviceBatchSolver {
     const bool perPose = in.guesses.size() > 0;
     const std::size_t guessCount = perPose ? static_cast<std::size_t>(N) * n_ : static_cast<std::size_t>(n_);
     ensureBuffers(static_cast<std::size_t>(N), guessCount, var ? static_cast<std::size_t>(N) * geoCount_ : 1);
-    cl::CommandQueue& q = rt_->queue();
-    const std::size_t n = static_cast<std::size_t>(N);
-    if (var && geoCount_ > 0)
-      check(q.enqueueWriteBuffer(bGeo_, CL_FALSE, 0, sizeof(double) * geo_.size(), geo_.data()), "geometry");
-    check(q.enqueueWriteBuffer(bDrv_, CL_FALSE, 0, sizeof(double) * drvCount, drvOut_), "driver values");
+    const std::size_t n = static_cast<std::size_t>(N), nq = static_cast<std::size_t>(n_);
+    const std::size_t nd = static_cast<std::size_t>(std::max(1, nd_)), ng = var ? geoCount_ : 0;
+    // In chunks of chunk_ poses over kPipelineQueues in-order queues when the batch is larger: chunk
+    // c's upload, kernel and download on queue c mod 3, so that one chunk's upload, another's kernel
+    // and a third's download overlap (a GPU's copy engines and its compute units work at once); the
+    // host copies a chunk's poses out of pinned memory while the later chunks are on the device.
+    const std::size_t chunk = chunk_ > 0 && n > chunk_ ? chunk_ : n;
+    const std::size_t chunks = (n + chunk - 1) / chunk;
+    const bool overlap = chunks > 1;
+    const int lanes = overlap ? kPipelineQueues : 1;
+    while (static_cast<int>(lanes_.size()) < lanes - 1) {
+      cl_int err = CL_SUCCESS;
+      lanes_.emplace_back(rt_->context(), rt_->device(), 0, &err);
+      check(err, "a command queue");
+    }
+    const auto lane = [&](std::size_t c) -> cl::CommandQueue& {
+      const std::size_t l = c % static_cast<std::size_t>(lanes);
+      return l == 0 ? rt_->queue() : lanes_[l - 1];
+    };
+    timing_.chunks = static_cast<int>(chunks);
     const double* guessSrc = perPose ? in.guesses.data() : in.guess.data();
-    if (pinned_ && perPose) {  // through pinned memory, copied on every core while the driver values go over
+    if (pinned_ && perPose) {  // through pinned memory, copied on every core
       if (!stGuess_) stGuess_ = std::make_unique<detail::PinnedStaging>(*rt_);
       double* staged = stGuess_->ensure(sizeof(double) * guessCount);
       detail::parallelCopy(staged, guessSrc, sizeof(double) * guessCount, copyThreads());
       guessSrc = staged;
     }
-    check(q.enqueueWriteBuffer(bGuess_, CL_FALSE, 0, sizeof(double) * guessCount, guessSrc), "guesses");
-    rt_->finish();
-    lap(timing_.upload);
+    if (!perPose)  // the one guess, before any chunk's kernel on any queue
+      check(rt_->queue().enqueueWriteBuffer(bGuess_, CL_TRUE, 0, sizeof(double) * nq, guessSrc), "guesses");
 
     cl::Kernel& kernel = var ? kernelGeo_ : kernel_;
-    int a = 0;
-    cl_int e = kernel.setArg(a++, static_cast<cl_int>(N));
+    int a = 1;  // argument 0, the end of the chunk's poses, is set for each chunk
+    cl_int e = CL_SUCCESS;
     const auto arg = [&](const auto& v) {
       if (e == CL_SUCCESS) e = kernel.setArg(a++, v);
     };
@@ -372,44 +391,65 @@ class DeviceBatchSolver {
     arg(bIter_);
     arg(bRes_);
     check(e, "kernel arguments");
-    const std::size_t local = static_cast<std::size_t>(local_);
-    const std::size_t global = (n + local - 1) / local * local;
-    e = q.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(global), cl::NDRange(local));
-    if (e != CL_SUCCESS)
-      throw Error(ErrorKind::LaunchFailed, "cannot launch mbkin_batch_solve for " + std::to_string(n) + " poses", e);
-    rt_->finish();
-    lap(timing_.kernel);
 
     status_.resize(n);
-    const std::size_t nq = static_cast<std::size_t>(n_);
-    const std::size_t block = sizeof(double) * n * nq;
-    if (pinned_) {
-      // q, qd, qdd into pinned memory, each copied out on every core while the next one comes over
-      if (!stOut_) stOut_ = std::make_unique<detail::PinnedStaging>(*rt_);
-      double* staged = stOut_->ensure(3 * block);
-      const cl::Buffer* from[3] = {&bQ_, &bQd_, &bQdd_};
-      double* to[3] = {out.q.data(), out.qd.data(), out.qdd.data()};
-      cl::Event done[3];
-      for (int i = 0; i < 3; ++i)
-        check(q.enqueueReadBuffer(*from[i], CL_FALSE, 0, block, staged + static_cast<std::size_t>(i) * n * nq,
-                                  nullptr, &done[i]),
-              "poses");
-      check(q.flush(), "poses");
-      for (int i = 0; i < 3; ++i) {
-        check(done[i].wait(), "poses");
-        detail::parallelCopy(to[i], staged + static_cast<std::size_t>(i) * n * nq, block, copyThreads());
-      }
-    } else {
-      check(q.enqueueReadBuffer(bQ_, CL_FALSE, 0, block, out.q.data()), "positions");
-      check(q.enqueueReadBuffer(bQd_, CL_FALSE, 0, block, out.qd.data()), "velocities");
-      check(q.enqueueReadBuffer(bQdd_, CL_FALSE, 0, block, out.qdd.data()), "accelerations");
-    }
-    check(q.enqueueReadBuffer(bStatus_, CL_FALSE, 0, sizeof(cl_int) * n, status_.data()), "statuses");
     static_assert(sizeof(cl_int) == sizeof(int), "mbkin::opencl: cl_int and int differ");
-    check(q.enqueueReadBuffer(bIter_, CL_FALSE, 0, sizeof(cl_int) * n, out.iterations.data()), "iterations");
-    check(q.enqueueReadBuffer(bRes_, CL_FALSE, 0, sizeof(double) * n, out.residual.data()), "residuals");
-    rt_->finish();
-    lap(timing_.download);
+    double* staged = nullptr;  // q, qd and qdd in pinned memory, one block after the other
+    if (pinned_) {
+      if (!stOut_) stOut_ = std::make_unique<detail::PinnedStaging>(*rt_);
+      staged = stOut_->ensure(3 * sizeof(double) * n * nq);
+    }
+    double* const to[3] = {out.q.data(), out.qd.data(), out.qdd.data()};  // n_ x N, column by column
+    const cl::Buffer* const from[3] = {&bQ_, &bQd_, &bQdd_};
+    std::vector<std::array<cl::Event, 3>> arrived(chunks);  // each chunk's q, qd and qdd read
+    const std::size_t local = static_cast<std::size_t>(local_);
+    for (std::size_t c = 0; c < chunks; ++c) {
+      const std::size_t b = c * chunk, len = std::min(chunk, n - b);
+      cl::CommandQueue& q = lane(c);
+      const auto write = [&](const cl::Buffer& buf, std::size_t first, std::size_t count, const double* src,
+                             const char* what) {
+        check(q.enqueueWriteBuffer(buf, CL_FALSE, sizeof(double) * first, sizeof(double) * count, src + first), what);
+      };
+      if (ng > 0) write(bGeo_, b * ng, len * ng, geo_.data(), "geometry");
+      write(bDrv_, b * nd, len * nd, drvOut_, "driver values");
+      if (perPose) write(bGuess_, b * nq, len * nq, guessSrc, "guesses");
+      if (!overlap) {
+        rt_->finish();
+        lap(timing_.upload);
+      }
+      check(kernel.setArg(0, static_cast<cl_int>(b + len)), "kernel arguments");
+      e = q.enqueueNDRangeKernel(kernel, cl::NDRange(b), cl::NDRange((len + local - 1) / local * local),
+                                 cl::NDRange(local));
+      if (e != CL_SUCCESS)
+        throw Error(ErrorKind::LaunchFailed, "cannot launch mbkin_batch_solve for " + std::to_string(len) + " poses", e);
+      if (!overlap) {
+        rt_->finish();
+        lap(timing_.kernel);
+      }
+      const std::size_t bytes = sizeof(double) * len * nq, at = sizeof(double) * b * nq;
+      for (std::size_t i = 0; i < 3; ++i)
+        check(q.enqueueReadBuffer(*from[i], CL_FALSE, at, bytes, staged ? staged + i * n * nq + b * nq : to[i] + b * nq,
+                                  nullptr, &arrived[c][i]),
+              "poses");
+      check(q.enqueueReadBuffer(bStatus_, CL_FALSE, sizeof(cl_int) * b, sizeof(cl_int) * len, status_.data() + b),
+            "statuses");
+      check(q.enqueueReadBuffer(bIter_, CL_FALSE, sizeof(cl_int) * b, sizeof(cl_int) * len, out.iterations.data() + b),
+            "iterations");
+      check(q.enqueueReadBuffer(bRes_, CL_FALSE, sizeof(double) * b, sizeof(double) * len, out.residual.data() + b),
+            "residuals");
+      check(q.flush(), "a flush");
+    }
+    // in order, each block copied out of pinned memory on every core while the next ones travel
+    for (std::size_t c = 0; c < chunks; ++c) {
+      const std::size_t b = c * chunk, len = std::min(chunk, n - b);
+      for (std::size_t i = 0; i < 3; ++i) {
+        check(arrived[c][i].wait(), "poses");
+        if (staged)
+          detail::parallelCopy(to[i] + b * nq, staged + i * n * nq + b * nq, sizeof(double) * len * nq, copyThreads());
+      }
+    }
+    for (int l = 0; l < lanes; ++l) check(lane(static_cast<std::size_t>(l)).finish(), "a finish");
+    lap(overlap ? timing_.kernel : timing_.download);
 
     std::vector<Eigen::Index> again;
     for (std::size_t k = 0; k < n; ++k)
@@ -447,6 +487,15 @@ class DeviceBatchSolver {
   void setPinnedTransfers(bool on) { pinned_ = on; }
   /// \brief See setPinnedTransfers().
   bool pinnedTransfers() const { return pinned_; }
+  /// \brief Batches of more than \p poses are solved in chunks of that many poses, pipelined over three
+  ///        command queues so that transfers and kernels overlap (BatchTiming::chunks); 0 solves every
+  ///        batch in one piece: upload, kernel, download. kChunk by default.
+  void setChunk(std::size_t poses) { chunk_ = poses; }
+  /// \brief See setChunk().
+  std::size_t chunk() const { return chunk_; }
+  /// \brief The default chunk: 65,536 poses (for the backhoe, 10 MB of driver values and guesses up and
+  ///        100 MB of poses down a chunk).
+  static constexpr std::size_t kChunk = 65536;
 
  private:
   // The fixed pivots are trusted further than SparseLUPolicy trusts its own (it re-analyses above a
@@ -629,6 +678,9 @@ class DeviceBatchSolver {
   std::vector<double> drv_;
   double* drvOut_ = nullptr;  // where this batch's driver values go: drv_ or pinned staging
   bool pinned_ = true;
+  std::size_t chunk_ = kChunk;
+  static constexpr int kPipelineQueues = 3;
+  std::vector<cl::CommandQueue> lanes_;  // the pipeline's queues beside the runtime's own
   std::unique_ptr<detail::PinnedStaging> stDrv_, stGuess_, stOut_;
   std::vector<char> hostOnly_;
   std::vector<cl_int> status_;
