@@ -412,7 +412,7 @@ class SolverCore {
       if (k > 0) {
         const double h = t - s.t;
         lastQ_.swap(s.q);  // the solved pose, kept for diagnose() if this step fails
-        s.q = lastQ_ + h * s.qd + (0.5 * h * h) * s.qdd;
+        s.q = lastQ_ + (h * s.qd + (0.5 * h * h) * s.qdd);  // summed as q += (...) would: the same bits
       }
       rep = solve(s, t);
       if (!rep) {
