@@ -32,6 +32,12 @@ TEST_CASE("hostile: non-finite parameters and zero-length axes are refused by na
   CHECK_THROWS_WITH(Distance(ground, b0, {0, 0, 0}, {0, 0, 0}, -1.0), Contains("Distance") && Contains("positive"));
   CHECK_THROWS_WITH(constant(kInf), Contains("parameter"));
   CHECK_THROWS_WITH(linear(0.0, kNaN), Contains("parameter"));
+  // each is a ModelError (docs/robustness.md, "Hostile input"), thrown at construction
+  CHECK_THROWS_AS(Revolute(ground, b0, {kInf, 0, 0}, {0, 0, 0}, axisZ, axisZ), ModelError);
+  CHECK_THROWS_AS(Revolute(ground, b0, {0, 0, 0}, {0, 0, 0}, {0, 0, 0}, axisZ), ModelError);
+  CHECK_THROWS_AS(Dot1(ground, b0, {0, 0, 0}, axisX), ModelError);
+  CHECK_THROWS_AS(Distance(ground, b0, {0, 0, 0}, {0, 0, 0}, kNaN), ModelError);
+  CHECK_THROWS_AS(linear(0.0, kNaN), ModelError);
 }
 
 TEST_CASE("hostile: splines with unsorted or repeated knots are refused, naming the knot", "[analysis]") {
@@ -40,6 +46,7 @@ TEST_CASE("hostile: splines with unsorted or repeated knots are refused, naming 
   CHECK_THROWS_WITH(cubicSpline({0.0, kNaN}, {0.0, 1.0}), Contains("t[1]"));
   CHECK_THROWS_WITH(cubicSpline({0.0, 1.0}, {0.0, kInf}), Contains("y[1]"));
   CHECK_THROWS_WITH(cubicSpline({0.0}, {0.0}), Contains("at least 2"));
+  CHECK_THROWS_AS(cubicSpline({0.0, 1.0, 1.0}, {0.0, 1.0, 2.0}), ModelError);
 }
 
 TEMPLATE_TEST_CASE("hostile: solver input is checked, and every failure names its item", "[analysis]",

@@ -146,5 +146,37 @@ TEST_CASE("monitor: nearestEulerSingularity names the body and EulerMonitor stop
   CHECK(monitor.worst().body == 0);
   CHECK(monitor.worstTime() <= 0.5);
   CHECK(monitor.worstTime() >= 0.45);
-  (void)rep;
+  // the observer's false stopped simulate() there: no step after it was solved (the grid runs to 1 s)
+  CHECK(rep.t == Approx(monitor.worstTime()).margin(1e-12));
+  CHECK(std::abs(std::sin(0.5 - rep.t)) < 0.05);
+}
+
+TEST_CASE("monitor: a solved step below lockUpReciprocalCondition stops the run as a LockUp", "[analysis]") {
+  // the slider-driven slider-crank up to x = 0.24 m, short of its dead centre at 0.25 m, runs clean (no
+  // step fails) while its conditioning worsens. A threshold between the run's smallest and largest
+  // estimate must stop it, at a step whose estimate is below the threshold, no later than the clean
+  // run's minimum, with the joints named.
+  const SliderCrankGeometry g;
+  const auto sys = makeSliderDrivenSliderCrank(g, linear(0.2, 0.1));
+  const double th0 = std::acos((0.2 * 0.2 + g.r * g.r - g.l * g.l) / (2 * 0.2 * g.r));
+  const TimeGrid grid{0.0, 0.4, 0.01};
+  KinematicSolver<decltype(sys)> solver(sys);
+  const MonitoredRun clean = simulateMonitored(solver, sliderCrankGuess(g, th0), grid);
+  INFO(clean.report.message);
+  REQUIRE(clean);
+  REQUIRE(clean.minReciprocalCondition < 0.8 * clean.maxReciprocalCondition);  // 0.033 against 0.052
+  MonitorOptions mo;
+  mo.lockUpReciprocalCondition = std::sqrt(clean.minReciprocalCondition * clean.maxReciprocalCondition);
+  solver.reset();
+  const MonitoredRun run = simulateMonitored(solver, sliderCrankGuess(g, th0), grid, mo);
+  INFO(run.report.message);
+  CHECK_FALSE(run);
+  CHECK(run.report.status == Status::LockUp);
+  CHECK(run.lockedUp);
+  CHECK(run.lockUp.t <= clean.timeOfMinimum + 1e-12);
+  CHECK(run.steps < clean.steps);
+  CHECK(run.lockUp.reciprocalCondition < mo.lockUpReciprocalCondition);
+  CHECK_FALSE(run.lockUp.joints.empty());
+  // the default, 1e-9, lets the same run through
+  CHECK(MonitorOptions{}.lockUpReciprocalCondition == 1e-9);
 }

@@ -83,3 +83,70 @@ TEST_CASE("unusable AssemblyOptions and MonitorOptions are InvalidInput naming t
     CHECK_THAT(checkOptions(o), Contains("MonitorOptions::involvedShare is nan"));
   }
 }
+
+TEST_CASE("the SolverOptions fields docs/robustness.md lists are refused with the documented text", "[analysis][options]") {
+  // docs/robustness.md, "Hostile input": each unusable value is InvalidInput before any iteration, and
+  // checkOptions() words it the same way; the message of a NaN tolerance is quoted there in full
+  const SliderCrankGeometry g;
+  const auto sys = makeSliderCrank(g, linear(0.3, 1.0));
+  struct Case {
+    const char* text;
+    void (*set)(SolverOptions&);
+  };
+  const Case cases[] = {
+      {"SolverOptions::residualTolerance is nan: it must be a finite number > 0",
+       [](SolverOptions& o) { o.residualTolerance = kNaN; }},
+      {"SolverOptions::refreshRatio is 1.5", [](SolverOptions& o) { o.refreshRatio = 1.5; }},
+      {"SolverOptions::singularTolerance is 1", [](SolverOptions& o) { o.singularTolerance = 1.0; }},
+      {"SolverOptions::conditionCheck is 1.5: it must be in [0, 1]", [](SolverOptions& o) { o.conditionCheck = 1.5; }},
+      {"SolverOptions::conditionCheck is -0.1", [](SolverOptions& o) { o.conditionCheck = -0.1; }},
+      {"SolverOptions::resultTolerance is 0: it must be a finite number > 0",
+       [](SolverOptions& o) { o.resultTolerance = 0.0; }},
+      {"SolverOptions::maxStoredBytes is -1", [](SolverOptions& o) { o.maxStoredBytes = -1.0; }},
+      {"SolverOptions::maxStoredBytes is nan", [](SolverOptions& o) { o.maxStoredBytes = kNaN; }},
+  };
+  for (const Case& c : cases) {
+    SolverOptions o;
+    c.set(o);
+    INFO(c.text);
+    CHECK_THAT(checkOptions(o), Contains(c.text));
+    KinematicSolver<std::decay_t<decltype(sys)>> solver(sys, o);
+    Eigen::VectorXd q = sliderCrankGuess(g, 0.3);
+    const SolveReport rep = solver.solvePosition(q, 0.0);
+    CHECK(rep.status == Status::InvalidInput);
+    CHECK(rep.iterations == 0);
+    CHECK_THAT(rep.message, Contains(checkOptions(o)));
+  }
+  // the edges of the ranges are usable: conditionCheck 0 (off) and 1, refreshRatio 1, maxStoredBytes 0
+  SolverOptions edge;
+  edge.conditionCheck = 0.0;
+  edge.refreshRatio = 1.0;
+  edge.maxStoredBytes = 0.0;
+  CHECK(checkOptions(edge).empty());
+  edge.conditionCheck = 1.0;
+  CHECK(checkOptions(edge).empty());
+}
+
+TEST_CASE("the defaults docs/robustness.md states are the options' defaults", "[analysis][options]") {
+  // a default changed in the code without the documentation fails here
+  const SolverOptions s;
+  CHECK(s.residualTolerance == 1e-12);
+  CHECK(s.conditionCheck == 1e-2);
+  CHECK(s.resultTolerance == 1e-6);
+  CHECK(s.maxStoredBytes == 4.0 * 1024 * 1024 * 1024);  // 4 GiB
+  const MonitorOptions m;
+  CHECK(m.lockUpReciprocalCondition == 1e-9);
+  CHECK(RedundancyOptions{}.relativeTolerance == 1e-9);  // checkRedundancy's rank: below 1e-9 of the largest
+  CHECK(LeastSquaresOptions{}.relativeRankTolerance == 1e-9);
+  const AssemblyOptions a;
+  CHECK(a.maxTranslationStep == 0.05);
+  CHECK(a.maxRotationStep == 0.15);
+  const BatchOptions b;
+  CHECK(b.threads == 0);
+  BatchOptions most;
+  most.threads = 4096;  // the largest count the documentation allows
+  CHECK(checkOptions(most).empty());
+  most.threads = 4097;
+  CHECK_THAT(checkOptions(most), Contains("BatchOptions::threads is 4097"));
+  CHECK_THAT(checkOptions(most), Contains("it must be 0 (one per hardware thread) or a count up to 4096"));
+}

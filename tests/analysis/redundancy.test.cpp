@@ -196,6 +196,56 @@ TEST_CASE("least squares: consistent redundant systems are solved, inconsistent 
     CHECK(rep.status == Status::NoConvergence);
     CHECK(rep.residual > 1e-6);
     CHECK_THAT(rep.message, Contains("inconsistent"));
+    // the message names the worst equation: the one of largest |Phi| at the pose it stopped at
+    typename std::decay_t<decltype(sys)>::Data data;
+    sys.evaluate(q, 0.0, kEvalPhi, data);
+    int worst = -1;
+    data.phi.cwiseAbs().maxCoeff(&worst);
+    CHECK(rep.worstEquation == worst);
+    CHECK_THAT(rep.message, Contains(sys.describeEquation(worst)));
+  }
+  SECTION("a rocker driven at rates the crank does not give: nu, then gamma, outside the range of Phi_q") {
+    // the revolute four-bar with its rocker driven too (22 equations of rank 18): at t = 0 the rocker
+    // driver holds the closed-form angle, so the position is consistent; its rate (then its second
+    // rate) differs from the closed form's, so the velocity (then the acceleration) equations are not
+    const FourBarGeometry g;
+    const double th0 = 0.9, w = 2.0;
+    const FourBarExact x = fourBarExact(g, TimeValue{th0, w, 0.0});
+    REQUIRE(std::abs(x.a4) > 1e-3);  // a constant crank rate still accelerates the rocker
+    const auto make = [&](double rockerRate) {
+      using namespace four_bar;
+      return makeRedundantSystem(
+          AllowRedundant{}, Revolute(ground, crank, {0, 0, 0}, {0, 0, 0}, axisZ, axisZ).named("crank pin"),
+          Revolute(crank, coupler, {g.a, 0, 0}, {0, 0, 0}, axisZ, axisZ).named("coupler pin"),
+          Revolute(coupler, rocker, {g.b, 0, 0}, {g.c, 0, 0}, axisZ, axisZ).named("rocker coupler pin"),
+          Revolute(ground, rocker, {g.d, 0, 0}, {0, 0, 0}, axisZ, axisZ).named("rocker pin"),
+          RotationDriver(ground, crank, axisZ, linear(th0, w)).named("crank drive"),
+          RotationDriver(ground, rocker, axisZ, linear(x.th4, rockerRate)).named("rocker drive"));
+    };
+    {
+      const auto sys = make(0.0);  // the rocker held still: no velocity satisfies both drivers
+      Eigen::VectorXd q = fourBarGuess(g, th0), qd;
+      REQUIRE(solvePositionLeastSquares(sys, q, 0.0));
+      const SolveReport v = solveVelocityLeastSquares(sys, q, 0.0, qd);
+      INFO(v.message);
+      CHECK(v.status == Status::NoConvergence);
+      CHECK(v.residual > 1e-3 * std::abs(x.w4));
+      CHECK_THAT(v.message, Contains("nu is not in the range of Phi_q") && Contains("inconsistent"));
+    }
+    {
+      const auto sys = make(x.w4);  // the closed-form rate: velocities consistent, accelerations not
+      Eigen::VectorXd q = fourBarGuess(g, th0), qd, qdd;
+      REQUIRE(solvePositionLeastSquares(sys, q, 0.0));
+      const SolveReport v = solveVelocityLeastSquares(sys, q, 0.0, qd);
+      INFO(v.message);
+      REQUIRE(v);
+      CHECK(qd[6 * 2 + 5] == Approx(x.w4).epsilon(1e-9));
+      const SolveReport a = solveAccelerationLeastSquares(sys, q, qd, 0.0, qdd);
+      INFO(a.message);
+      CHECK(a.status == Status::NoConvergence);
+      CHECK(a.residual > 1e-3 * std::abs(x.a4));
+      CHECK_THAT(a.message, Contains("gamma is not in the range of Phi_q"));
+    }
   }
   SECTION("an excavator H-link pin 2 cm out of the plane stalls as well") {
     const auto sys = makeRevoluteBackhoe(1.676, 1.581, 1.459, 0.02);

@@ -78,6 +78,13 @@ TEMPLATE_TEST_CASE("a distance driven towards 0 is IllConditioned, never a wrong
       CHECK(rep.sensitivity > opt.resultTolerance);
       CHECK_THAT(rep.message, Contains("ill-conditioned") && Contains("DistanceDriver 'cylinder'"));
       CHECK_THAT(rep.message, Contains("analysis failed at t = 0 s"));
+      // the words docs/robustness.md quotes
+      CHECK_THAT(rep.message, Contains("Phi_q is ill-conditioned (reciprocal condition estimate ") &&
+                                  Contains("): moving the position within its tolerance (a residual of 1e-12) changes the ") &&
+                                  Contains("of their size (resultTolerance 1e-06), so they are not trusted; nearest to "
+                                           "singular: DistanceDriver 'cylinder' (ground - body 0)") &&
+                                  Contains("(a toggle or dead centre, a driven distance near 0, or joints that leave a "
+                                           "direction free)"));
       // the solved position is still handed back (it meets its tolerance)
       CHECK(std::abs(s.q[5] - 2 * std::asin(l0 / 2)) < 1e-5);
     }
@@ -256,4 +263,74 @@ TEMPLATE_TEST_CASE("near the backhoe's bucket-linkage toggle no Success is wrong
   CHECK(illConditioned >= 5);
   WARN("policy " << TestType::kName << ": " << successes << " Success (none wrong), " << illConditioned
                  << " IllConditioned, " << other << " other of " << samples << " poses near the bucket toggle");
+}
+
+TEMPLATE_TEST_CASE("the sensitivity check runs where the conditioning worsens, not at every step",
+                   "[solvers][conditioning]", MBKIN_TEST_POLICIES) {
+  // a solve reports the check's change in SolveReport::sensitivity (-1 where it did not run). The
+  // four-bar and the slider-crank turning their cranks: at most one check over a second of 1 ms steps;
+  // the arm whose distance falls towards 0: checked again as its conditioning worsens
+  const auto count = [](auto& solver, State s, int n, double dt) {
+    int checks = 0, steps = 0;
+    for (int k = 0; k < n; ++k, ++steps) {
+      const SolveReport rep = solver.solve(s, k * dt);
+      REQUIRE(rep.status != Status::NoConvergence);
+      if (rep.sensitivity >= 0.0) ++checks;
+      if (rep.status == Status::IllConditioned) break;
+    }
+    return std::pair<int, int>{checks, steps};
+  };
+  {
+    const FourBarGeometry g;
+    const auto sys = makeFourBar(g, linear(0.3, 10.0));
+    KinematicSolver<std::decay_t<decltype(sys)>, TestType> solver(sys);
+    State s;
+    s.q = fourBarGuess(g, 0.3, 0.0, 0.0);
+    const auto [checks, steps] = count(solver, s, 1001, 1e-3);
+    INFO("four-bar: " << checks << " checks in " << steps << " steps");
+    CHECK(steps == 1001);
+    CHECK(checks <= 1);
+  }
+  {
+    const SliderCrankGeometry g;
+    const auto sys = makeSliderCrank(g, linear(0.3, 10.0));
+    KinematicSolver<std::decay_t<decltype(sys)>, TestType> solver(sys);
+    State s;
+    s.q = sliderCrankGuess(g, 0.3, 0.0, 0.0);
+    const auto [checks, steps] = count(solver, s, 1001, 1e-3);
+    INFO("slider-crank: " << checks << " checks in " << steps << " steps");
+    CHECK(steps == 1001);
+    CHECK(checks <= 1);
+  }
+  {
+    // the arm, its distance l = 0.1 - t falling towards 0 in steps of 1e-4 m, with resultTolerance 1e-3
+    // so that the first checks pass: no check while the estimate is at least conditionCheck; after
+    // the first, steps skipped while the last change, scaled by the cube law, stays below a hundredth
+    // of resultTolerance; checked again as the conditioning worsens; IllConditioned in the end
+    const auto sys = makeSystem(Revolute(ground, arm, {0, 0, 0}, {0, 0, 0}, axisZ, axisZ).named("pin"),
+                                DistanceDriver(ground, arm, {1, 0, 0}, {1, 0, 0}, linear(0.1, -1.0)).named("cylinder"));
+    SolverOptions opt;
+    opt.resultTolerance = 1e-3;
+    KinematicSolver<std::decay_t<decltype(sys)>, TestType> solver(sys, opt);
+    State s;
+    s.q = Eigen::VectorXd::Zero(6);
+    s.q[5] = 2 * std::asin(0.05);
+    int checks = 0, skipped = 0;
+    SolveReport rep;
+    for (int k = 0; k <= 999; ++k) {
+      rep = solver.solve(s, k * 1e-4);
+      if (rep.sensitivity >= 0.0) {
+        ++checks;
+        CHECK(rep.reciprocalCondition < opt.conditionCheck);
+      } else if (checks > 0) {
+        ++skipped;
+      }
+      if (rep.status != Status::Success) break;
+    }
+    INFO("arm: " << checks << " checks, " << skipped << " skipped after the first");
+    CHECK(rep.status == Status::IllConditioned);
+    CHECK(rep.sensitivity > opt.resultTolerance);
+    CHECK(checks >= 2);
+    CHECK(skipped >= 1);
+  }
 }

@@ -84,3 +84,47 @@ TEMPLATE_TEST_CASE("a step too large for the drivers is a plain convergence fail
   CHECK_THAT(run.error(), Contains("not a toggle") && Contains("smaller steps") && Contains("no convergence after 2"));
   CHECK(solver.options().maxIterations == 2);  // the diagnosis's own settings are undone
 }
+
+TEMPLATE_TEST_CASE("a driver that jumps beyond reach is not a toggle: the failure begins at the jump, to 1e-12 s",
+                   "[solvers][diagnosis]", MBKIN_TEST_POLICIES) {
+  // the slider-driven slider-crank, its slider at 0.2 + 0.1 t until t = 0.3 s and then at 0.3 m, beyond
+  // the dead centre l + r = 0.25 m: up to the jump Phi_q stays regular (x = 0.23 m), after it no pose exists
+  const SliderCrankGeometry g;
+  const double tJump = 0.3;
+  const auto x = timeFunction([tJump](double t) { return t < tJump ? TimeValue{0.2 + 0.1 * t, 0.1, 0.0} : TimeValue{0.3, 0.0, 0.0}; });
+  const auto sys = makeSliderDrivenSliderCrank(g, x);
+  const double th0 = std::acos((g.r * g.r + 0.2 * 0.2 - g.l * g.l) / (2 * g.r * 0.2));
+  KinematicSolver<std::decay_t<decltype(sys)>, TestType> solver(sys);
+  const SimulationResult run = solver.simulate(sliderCrankGuess(g, th0), TimeGrid{0.0, 1.0, 0.01});
+  INFO(run.error());
+  REQUIRE_FALSE(static_cast<bool>(run));
+  CHECK(run.report.status == Status::NoConvergence);
+  CHECK_THAT(run.error(), Contains("not a toggle") && Contains("where the failure begins") &&
+                              Contains("a driver or time function that jumps there"));
+  CHECK_FALSE(Catch::Matchers::Contains("smaller steps").match(run.error()));
+  // the bisection brackets the jump to 1e-12 s
+  CHECK(run.report.limitTime < tJump);
+  CHECK(tJump - run.report.limitTime <= 1e-12);
+}
+
+TEMPLATE_TEST_CASE("an ill-conditioned step that can be followed to the end of the grid stays IllConditioned",
+                   "[solvers][diagnosis]", MBKIN_TEST_POLICIES) {
+  // the arm of tests/solvers/conditioning.test.cpp, its driven distance l = 0.01 - t falling to 1e-4 m at
+  // the grid's end: the accelerations there are not determined (IllConditioned), but every pose exists,
+  // so the diagnosis finds no time that cannot be solved and the ill-conditioning is the finding
+  constexpr Ground ground;
+  constexpr Body<0, Cardan123> arm;
+  const auto sys =
+      makeSystem(Revolute(ground, arm, {0, 0, 0}, {0, 0, 0}, axisZ, axisZ).named("pin"),
+                 DistanceDriver(ground, arm, {1, 0, 0}, {1, 0, 0}, linear(0.01, -1.0)).named("cylinder"));
+  KinematicSolver<std::decay_t<decltype(sys)>, TestType> solver(sys);
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(6);
+  q[5] = 2 * std::asin(0.01 / 2);
+  const SimulationResult run = solver.simulate(q, TimeGrid{0.0, 0.0099, 0.0009});
+  INFO(run.error());
+  REQUIRE_FALSE(static_cast<bool>(run));
+  CHECK(run.report.status == Status::IllConditioned);
+  CHECK_THAT(run.error(), Contains("ill-conditioned") && Contains("DistanceDriver 'cylinder'"));
+  CHECK(run.steps.size() >= 1);
+  CHECK(run.steps.size() < 12);
+}

@@ -52,6 +52,9 @@ TEMPLATE_TEST_CASE("the storing simulate runs within maxStoredBytes, reserving i
   {
     KinematicSolver<std::decay_t<decltype(sys)>, TestType> probe(sys);
     opt.maxStoredBytes = probe.storedBytes(points);  // exactly the estimate: allowed
+    // the estimate docs/robustness.md states: a State and its three vectors of n doubles, each with
+    // 16 bytes of heap bookkeeping, per step
+    CHECK(probe.storedBytes(points) == points * (static_cast<double>(sizeof(State)) + 3.0 * (8.0 * 18 + 16.0)));
   }
   KinematicSolver<std::decay_t<decltype(sys)>, TestType> solver(sys, opt);
   const SimulationResult run = solver.simulate(fourBarGuess(g, 0.3), grid);
