@@ -11,6 +11,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
+#include <ctime>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -323,6 +325,72 @@ TEST_CASE("a set renamed aside by a run that died before its own was in place is
   }
   CHECK(names(s.dir) == std::vector<std::string>{"run"});
   CHECK(names(target) == std::vector<std::string>{"a.csv", "mbkin-run.json"});
+}
+
+TEST_CASE("the manifest names the run's pid and its start and finish times in UTC", "[io]") {
+  Scratch s("manifest");
+  const fs::path target = s.dir / "run";
+  const std::time_t before = std::time(nullptr);
+  {
+    OutputSet set(target);
+    writeFile(set, "a.csv", "t\n0\n");
+    set.commit();
+  }
+  const std::time_t after = std::time(nullptr);
+  const std::string m = readText(target / "mbkin-run.json");
+  CHECK_THAT(m, Contains("\"pid\": " + std::to_string(::getpid()) + ","));
+  // "started" and "finished" are times of this run, written as 2026-12-21T22:55:03Z
+  for (const char* key : {"started", "finished"}) {
+    INFO(key << " in " << m);
+    const std::string k = std::string("\"") + key + "\": \"";
+    const std::size_t at = m.find(k);
+    REQUIRE(at != std::string::npos);
+    const std::string when = m.substr(at + k.size(), 20);
+    std::tm tm{};
+    REQUIRE(::strptime(when.c_str(), "%Y-%m-%dT%H:%M:%SZ", &tm) != nullptr);
+    const std::time_t t = ::timegm(&tm);
+    CHECK(t >= before);
+    CHECK(t <= after);
+  }
+}
+
+TEST_CASE("a target that is a symbolic link to a folder stays a link; the folder it names is replaced", "[io]") {
+  Scratch s("symlink");
+  const fs::path real = s.dir / "real", link = s.dir / "link";
+  {
+    OutputSet set(real);
+    writeFile(set, "old.csv", "t\n0\n");
+    set.commit();
+  }
+  fs::create_directory_symlink(real, link);
+  {
+    OutputSet set(link);
+    writeFile(set, "new.csv", "t\n1\n");
+    set.commit();
+  }
+  CHECK(fs::is_symlink(link));
+  CHECK(fs::read_symlink(link) == real);
+  CHECK(names(real) == std::vector<std::string>{"mbkin-run.json", "new.csv"});
+  CHECK(names(s.dir) == std::vector<std::string>{"link", "real"});  // no temporary left beside either
+}
+
+TEST_CASE("an unlocked temporary older than an hour is removed even though its pid is alive", "[io]") {
+  Scratch s("old");
+  const fs::path target = s.dir / "run";
+  CHECK(OutputSetOptions{}.staleAfter == 3600.0);
+  // a pid that lives (this process's parent) but holds no lock on the folder: its number may have been
+  // given to another process since the run that made the folder died
+  const std::string live = std::to_string(::getppid());
+  const fs::path young = s.dir / (".run.tmp-" + live + "-young"), old = s.dir / (".run.tmp-" + live + "-old");
+  fs::create_directories(young);
+  fs::create_directories(old);
+  fs::last_write_time(old, fs::file_time_type::clock::now() - std::chrono::hours(2));
+  {
+    OutputSet set(target);
+    CHECK(set.removedStale() == 1);
+  }
+  CHECK_FALSE(fs::exists(old));
+  CHECK(fs::exists(young));
 }
 
 namespace {
