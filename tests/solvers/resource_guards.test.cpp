@@ -99,3 +99,19 @@ TEST_CASE("SolverOptions::maxStoredBytes must be 0 or more", "[solvers][resource
     CHECK(run.steps.capacity() == 0);
   }
 }
+
+TEST_CASE("a time grid of more points than an int counts is a ModelError, and InvalidInput from simulate",
+          "[solvers][resources]") {
+  // the fuzzer's first finding (docs/robustness.md, "Fuzzing and sanitizers"): the count was converted
+  // to int, undefined behaviour; 1e10 points is beyond any int
+  const TimeGrid grid{0.0, 1e10, 1.0};
+  CHECK_THROWS_AS(grid.size(), ModelError);
+  CHECK_THROWS_WITH(grid.size(), Contains("more points than an int can count"));
+  const FourBarGeometry g;
+  const auto sys = makeFourBar(g, linear(0.3, 1.0));
+  KinematicSolver<std::decay_t<decltype(sys)>> solver(sys);
+  const SimulationResult run = solver.simulate(fourBarGuess(g, 0.3), grid);
+  CHECK(run.report.status == Status::InvalidInput);
+  CHECK(run.steps.empty());
+  CHECK_THAT(run.error(), Contains("more points than an int can count"));
+}
