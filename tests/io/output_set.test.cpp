@@ -177,6 +177,36 @@ TEST_CASE("a set dropped before its commit, or interrupted, leaves the target as
   std::signal(SIGTERM, SIG_DFL);
 }
 
+TEST_CASE("SIGINT and SIGHUP mark the run interrupted as SIGTERM does; a second signal stops it at once", "[io]") {
+  for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    CAPTURE(sig);
+    int fds[2];
+    REQUIRE(::pipe(fds) == 0);
+    const pid_t child = ::fork();
+    REQUIRE(child >= 0);
+    if (child == 0) {
+      ::close(fds[0]);
+      OutputSet::catchInterrupts();
+      std::raise(sig);  // marked only: the run goes on to its next time step
+      const char marked = OutputSet::interrupted() == sig ? 'm' : 'x';
+      if (::write(fds[1], &marked, 1) != 1) ::_exit(3);
+      std::raise(sig);  // the second: the default action, at once
+      ::_exit(4);
+    }
+    ::close(fds[1]);
+    char said = 0;
+    const ssize_t got = ::read(fds[0], &said, 1);
+    ::close(fds[0]);
+    int status = 0;
+    REQUIRE(::waitpid(child, &status, 0) == child);
+    CHECK(got == 1);  // the first signal did not end the process ...
+    CHECK(said == 'm');  // ... and marked it interrupted by that signal
+    CHECK((WIFEXITED(status) ? WEXITSTATUS(status) : 0) == 0);  // 4: the second did not stop it
+    REQUIRE(WIFSIGNALED(status));
+    CHECK(WTERMSIG(status) == sig);
+  }
+}
+
 TEST_CASE("I/O errors name the path and give the system's reason", "[io]") {
   Scratch s("errors");
   // a file where the parent folder should be
