@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <string>
+#include <vector>
 
 #include "../../examples/backhoe/backhoe_model.hpp"
 #include "../support/mechanisms.hpp"
@@ -74,10 +75,25 @@ TEMPLATE_TEST_CASE("monitor: a crank-driven slider-crank runs clean, with its co
   const SliderCrankGeometry g;
   const auto sys = makeSliderCrank(g, linear(0.3, 2.0));
   KinematicSolver<decltype(sys), TestType> solver(sys);
-  const MonitoredRun run = simulateMonitored(solver, sliderCrankGuess(g, 0.3), TimeGrid{0.0, 3.0, 0.01});
+  std::vector<State> seen;
+  const MonitoredRun run = simulateMonitored(solver, sliderCrankGuess(g, 0.3), TimeGrid{0.0, 3.0, 0.01}, MonitorOptions{},
+                                             [&](const State& s) { seen.push_back(s); });
   INFO(run.report.message);
   CHECK(run);
   CHECK(run.steps == 301);
+  // the same steps as KinematicSolver::simulate (same predictor, one solve a step): the same states
+  KinematicSolver<decltype(sys), TestType> plain(sys);
+  const SimulationResult sim = plain.simulate(sliderCrankGuess(g, 0.3), TimeGrid{0.0, 3.0, 0.01});
+  REQUIRE(sim);
+  REQUIRE(sim.steps.size() == seen.size());
+  double diff = 0.0;
+  for (std::size_t k = 0; k < seen.size(); ++k) {
+    CHECK(seen[k].t == sim.steps[k].t);
+    diff = std::max({diff, (seen[k].q - sim.steps[k].q).template lpNorm<Eigen::Infinity>(),
+                     (seen[k].qd - sim.steps[k].qd).template lpNorm<Eigen::Infinity>(),
+                     (seen[k].qdd - sim.steps[k].qdd).template lpNorm<Eigen::Infinity>()});
+  }
+  CHECK(diff == 0.0);
   CHECK_FALSE(run.lockedUp);
   CHECK(run.minReciprocalCondition > 1e-4);
   CHECK(run.worstEuler.measure == Approx(1.0));  // Cardan bodies turning about their last axis
