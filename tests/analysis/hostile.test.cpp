@@ -21,7 +21,7 @@ TEST_CASE("hostile: non-finite parameters and zero-length axes are refused by na
   CHECK_THROWS_WITH(Revolute(ground, b0, {kInf, 0, 0}, {0, 0, 0}, axisZ, axisZ),
                     Contains("Revolute") && Contains("point s_i") && Contains("non-finite"));
   CHECK_THROWS_WITH(Revolute(ground, b0, {0, 0, 0}, {0, 0, 0}, {0, 0, 0}, axisZ),
-                    Contains("Revolute") && Contains("axis h_i") && Contains("zero length"));
+                    Contains("Revolute") && Contains("axis h_i has zero length"));
   CHECK_THROWS_WITH(Universal(ground, b0, {0, 0, 0}, {0, 0, 0}, axisZ, {0, 0, 0}),
                     Contains("Universal") && Contains("axis h_j") && Contains("zero length"));
   CHECK_THROWS_WITH(Translational(ground, b0, {0, 0, 0}, {0, 0, 0}, {0, kNaN, 0}, axisX),
@@ -75,7 +75,7 @@ TEMPLATE_TEST_CASE("hostile: solver input is checked, and every failure names it
     const SolveReport rep = solver.solvePosition(q, 0.0);
     INFO(rep.message);
     CHECK(rep.status == Status::InvalidInput);
-    CHECK_THAT(rep.message, Contains("Distance 'tie'") && Contains("coincide"));
+    CHECK_THAT(rep.message, Contains("Distance 'tie'") && Contains("the two points coincide (d = 0)"));
   }
   SECTION("a time outside a spline's range names the driver and the time") {
     const auto sys = makeBoom(cubicSpline({0.0, 1.0}, {0.5, 0.6}));
