@@ -21,7 +21,7 @@ TEST_CASE("hostile: non-finite parameters and zero-length axes are refused by na
   CHECK_THROWS_WITH(Revolute(ground, b0, {kInf, 0, 0}, {0, 0, 0}, axisZ, axisZ),
                     Contains("Revolute") && Contains("point s_i") && Contains("non-finite"));
   CHECK_THROWS_WITH(Revolute(ground, b0, {0, 0, 0}, {0, 0, 0}, {0, 0, 0}, axisZ),
-                    Contains("Revolute") && Contains("axis h_i") && Contains("zero length"));
+                    Contains("Revolute") && Contains("axis h_i has zero length"));
   CHECK_THROWS_WITH(Universal(ground, b0, {0, 0, 0}, {0, 0, 0}, axisZ, {0, 0, 0}),
                     Contains("Universal") && Contains("axis h_j") && Contains("zero length"));
   CHECK_THROWS_WITH(Translational(ground, b0, {0, 0, 0}, {0, 0, 0}, {0, kNaN, 0}, axisX),
@@ -32,6 +32,12 @@ TEST_CASE("hostile: non-finite parameters and zero-length axes are refused by na
   CHECK_THROWS_WITH(Distance(ground, b0, {0, 0, 0}, {0, 0, 0}, -1.0), Contains("Distance") && Contains("positive"));
   CHECK_THROWS_WITH(constant(kInf), Contains("parameter"));
   CHECK_THROWS_WITH(linear(0.0, kNaN), Contains("parameter"));
+  // each is a ModelError (docs/robustness.md, "Hostile input"), thrown at construction
+  CHECK_THROWS_AS(Revolute(ground, b0, {kInf, 0, 0}, {0, 0, 0}, axisZ, axisZ), ModelError);
+  CHECK_THROWS_AS(Revolute(ground, b0, {0, 0, 0}, {0, 0, 0}, {0, 0, 0}, axisZ), ModelError);
+  CHECK_THROWS_AS(Dot1(ground, b0, {0, 0, 0}, axisX), ModelError);
+  CHECK_THROWS_AS(Distance(ground, b0, {0, 0, 0}, {0, 0, 0}, kNaN), ModelError);
+  CHECK_THROWS_AS(linear(0.0, kNaN), ModelError);
 }
 
 TEST_CASE("hostile: splines with unsorted or repeated knots are refused, naming the knot", "[analysis]") {
@@ -40,6 +46,7 @@ TEST_CASE("hostile: splines with unsorted or repeated knots are refused, naming 
   CHECK_THROWS_WITH(cubicSpline({0.0, kNaN}, {0.0, 1.0}), Contains("t[1]"));
   CHECK_THROWS_WITH(cubicSpline({0.0, 1.0}, {0.0, kInf}), Contains("y[1]"));
   CHECK_THROWS_WITH(cubicSpline({0.0}, {0.0}), Contains("at least 2"));
+  CHECK_THROWS_AS(cubicSpline({0.0, 1.0, 1.0}, {0.0, 1.0, 2.0}), ModelError);
 }
 
 TEMPLATE_TEST_CASE("hostile: solver input is checked, and every failure names its item", "[analysis]",
@@ -68,7 +75,7 @@ TEMPLATE_TEST_CASE("hostile: solver input is checked, and every failure names it
     const SolveReport rep = solver.solvePosition(q, 0.0);
     INFO(rep.message);
     CHECK(rep.status == Status::InvalidInput);
-    CHECK_THAT(rep.message, Contains("Distance 'tie'") && Contains("coincide"));
+    CHECK_THAT(rep.message, Contains("Distance 'tie'") && Contains("the two points coincide (d = 0)"));
   }
   SECTION("a time outside a spline's range names the driver and the time") {
     const auto sys = makeBoom(cubicSpline({0.0, 1.0}, {0.5, 0.6}));

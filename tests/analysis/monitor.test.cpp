@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <string>
+#include <vector>
 
 #include "../../examples/backhoe/backhoe_model.hpp"
 #include "../support/mechanisms.hpp"
@@ -74,10 +75,28 @@ TEMPLATE_TEST_CASE("monitor: a crank-driven slider-crank runs clean, with its co
   const SliderCrankGeometry g;
   const auto sys = makeSliderCrank(g, linear(0.3, 2.0));
   KinematicSolver<decltype(sys), TestType> solver(sys);
-  const MonitoredRun run = simulateMonitored(solver, sliderCrankGuess(g, 0.3), TimeGrid{0.0, 3.0, 0.01});
+  std::vector<State> seen;
+  const MonitoredRun run = simulateMonitored(solver, sliderCrankGuess(g, 0.3), TimeGrid{0.0, 3.0, 0.01}, MonitorOptions{},
+                                             [&](const State& s) { seen.push_back(s); });
   INFO(run.report.message);
   CHECK(run);
   CHECK(run.steps == 301);
+  // the same steps as KinematicSolver::simulate (same predictor, one solve a step): the same states
+  KinematicSolver<decltype(sys), TestType> plain(sys);
+  const SimulationResult sim = plain.simulate(sliderCrankGuess(g, 0.3), TimeGrid{0.0, 3.0, 0.01});
+  REQUIRE(sim);
+  REQUIRE(sim.steps.size() == seen.size());
+  double diff = 0.0;
+  for (std::size_t k = 0; k < seen.size(); ++k) {
+    CHECK(seen[k].t == sim.steps[k].t);
+    diff = std::max({diff, (seen[k].q - sim.steps[k].q).template lpNorm<Eigen::Infinity>(),
+                     (seen[k].qd - sim.steps[k].qd).template lpNorm<Eigen::Infinity>(),
+                     (seen[k].qdd - sim.steps[k].qdd).template lpNorm<Eigen::Infinity>()});
+  }
+  // the predictor's sum is rounded in another order (simulate: (q + h qd) + h^2/2 qdd; the monitor:
+  // q + (h qd + h^2/2 qdd)), so the states agree to round-off, not bit for bit
+  CAPTURE(diff);
+  CHECK(diff < 1e-12);
   CHECK_FALSE(run.lockedUp);
   CHECK(run.minReciprocalCondition > 1e-4);
   CHECK(run.worstEuler.measure == Approx(1.0));  // Cardan bodies turning about their last axis
@@ -146,5 +165,37 @@ TEST_CASE("monitor: nearestEulerSingularity names the body and EulerMonitor stop
   CHECK(monitor.worst().body == 0);
   CHECK(monitor.worstTime() <= 0.5);
   CHECK(monitor.worstTime() >= 0.45);
-  (void)rep;
+  // the observer's false stopped simulate() there: no step after it was solved (the grid runs to 1 s)
+  CHECK(rep.t == Approx(monitor.worstTime()).margin(1e-12));
+  CHECK(std::abs(std::sin(0.5 - rep.t)) < 0.05);
+}
+
+TEST_CASE("monitor: a solved step below lockUpReciprocalCondition stops the run as a LockUp", "[analysis]") {
+  // the slider-driven slider-crank up to x = 0.24 m, short of its dead centre at 0.25 m, runs clean (no
+  // step fails) while its conditioning worsens. A threshold between the run's smallest and largest
+  // estimate must stop it, at a step whose estimate is below the threshold, no later than the clean
+  // run's minimum, with the joints named.
+  const SliderCrankGeometry g;
+  const auto sys = makeSliderDrivenSliderCrank(g, linear(0.2, 0.1));
+  const double th0 = std::acos((0.2 * 0.2 + g.r * g.r - g.l * g.l) / (2 * 0.2 * g.r));
+  const TimeGrid grid{0.0, 0.4, 0.01};
+  KinematicSolver<decltype(sys)> solver(sys);
+  const MonitoredRun clean = simulateMonitored(solver, sliderCrankGuess(g, th0), grid);
+  INFO(clean.report.message);
+  REQUIRE(clean);
+  REQUIRE(clean.minReciprocalCondition < 0.8 * clean.maxReciprocalCondition);  // 0.033 against 0.052
+  MonitorOptions mo;
+  mo.lockUpReciprocalCondition = std::sqrt(clean.minReciprocalCondition * clean.maxReciprocalCondition);
+  solver.reset();
+  const MonitoredRun run = simulateMonitored(solver, sliderCrankGuess(g, th0), grid, mo);
+  INFO(run.report.message);
+  CHECK_FALSE(run);
+  CHECK(run.report.status == Status::LockUp);
+  CHECK(run.lockedUp);
+  CHECK(run.lockUp.t <= clean.timeOfMinimum + 1e-12);
+  CHECK(run.steps < clean.steps);
+  CHECK(run.lockUp.reciprocalCondition < mo.lockUpReciprocalCondition);
+  CHECK_FALSE(run.lockUp.joints.empty());
+  // the default, 1e-9, lets the same run through
+  CHECK(MonitorOptions{}.lockUpReciprocalCondition == 1e-9);
 }
