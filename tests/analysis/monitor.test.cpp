@@ -93,10 +93,7 @@ TEMPLATE_TEST_CASE("monitor: a crank-driven slider-crank runs clean, with its co
                      (seen[k].qd - sim.steps[k].qd).template lpNorm<Eigen::Infinity>(),
                      (seen[k].qdd - sim.steps[k].qdd).template lpNorm<Eigen::Infinity>()});
   }
-  // the predictor's sum is rounded in another order (simulate: (q + h qd) + h^2/2 qdd; the monitor:
-  // q + (h qd + h^2/2 qdd)), so the states agree to round-off, not bit for bit
-  CAPTURE(diff);
-  CHECK(diff < 1e-12);
+  CHECK(diff == 0.0);
   CHECK_FALSE(run.lockedUp);
   CHECK(run.minReciprocalCondition > 1e-4);
   CHECK(run.worstEuler.measure == Approx(1.0));  // Cardan bodies turning about their last axis
