@@ -189,6 +189,67 @@ TEST_CASE("mbkin sweep: a samples table, comments and all", "[tools]") {
   CHECK(err < 1e-10);
 }
 
+TEST_CASE("mbkin sweep: crank angles beyond a four-bar's toggle are failed rows, the others solved", "[tools]") {
+  // issue 17's four-bar (a = 60, b = 70, c = 50, d = 100 mm): the crank reaches only
+  // th* = acos((a^2 + d^2 - (b + c)^2) / (2 a d)) = 1.6375 rad; the poses beyond have no assembly, and
+  // the walk towards them from a solved neighbour cannot arrive
+  const FourBarGeometry g{0.06, 0.07, 0.05, 0.1};
+  const double toggle = std::acos((g.a * g.a + g.d * g.d - (g.b + g.c) * (g.b + g.c)) / (2 * g.a * g.d));
+  const Eigen::VectorXd q = fourBarGuess(g, 0.5, 0.0, 0.0);
+  std::ostringstream m;
+  m.precision(17);
+  const auto body = [&](const char* name, int k) {
+    m << "{\"name\": \"" << name << "\", \"euler\": \"Cardan123\", \"position\": [" << q[6 * k] << ", "
+      << q[6 * k + 1] << ", " << q[6 * k + 2] << "], \"angles\": [0, 0, " << q[6 * k + 5] << "]}";
+  };
+  m << "{\"name\": \"toggle four-bar\", \"bodies\": [";
+  body("crank", 0);
+  m << ", ";
+  body("coupler", 1);
+  m << ", ";
+  body("rocker", 2);
+  m << "], \"joints\": ["
+    << "{\"type\": \"Revolute\", \"name\": \"crank pin\", \"i\": \"ground\", \"j\": \"crank\", \"si\": [0, 0, 0], "
+    << "\"sj\": [0, 0, 0], \"hi\": [0, 0, 1], \"hj\": [0, 0, 1]}, "
+    << "{\"type\": \"Spherical\", \"name\": \"coupler ball\", \"i\": \"crank\", \"j\": \"coupler\", \"si\": [" << g.a
+    << ", 0, 0], \"sj\": [0, 0, 0]}, "
+    << "{\"type\": \"Universal\", \"name\": \"rocker cross\", \"i\": \"coupler\", \"j\": \"rocker\", \"si\": [" << g.b
+    << ", 0, 0], \"sj\": [" << g.c << ", 0, 0], \"hi\": [0, 1, 0], \"hj\": [0, 0, 1]}, "
+    << "{\"type\": \"Revolute\", \"name\": \"rocker pin\", \"i\": \"ground\", \"j\": \"rocker\", \"si\": [" << g.d
+    << ", 0, 0], \"sj\": [0, 0, 0], \"hi\": [0, 0, 1], \"hj\": [0, 0, 1]}], "
+    << "\"drivers\": [{\"type\": \"RotationDriver\", \"name\": \"crank drive\", \"i\": \"ground\", \"j\": \"crank\", "
+    << "\"hi\": [0, 0, 1], \"hj\": [0, 0, 1], \"law\": {\"type\": \"linear\", \"f0\": 0.5, \"rate\": 0}}], "
+    << "\"outputs\": [{\"name\": \"rocker angle\", \"type\": \"angle\", \"joint\": \"rocker pin\"}]}";
+  const fs::path file = fs::temp_directory_path() / ("mbkin-toggle-fourbar-" + std::to_string(::getpid()) + ".json");
+  {
+    std::ofstream out(file);
+    out << m.str();
+  }
+  std::string log;
+  const Table t = sweep("'" + file.string() + "' --grid 'crank drive=0.7:2.2:16'", 1, log);
+  fs::remove(file);
+  REQUIRE(t.rows.size() == 16);
+  int solved = 0, failed = 0;
+  for (std::size_t k = 0; k < t.rows.size(); ++k) {
+    const double th = t.num(k, "crank drive");
+    CAPTURE(th, t.text(k, "status"), t.text(k, "message"));
+    if (th < toggle) {
+      REQUIRE(t.text(k, "status") == "success");
+      CHECK(wrapAngle(t.num(k, "rocker angle") - fourBarExact(g, TimeValue{th, 0.0, 0.0}).th4) ==
+            Approx(0.0).margin(1e-9));
+      ++solved;
+    } else {
+      CHECK(t.text(k, "status") != "success");
+      CHECK_FALSE(t.text(k, "message").empty());
+      CHECK(t.text(k, "rocker angle").empty());
+      ++failed;
+    }
+  }
+  CHECK(solved == 10);  // 0.7 .. 1.6 rad
+  CHECK(failed == 6);   // 1.7 .. 2.2 rad
+  CHECK_THAT(log, Catch::Contains("16 poses, 10 solved, 6 failed"));
+}
+
 TEST_CASE("mbkin sweep: poses out of stroke are rows with their status, the others solved", "[tools]") {
   std::string log;
   // the boom cylinder's stroke is [1.396, 1.896] m
