@@ -123,6 +123,19 @@ else()
 endif()
 
 # ----------------------------------------------------------------------------
+# Optional Python module `mbkin` (python/, docs/python.md): on when mbkin::model is and a Python 3
+# with pybind11, numpy and its headers is found; python/CMakeLists.txt says which, once.
+# ----------------------------------------------------------------------------
+option(MBKIN_PYTHON "Build the Python module (python/) when pybind11 and Python are found" ${PROJECT_IS_TOP_LEVEL})
+if(MBKIN_PYTHON)
+  if(TARGET mbkin_model)
+    add_subdirectory(python)
+  else()
+    message(STATUS "mbkin: Python module off: it needs mbkin::model (nlohmann_json)")
+  endif()
+endif()
+
+# ----------------------------------------------------------------------------
 # Installation and package config.
 # ----------------------------------------------------------------------------
 if(MBKIN_INSTALL)

@@ -1,0 +1,100 @@
+# The Python module `mbkin` (mbkin_python.cpp, docs/python.md), built with pybind11. Included from
+# the top-level CMakeLists.txt when MBKIN_PYTHON is on and mbkin::model is. Off, with one line in
+# CMake's output saying why, when no Python 3 with pybind11, numpy and its headers is found.
+
+# The interpreter: the one given (-DPython3_EXECUTABLE=...), else the first of python3 on PATH and
+# /usr/bin/python3 that imports pybind11 and numpy (a pyenv or conda python3 on PATH often has
+# neither, while Debian's python3-pybind11 and python3-numpy are for /usr/bin/python3).
+set(_mbkin_py_why "")
+if(NOT Python3_EXECUTABLE)
+  find_program(_mbkin_py_on_path NAMES python3 NO_CACHE)
+  set(_mbkin_py_tried "")
+  foreach(_py IN ITEMS "${_mbkin_py_on_path}" /usr/bin/python3)
+    if(_py AND EXISTS "${_py}")
+      execute_process(COMMAND "${_py}" -c "import pybind11, numpy; print(pybind11.get_cmake_dir())"
+                      RESULT_VARIABLE _rc OUTPUT_VARIABLE _out ERROR_QUIET OUTPUT_STRIP_TRAILING_WHITESPACE)
+      if(_rc EQUAL 0)
+        set(Python3_EXECUTABLE "${_py}" CACHE FILEPATH "The Python 3 interpreter the mbkin module is built for")
+        break()
+      endif()
+      list(APPEND _mbkin_py_tried "${_py}")
+    endif()
+  endforeach()
+  if(NOT Python3_EXECUTABLE)
+    string(REPLACE ";" ", " _mbkin_py_tried "${_mbkin_py_tried}")
+    set(_mbkin_py_why "no python3 that imports pybind11 and numpy (tried: ${_mbkin_py_tried}; apt-get install python3-pybind11 python3-numpy python3-dev)")
+  endif()
+endif()
+if(NOT _mbkin_py_why)
+  execute_process(COMMAND "${Python3_EXECUTABLE}" -c "import pybind11, numpy; print(pybind11.get_cmake_dir())"
+                  RESULT_VARIABLE _rc OUTPUT_VARIABLE _mbkin_pybind11_dir ERROR_QUIET OUTPUT_STRIP_TRAILING_WHITESPACE)
+  if(NOT _rc EQUAL 0)
+    set(_mbkin_py_why "${Python3_EXECUTABLE} does not import pybind11 and numpy")
+  endif()
+endif()
+if(NOT _mbkin_py_why)
+  find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+  if(NOT Python3_Development.Module_FOUND)
+    set(_mbkin_py_why "no Python headers for ${Python3_EXECUTABLE} (apt-get install python3-dev)")
+  endif()
+endif()
+if(NOT _mbkin_py_why)
+  # after FindPython3, pybind11 uses its interpreter and headers (pybind11's "new" mode)
+  find_package(pybind11 2.6 CONFIG QUIET HINTS "${_mbkin_pybind11_dir}")
+  if(NOT pybind11_FOUND)
+    set(_mbkin_py_why "pybind11's CMake package not found (apt-get install python3-pybind11)")
+  endif()
+endif()
+if(_mbkin_py_why)
+  message(STATUS "mbkin: Python module off: ${_mbkin_py_why}")
+  return()
+endif()
+
+# NO_EXTRAS: no link-time optimization and no stripping, which only lengthen the build here; -O2
+# after the configuration's -O3 in optimizing builds (the module's compile time, measured in
+# docs/design.md, is part of every CI run); -g0: no debug information in Release.
+set(MBKIN_PYTHON_OPTIMIZATION "-O2" CACHE STRING "Optimization flags of the Python module in optimizing configurations")
+pybind11_add_module(mbkin_python MODULE NO_EXTRAS mbkin_python.cpp)
+set_target_properties(mbkin_python PROPERTIES OUTPUT_NAME mbkin LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+target_link_libraries(mbkin_python PRIVATE mbkin::model)
+target_compile_options(mbkin_python PRIVATE
+  $<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-Wall -Wextra>
+  "$<$<CONFIG:Release,RelWithDebInfo,MinSizeRel>:${MBKIN_PYTHON_OPTIMIZATION}>")
+
+# Installed where the interpreter looks for modules under the install prefix: for Debian's python3
+# and the prefix /usr/local that is lib/python3.X/dist-packages; for any other prefix (~/.local,
+# /opt/mbkin) the standard lib/python3.X/site-packages (the user site under ~/.local).
+execute_process(COMMAND "${Python3_EXECUTABLE}" -c
+  "import sysconfig, sys, os\nprefix = os.path.normpath(sys.argv[1])\nplat = os.path.normpath(sysconfig.get_path('platlib'))\nif not plat.startswith(prefix + os.sep):\n    plat = sysconfig.get_path('platlib', 'posix_prefix', vars={'platbase': prefix, 'base': prefix})\nprint(os.path.relpath(plat, prefix))"
+  "${CMAKE_INSTALL_PREFIX}"
+  OUTPUT_VARIABLE _mbkin_py_site OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE _rc)
+if(NOT _rc EQUAL 0 OR NOT _mbkin_py_site)
+  set(_mbkin_py_site "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/site-packages")
+endif()
+set(MBKIN_PYTHON_INSTALL_DIR "${_mbkin_py_site}" CACHE STRING "Where the Python module is installed, relative to the prefix")
+if(MBKIN_INSTALL)
+  install(TARGETS mbkin_python LIBRARY DESTINATION "${MBKIN_PYTHON_INSTALL_DIR}")
+endif()
+
+# The tests (label python): pytest with the interpreter the module is built for, the module found
+# through PYTHONPATH in this build folder; the `mbkin` command of the same build is the C++ side
+# of the comparisons (MBKIN_CLI).
+set(_mbkin_py_tests "")
+if(MBKIN_BUILD_TESTS)
+  execute_process(COMMAND "${Python3_EXECUTABLE}" -c "import pytest" RESULT_VARIABLE _rc OUTPUT_QUIET ERROR_QUIET)
+  if(_rc EQUAL 0)
+    set(_env "PYTHONPATH=$<TARGET_FILE_DIR:mbkin_python>" "MBKIN_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+             "PYTHONDONTWRITEBYTECODE=1")
+    if(TARGET mbkin_cli)
+      list(APPEND _env "MBKIN_CLI=$<TARGET_FILE:mbkin_cli>")
+    endif()
+    add_test(NAME python.pytest
+             COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider "${CMAKE_CURRENT_SOURCE_DIR}/tests"
+             WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+    set_tests_properties(python.pytest PROPERTIES LABELS python ENVIRONMENT "${_env}" TIMEOUT 300)
+    set(_mbkin_py_tests "; tests: python.pytest")
+  else()
+    set(_mbkin_py_tests "; no pytest for ${Python3_EXECUTABLE}, so no Python tests (apt-get install python3-pytest)")
+  endif()
+endif()
+message(STATUS "mbkin: Python module on: ${Python3_EXECUTABLE} (Python ${Python3_VERSION}, pybind11 ${pybind11_VERSION}), installed into <prefix>/${MBKIN_PYTHON_INSTALL_DIR}${_mbkin_py_tests}")

@@ -1,0 +1,850 @@
+// The Python module `mbkin` (docs/python.md): model files in, numpy arrays out. A thin layer over
+// the library: the same calls as the `mbkin` command (tools/mbkin), the same numbers and messages.
+//
+// Ownership: every result (Pose, Run, Sweep) keeps its numbers in Eigen matrices of its own, one
+// column per pose or step (n x N, column-major), which is the memory of a C-contiguous (N, n) numpy
+// array; the arrays the accessors return are read-only views into them whose base is the result
+// object, so no number is copied and the result lives as long as any view of it.
+//
+// The GIL is released while the library solves (no Python code runs there); a simulation takes it
+// back every 256 steps, and a sweep between chunks of 65,536 poses, to let Python handle Ctrl-C: a
+// pending KeyboardInterrupt stops the run and is raised.
+//
+// One translation unit, compiled at -O2 (python/CMakeLists.txt), to keep the build short.
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <Eigen/QR>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <mbkin/analysis/outputs.hpp>
+#include <mbkin/analysis/redundancy.hpp>
+#include <mbkin/linalg/classical_policy.hpp>
+#include <mbkin/linalg/eigen_policy.hpp>
+#include <mbkin/linalg/sparse_policy.hpp>
+#include <mbkin/model/model.hpp>
+#include <mbkin/solvers/kinematic_solver.hpp>
+#include <mbkin/version.hpp>
+
+#include "sweep_core.hpp"
+
+namespace py = pybind11;
+
+namespace {
+
+// ---- exceptions: mbkin.Error (a RuntimeError, as mbkin::Error is a std::runtime_error),
+// mbkin.ModelError (also a ValueError), mbkin.ModelFileError (with file, pointer, line, column),
+// mbkin.DomainError. Created once at import; kept for the life of the interpreter.
+PyObject* gError = nullptr;
+PyObject* gModelError = nullptr;
+PyObject* gModelFileError = nullptr;
+PyObject* gDomainError = nullptr;
+
+void raiseModelFileError(const mbkin::ModelFileError& e) {
+  py::object error = py::reinterpret_borrow<py::object>(gModelFileError)(e.what());
+  error.attr("file") = e.file();
+  error.attr("pointer") = e.pointer();
+  error.attr("cause") = e.cause();
+  error.attr("line") = e.line();
+  error.attr("column") = e.column();
+  PyErr_SetObject(gModelFileError, error.ptr());
+}
+
+// ---- read-only numpy views into a result's storage (base: the result object) ----
+
+template <class T>
+py::array view(const T* data, std::vector<py::ssize_t> shape, std::vector<py::ssize_t> strides, py::handle owner) {
+  py::array a(py::dtype::of<T>(), std::move(shape), std::move(strides), data, owner);
+  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  return a;
+}
+
+// The first \p count columns of \p m (rows x N, column-major) as an (count, rows) array.
+py::array framesOf(const Eigen::MatrixXd& m, Eigen::Index count, py::handle owner) {
+  const py::ssize_t rows = m.rows(), s = static_cast<py::ssize_t>(sizeof(double));
+  return view(m.data(), {static_cast<py::ssize_t>(count), rows}, {rows * s, s}, owner);
+}
+
+// ---- models ----
+
+// A loaded model: the library's Model, the file's JSON (a sweep rewrites its drivers) and the name
+// the caller gave the file (messages say it).
+struct PyModel {
+  std::string path;
+  mbkin::detail::model_file::Json root;
+  mbkin::Model model;
+};
+
+PyModel loadFrom(const std::string& text, const std::string& path, bool requireDetermined) {
+  PyModel m;
+  m.path = path;
+  m.root = mbkin::detail::model_file::parseText(text, path);
+  mbkin::detail::model_file::Reader reader(path, std::filesystem::path(path).parent_path(), requireDetermined);
+  m.model = reader.read(m.root);  // as loadModel() reads it
+  return m;
+}
+
+int bodyIndex(const PyModel& m, const std::string& name) {
+  const mbkin::RuntimeSystem::BodyRef b = m.model.system.body(name);  // ModelError naming the bodies
+  if (b.index < 0) throw py::key_error("'ground' does not move: its coordinates are not part of q");
+  return b.index;
+}
+
+// The first column of output \p name among the outputs' columns, and whether it is a point.
+std::pair<int, bool> outputColumn(const PyModel& m, const std::string& name) {
+  int c = 0;
+  std::string known;
+  for (const mbkin::OutputQuantity& o : m.model.outputs.quantities()) {
+    if (o.name == name) return {c, o.type == mbkin::OutputQuantity::Type::Point};
+    c += mbkin::Outputs::columnsOf(o);
+    known += (known.empty() ? "'" : ", '") + o.name + "'";
+  }
+  throw py::key_error("no output named '" + name + "' (the outputs are " + (known.empty() ? "none" : known) + ")");
+}
+
+// ---- results ----
+
+// The numbers of solved poses or steps: one column each, `count` of them filled.
+struct Frames {
+  std::shared_ptr<const PyModel> model;
+  Eigen::VectorXd t, residual;
+  Eigen::MatrixXd q, qd, qdd, outputs;
+  std::vector<int> iterations;
+  Eigen::Index count = 0;
+
+  void allocate(Eigen::Index n, Eigen::Index N, Eigen::Index columns) {
+    t.resize(N);
+    residual.resize(N);
+    q.resize(n, N);
+    qd.resize(n, N);
+    qdd.resize(n, N);
+    outputs.resize(columns, N);
+    iterations.assign(static_cast<std::size_t>(N), 0);
+  }
+};
+
+// One solve at one time.
+struct Pose {
+  Frames f;
+  mbkin::SolveReport report;
+};
+
+// A simulation over a time grid: the steps solved, up to the failing one.
+struct Run {
+  Frames f;
+  mbkin::SolveReport report;
+  std::string policy;
+};
+
+// A sweep: one column per pose, each with its status.
+struct Sweep {
+  std::shared_ptr<const PyModel> model;
+  std::vector<std::string> names;
+  Eigen::MatrixXd values;
+  mbkin_python::SweepData d;
+  std::shared_ptr<const mbkin::Model> swept;  // the system the poses were solved on (its outputs)
+};
+
+// What a KeyboardInterrupt needs: asked, with the GIL released around it, whether Python has a
+// signal pending; the exception Python's handler raised is kept until the GIL is back.
+struct Interrupt {
+  PyObject* type = nullptr;
+  PyObject* value = nullptr;
+  PyObject* trace = nullptr;
+  bool poll() {
+    py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() != 0) {
+      PyErr_Fetch(&type, &value, &trace);
+      return true;
+    }
+    return false;
+  }
+  // With the GIL held: raises what poll() caught, if anything.
+  void rethrow() {
+    if (!type) return;
+    PyErr_Restore(type, value, trace);
+    type = value = trace = nullptr;
+    throw py::error_already_set();
+  }
+};
+
+template <class Policy>
+mbkin::SolveReport simulateWith(const PyModel& pm, const mbkin::TimeGrid& grid, double maxBytes, Frames& f,
+                                Interrupt& stop) {
+  const mbkin::Model& m = pm.model;
+  const mbkin::RuntimeSystem& sys = m.system;
+  mbkin::KinematicSolver<mbkin::RuntimeSystem, Policy> solver(sys);
+  const Eigen::Index n = sys.coordinates(), columns = m.outputs.columns();
+  int points = 0;
+  try {
+    points = grid.size();
+  } catch (const mbkin::ModelError&) {
+    points = 0;  // the solver reports the grid
+  }
+  if (points > 0) {
+    // the storage, estimated before it is allocated: a time, residual and count, positions,
+    // velocities, accelerations and the outputs' columns per step
+    const double bytes = static_cast<double>(points) * 8.0 * (3.0 + 3.0 * static_cast<double>(n) + columns);
+    if (maxBytes > 0.0 && bytes > maxBytes) {
+      mbkin::SolveReport rep;
+      rep.status = mbkin::Status::InvalidInput;
+      rep.t = grid.t0;
+      std::ostringstream s;
+      s << "simulate would keep about " << mbkin::formatBytes(bytes) << " (" << points << " steps of " << n
+        << " coordinates, their positions, velocities and accelerations, and " << columns
+        << " output columns), more than max_bytes = " << mbkin::formatBytes(maxBytes)
+        << ": take a coarser grid or a shorter span, or raise max_bytes (0: no limit)";
+      rep.message = s.str();
+      return rep;
+    }
+  }
+  f.allocate(n, points, columns);
+  std::string outputError;
+  Eigen::Index k = 0;
+  mbkin::SolveReport rep = solver.simulate(m.guess, grid, [&](const mbkin::State& s) {
+    f.t[k] = s.t;
+    f.q.col(k) = s.q;
+    f.qd.col(k) = s.qd;
+    f.qdd.col(k) = s.qdd;
+    f.residual[k] = s.residual;
+    f.iterations[static_cast<std::size_t>(k)] = s.iterations;
+    if (columns > 0) {
+      try {
+        // angles continuous from step to step, as in `mbkin simulate`'s outputs.csv
+        m.outputs.evaluate(sys, s.q, s.qd, s.qdd, &f.outputs(0, k), k > 0 ? &f.outputs(0, k - 1) : nullptr);
+      } catch (const mbkin::Error& e) {
+        outputError = e.what();
+        return false;
+      }
+    }
+    ++k;
+    f.count = k;
+    return (k & 255) != 0 || !stop.poll();
+  });
+  if (!outputError.empty()) {
+    rep.status = mbkin::Status::InvalidInput;
+    rep.message = "an output cannot be evaluated: " + outputError;
+  }
+  return rep;
+}
+
+Run simulate(std::shared_ptr<const PyModel> pm, double t1, double dt, py::object t0Arg, const std::string& policy,
+             double maxBytes) {
+  if (policy != "sparse" && policy != "eigen" && policy != "classical")
+    throw py::value_error("unknown policy '" + policy + "': sparse, eigen or classical");
+  const double t0 = t0Arg.is_none() ? pm->model.t0 : t0Arg.cast<double>();
+  Run run;
+  run.policy = policy;
+  run.f.model = pm;
+  Interrupt stop;
+  {
+    py::gil_scoped_release release;
+    const mbkin::TimeGrid grid{t0, t1, dt};
+    if (policy == "eigen")
+      run.report = simulateWith<mbkin::EigenPolicy>(*pm, grid, maxBytes, run.f, stop);
+    else if (policy == "classical")
+      run.report = simulateWith<mbkin::ClassicalPolicy>(*pm, grid, maxBytes, run.f, stop);
+    else
+      run.report = simulateWith<mbkin::SparseLUPolicy>(*pm, grid, maxBytes, run.f, stop);
+  }
+  stop.rethrow();
+  return run;
+}
+
+template <class Policy>
+void solveWith(const PyModel& pm, const Eigen::VectorXd& guess, double t, Pose& p) {
+  const mbkin::Model& m = pm.model;
+  mbkin::KinematicSolver<mbkin::RuntimeSystem, Policy> solver(m.system);
+  mbkin::State s;
+  s.q = guess;
+  s.qd.setZero(guess.size());
+  s.qdd.setZero(guess.size());
+  p.report = solver.solve(s, t);
+  p.f.allocate(m.system.coordinates(), 1, m.outputs.columns());
+  p.f.t[0] = t;
+  p.f.q.col(0) = s.q;
+  p.f.qd.col(0) = p.report ? s.qd : Eigen::VectorXd::Zero(s.q.size());
+  p.f.qdd.col(0) = p.report ? s.qdd : Eigen::VectorXd::Zero(s.q.size());
+  p.f.residual[0] = p.report.residual;
+  p.f.iterations[0] = p.report.iterations;
+  p.f.count = 1;
+  if (m.outputs.columns() > 0) {
+    if (p.report)
+      m.outputs.evaluate(m.system, s.q, s.qd, s.qdd, &p.f.outputs(0, 0));
+    else
+      p.f.outputs.setConstant(std::numeric_limits<double>::quiet_NaN());
+  }
+}
+
+Eigen::VectorXd vectorArg(const py::object& a, Eigen::Index n, const char* what) {
+  py::array_t<double, py::array::c_style | py::array::forcecast> x(a);
+  if (x.ndim() != 1 || x.shape(0) != n)
+    throw py::value_error(std::string(what) + " must be a 1-D array of " + std::to_string(n) + " numbers (6 per body)");
+  return Eigen::Map<const Eigen::VectorXd>(x.data(), n);
+}
+
+Pose solve(std::shared_ptr<const PyModel> pm, py::object tArg, py::object guessArg, const std::string& policy) {
+  if (policy != "sparse" && policy != "eigen" && policy != "classical")
+    throw py::value_error("unknown policy '" + policy + "': sparse, eigen or classical");
+  const double t = tArg.is_none() ? pm->model.t0 : tArg.cast<double>();
+  const Eigen::VectorXd guess =
+      guessArg.is_none() ? pm->model.guess : vectorArg(guessArg, pm->model.system.coordinates(), "guess");
+  Pose p;
+  p.f.model = pm;
+  py::gil_scoped_release release;
+  if (policy == "eigen")
+    solveWith<mbkin::EigenPolicy>(*pm, guess, t, p);
+  else if (policy == "classical")
+    solveWith<mbkin::ClassicalPolicy>(*pm, guess, t, p);
+  else
+    solveWith<mbkin::SparseLUPolicy>(*pm, guess, t, p);
+  return p;
+}
+
+// ---- check: `mbkin check`'s report, as values and as its text ----
+
+std::string number3(double x) {
+  std::ostringstream s;
+  s.precision(3);
+  s << x;
+  return s.str();
+}
+
+// Pivots of the QR below this fraction of the largest count as zero (the value of `mbkin check`).
+constexpr double kRankThreshold = 1e-6;
+
+struct CheckReport {
+  std::string name;
+  int bodies = 0, coordinates = 0, equations = 0, jointEquations = 0, driverEquations = 0, degreesOfFreedom = 0;
+  bool determined = false;
+  bool assembled = false;
+  int iterations = 0;
+  double residual = std::numeric_limits<double>::quiet_NaN();
+  int rank = -1;
+  double smallestPivot = std::numeric_limits<double>::quiet_NaN();
+  std::vector<std::string> dependent;  // the equations that depend on the others, in words
+  std::vector<std::string> problems;   // what `mbkin check` says on stderr, without its prefix
+  std::string text;                    // what `mbkin check` prints on stdout
+  Eigen::VectorXd q;                   // the assembled (or last) pose
+  bool ok = false;
+};
+
+CheckReport check(const PyModel& pm) {
+  const mbkin::Model& model = pm.model;
+  const mbkin::RuntimeSystem& sys = model.system;
+  const std::string& path = pm.path;
+  CheckReport c;
+  std::ostringstream out;
+  c.name = model.name;
+  c.bodies = sys.bodyCount();
+  c.coordinates = sys.coordinates();
+  c.equations = sys.equations();
+  c.driverEquations = sys.driverEquations();
+  c.jointEquations = sys.equations() - sys.driverEquations();
+  c.degreesOfFreedom = sys.coordinates() - c.jointEquations;
+  c.determined = sys.determined();
+  out << "model: " << model.name << " (" << path << ")\n"
+      << "  " << sys.counts() << ", " << sys.constraintCount() << " joints and drivers\n"
+      << "  degrees of freedom: " << c.degreesOfFreedom << " (" << sys.coordinates() << " coordinates - "
+      << c.jointEquations << " joint equations), " << sys.driverEquations() << " driven\n"
+      << "  kinematically determined: " << (sys.determined() ? "yes" : "no") << '\n';
+  Eigen::VectorXd q = model.guess;
+  if (!sys.determined()) {
+    const int missing = sys.coordinates() - sys.equations();
+    if (missing > 0 || sys.bodyCount() == 0) {
+      c.problems.push_back(path + ": the mechanism is not kinematically determined: " + sys.counts() +
+                           (sys.bodyCount() == 0 ? std::string("; add bodies")
+                                                 : "; " + std::to_string(missing) +
+                                                       " more equation(s) are needed (a driver per degree of freedom)"));
+    } else {
+      const mbkin::SolveReport ls = mbkin::solvePositionLeastSquares(sys, q, model.t0);
+      c.residual = ls.residual;
+      c.iterations = ls.iterations;
+      c.assembled = static_cast<bool>(ls);
+      out << "  least-squares assembly at t0 = " << model.t0 << " s: " << (ls ? "converged" : "FAILED")
+          << ", residual " << number3(ls.residual) << '\n';
+      try {
+        const mbkin::RedundancyReport r = mbkin::checkRedundancy(sys, q, model.t0);
+        out << "  " << r.message << '\n';
+        c.rank = r.rank;
+        for (const mbkin::RedundantEquation& e : r.redundant) c.dependent.push_back(sys.describeEquation(e.row));
+      } catch (const mbkin::Error& e) {
+        c.problems.push_back(path + ": cannot evaluate the Jacobian: " + e.what());
+      }
+      c.problems.push_back(path + ": the mechanism is not kinematically determined: " + sys.counts() + "; " +
+                           std::to_string(-missing) +
+                           " equation(s) too many: remove the repeated equations named above (a joint that "
+                           "repeats another's, or one of a weaker kind: a spherical for a revolute)");
+    }
+    out << "FAILED\n";
+    c.text = out.str();
+    c.q = q;
+    return c;
+  }
+  bool ok = true;
+  try {
+    mbkin::KinematicSolver<mbkin::RuntimeSystem, mbkin::SparseLUPolicy> solver(sys);
+    const mbkin::SolveReport r = solver.solvePosition(q, model.t0);
+    c.iterations = r.iterations;
+    c.residual = r.residual;
+    c.assembled = static_cast<bool>(r);
+    out << "  assembly at t0 = " << model.t0 << " s: " << (r ? "converged in " : "FAILED after ") << r.iterations
+        << " iteration" << (r.iterations == 1 ? "" : "s") << ", residual " << number3(r.residual) << '\n';
+    if (!r) {
+      std::ostringstream s;
+      s << path << ": no assembly at t0 = " << model.t0 << " s: " << r.message;
+      c.problems.push_back(s.str());
+      ok = false;
+    }
+  } catch (const mbkin::Error& e) {
+    std::ostringstream s;
+    s << path << ": no assembly at t0 = " << model.t0 << " s: " << e.what();
+    c.problems.push_back(s.str());
+    c.text = out.str();
+    c.q = q;
+    return c;
+  }
+  try {
+    // the equations of Phi_q that depend on the others: a column-pivoting QR of Phi_q^T puts
+    // independent equations first (as `mbkin check`)
+    mbkin::RuntimeSystem::Data d(sys);
+    sys.evaluate(q, model.t0, mbkin::kEvalPhi | mbkin::kEvalJacobian, d);
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(d.J.transpose());
+    qr.setThreshold(kRankThreshold);
+    c.rank = static_cast<int>(qr.rank());
+    const Eigen::Index k = std::min(qr.matrixR().rows(), qr.matrixR().cols());
+    c.smallestPivot =
+        k > 0 ? std::abs(qr.matrixR()(k - 1, k - 1)) / std::max(std::abs(qr.matrixR()(0, 0)), 1e-300) : 0.0;
+    std::vector<int> rows;
+    for (Eigen::Index j = c.rank; j < d.J.rows(); ++j) rows.push_back(qr.colsPermutation().indices()[j]);
+    const char* where = ok ? "assembled pose" : "last pose";
+    if (rows.empty()) {
+      out << "  Jacobian at the " << where << ": full rank (" << c.rank << "), smallest relative pivot "
+          << number3(c.smallestPivot) << '\n';
+    } else {
+      out << "  Jacobian at the " << where << ": rank " << c.rank << " of " << sys.equations() << " (pivots below "
+          << number3(kRankThreshold) << " of the largest count as zero); " << rows.size() << " equation"
+          << (rows.size() == 1 ? " depends" : "s depend") << " on the others:\n";
+      for (int row : rows) {
+        out << "    " << sys.describeEquation(row) << '\n';
+        c.dependent.push_back(sys.describeEquation(row));
+      }
+      c.problems.push_back(path + ": the Jacobian at the " + where + " is singular (rank " + std::to_string(c.rank) +
+                           " of " + std::to_string(sys.equations()) + ")");
+      ok = false;
+    }
+  } catch (const mbkin::Error& e) {
+    c.problems.push_back(path + ": cannot evaluate the Jacobian: " + e.what());
+    ok = false;
+  }
+  out << (ok ? "ok\n" : "FAILED\n");
+  c.ok = ok;
+  c.text = out.str();
+  c.q = q;
+  return c;
+}
+
+// ---- sweep ----
+
+Sweep sweep(std::shared_ptr<const PyModel> pm, const py::dict& values, bool grid, py::object tArg, int threads) {
+  if (values.size() == 0) throw py::value_error("sweep needs at least one driver (or \"t\") and its values");
+  if (threads < 0 || threads > 4096) throw py::value_error("threads must be 0 (one per core) or a count up to 4096");
+  Sweep s;
+  s.model = pm;
+  mbkin_python::SweepPlan plan;
+  plan.grid = grid;
+  plan.threads = threads;
+  plan.t = tArg.is_none() ? pm->model.t0 : tArg.cast<double>();
+  std::vector<std::vector<double>> columns;
+  for (const auto& item : values) {
+    plan.names.push_back(py::cast<std::string>(item.first));
+    py::array_t<double, py::array::c_style | py::array::forcecast> a(py::reinterpret_borrow<py::object>(item.second));
+    if (a.ndim() != 1)
+      throw py::value_error("the values of '" + plan.names.back() + "' must be a 1-D array, got " +
+                            std::to_string(a.ndim()) + " dimensions");
+    columns.emplace_back(a.data(), a.data() + a.shape(0));
+    for (double v : columns.back())
+      if (!std::isfinite(v)) throw py::value_error("the values of '" + plan.names.back() + "' must be finite numbers");
+    if (columns.back().empty()) throw py::value_error("the values of '" + plan.names.back() + "' are empty");
+  }
+  if (grid) {
+    double count = 1.0;
+    for (const auto& c : columns) count *= static_cast<double>(c.size());
+    if (count > 1e8) throw py::value_error("the grid has " + std::to_string(count) + " poses, more than 100,000,000");
+    plan.values = mbkin_python::serpentineGrid(columns);
+  } else {
+    const std::size_t N = columns.front().size();
+    for (std::size_t c = 0; c < columns.size(); ++c)
+      if (columns[c].size() != N)
+        throw py::value_error("the values of '" + plan.names[c] + "' have " + std::to_string(columns[c].size()) +
+                              " entries and those of '" + plan.names.front() + "' " + std::to_string(N) +
+                              ": a table of poses needs as many of each (grid=True: every combination)");
+    plan.values.resize(static_cast<Eigen::Index>(columns.size()), static_cast<Eigen::Index>(N));
+    for (std::size_t c = 0; c < columns.size(); ++c)
+      for (std::size_t k = 0; k < N; ++k)
+        plan.values(static_cast<Eigen::Index>(c), static_cast<Eigen::Index>(k)) = columns[c][k];
+  }
+  mbkin_python::SweepModels models;
+  try {
+    models = mbkin_python::prepareSweep(pm->path, pm->root, plan.names);
+  } catch (const mbkin_python::SweepArgumentError& e) {
+    throw py::value_error(e.message);
+  }
+  Interrupt stop;
+  {
+    py::gil_scoped_release release;
+    mbkin_python::runSweep(models, plan, s.d, [&stop] { return stop.poll(); });
+  }
+  stop.rethrow();
+  s.names = plan.names;
+  s.values = std::move(plan.values);
+  s.swept = std::make_shared<const mbkin::Model>(std::move(models.swept));
+  return s;
+}
+
+// ---- accessors shared by Pose, Run and Sweep ----
+
+// q, qd or qdd by name
+const Eigen::MatrixXd& which(const Frames& f, const std::string& what) {
+  if (what == "q") return f.q;
+  if (what == "qd") return f.qd;
+  if (what == "qdd") return f.qdd;
+  throw py::value_error("what must be 'q', 'qd' or 'qdd', not '" + what + "'");
+}
+
+const Eigen::MatrixXd& whichOf(const mbkin::BatchResult& r, const std::string& what) {
+  if (what == "q") return r.q;
+  if (what == "qd") return r.qd;
+  if (what == "qdd") return r.qdd;
+  throw py::value_error("what must be 'q', 'qd' or 'qdd', not '" + what + "'");
+}
+
+// Body \p b's 6 columns of \p m (n x N) as (N, 6), or (6,) for a single pose.
+py::array bodyView(const Eigen::MatrixXd& m, Eigen::Index count, int b, bool single, py::handle owner) {
+  const py::ssize_t s = sizeof(double), n = m.rows();
+  const double* at = m.data() + 6 * b;
+  if (single) return view(at, {6}, {s}, owner);
+  return view(at, {static_cast<py::ssize_t>(count), 6}, {n * s, s}, owner);
+}
+
+// Output columns [c + 3 d, c + 3 d + 3) of a point, or column c + d of a scalar, as (N, 3) or (N,).
+py::array outputView(const Eigen::MatrixXd& out, Eigen::Index count, std::pair<int, bool> col, int derivative,
+                     bool single, py::handle owner) {
+  if (derivative < 0 || derivative > 2)
+    throw py::value_error("derivative must be 0 (value), 1 (rate) or 2 (second rate)");
+  const py::ssize_t s = sizeof(double), C = out.rows();
+  const int first = col.first + (col.second ? 3 * derivative : derivative);
+  const double* at = out.data() + first;
+  if (col.second)
+    return single ? view(at, {3}, {s}, owner) : view(at, {static_cast<py::ssize_t>(count), 3}, {C * s, s}, owner);
+  return single ? view(at, {}, {}, owner) : view(at, {static_cast<py::ssize_t>(count)}, {C * s}, owner);
+}
+
+py::list names(const std::vector<std::string>& v) {
+  py::list l;
+  for (const std::string& s : v) l.append(s);
+  return l;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(mbkin, mod) {
+  mod.doc() =
+      "mbkin: kinematic analysis of multibody systems (Haug's absolute coordinates).\n\n"
+      "    m = mbkin.load('models/backhoe.json')\n"
+      "    run = m.simulate(t1=10.0, dt=1e-3)       # numpy arrays, named views\n"
+      "    tip = run.output('bucket tip')             # (N, 3)\n"
+      "    poses = m.sweep({'bucket cylinder': np.linspace(1.1, 1.5, 10_000)})\n\n"
+      "See docs/python.md.";
+  mod.attr("__version__") = mbkin::kVersionString;
+
+  gError = PyErr_NewExceptionWithDoc("mbkin.Error", "The base of every error mbkin raises (mbkin::Error).",
+                                     PyExc_RuntimeError, nullptr);
+  {
+    py::tuple bases = py::make_tuple(py::handle(gError), py::handle(PyExc_ValueError));
+    gModelError = PyErr_NewExceptionWithDoc(
+        "mbkin.ModelError", "A model cannot be built from the data it was given (mbkin::ModelError); a ValueError.",
+        bases.ptr(), nullptr);
+  }
+  gModelFileError = PyErr_NewExceptionWithDoc(
+      "mbkin.ModelFileError",
+      "A model file cannot be loaded (mbkin::ModelFileError): its message names the file, the line and column or "
+      "the JSON pointer, and the fix; attributes file, pointer, cause, line, column.",
+      gModelError, nullptr);
+  gDomainError = PyErr_NewExceptionWithDoc(
+      "mbkin.DomainError", "A constraint cannot be evaluated where it was asked to be (mbkin::DomainError).", gError,
+      nullptr);
+  mod.attr("Error") = py::handle(gError);
+  mod.attr("ModelError") = py::handle(gModelError);
+  mod.attr("ModelFileError") = py::handle(gModelFileError);
+  mod.attr("DomainError") = py::handle(gDomainError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const mbkin::ModelFileError& e) {
+      raiseModelFileError(e);
+    } catch (const mbkin::ModelError& e) {
+      PyErr_SetString(gModelError, e.what());
+    } catch (const mbkin::DomainError& e) {
+      PyErr_SetString(gDomainError, e.what());
+    } catch (const mbkin::Error& e) {
+      PyErr_SetString(gError, e.what());
+    }
+  });
+
+  py::enum_<mbkin::Status>(mod, "Status", py::arithmetic(),
+                           "Outcome of a solve (mbkin::Status); a sweep's status array holds these numbers.")
+      .value("Success", mbkin::Status::Success)
+      .value("NoConvergence", mbkin::Status::NoConvergence)
+      .value("SingularJacobian", mbkin::Status::SingularJacobian)
+      .value("InvalidInput", mbkin::Status::InvalidInput)
+      .value("LockUp", mbkin::Status::LockUp)
+      .value("IllConditioned", mbkin::Status::IllConditioned)
+      .def("__str__", [](mbkin::Status s) { return std::string(mbkin::toString(s)); });
+
+  py::class_<CheckReport>(mod, "CheckReport", "What `mbkin check` reports, as values; str() is its text.")
+      .def_readonly("name", &CheckReport::name)
+      .def_readonly("bodies", &CheckReport::bodies)
+      .def_readonly("coordinates", &CheckReport::coordinates)
+      .def_readonly("equations", &CheckReport::equations)
+      .def_readonly("joint_equations", &CheckReport::jointEquations)
+      .def_readonly("driver_equations", &CheckReport::driverEquations)
+      .def_readonly("degrees_of_freedom", &CheckReport::degreesOfFreedom)
+      .def_readonly("determined", &CheckReport::determined)
+      .def_readonly("assembled", &CheckReport::assembled)
+      .def_readonly("iterations", &CheckReport::iterations)
+      .def_readonly("residual", &CheckReport::residual)
+      .def_readonly("rank", &CheckReport::rank)
+      .def_readonly("smallest_pivot", &CheckReport::smallestPivot)
+      .def_readonly("dependent", &CheckReport::dependent)
+      .def_readonly("problems", &CheckReport::problems)
+      .def_readonly("text", &CheckReport::text)
+      .def_readonly("ok", &CheckReport::ok)
+      .def_property_readonly("q", [](py::object self) {
+        const CheckReport& c = self.cast<const CheckReport&>();
+        return view(c.q.data(), {static_cast<py::ssize_t>(c.q.size())}, {sizeof(double)}, self);
+      })
+      .def("__bool__", [](const CheckReport& c) { return c.ok; })
+      .def("__str__", [](const CheckReport& c) { return c.text; });
+
+  py::class_<Pose>(mod, "Pose", "One solve at one time: q, qd, qdd (n,), status, message, named views.")
+      .def_property_readonly("t", [](const Pose& p) { return p.f.t[0]; })
+      .def_property_readonly("q", [](py::object self) {
+        const Pose& p = self.cast<const Pose&>();
+        return view(p.f.q.data(), {static_cast<py::ssize_t>(p.f.q.rows())}, {sizeof(double)}, self);
+      })
+      .def_property_readonly("qd", [](py::object self) {
+        const Pose& p = self.cast<const Pose&>();
+        return view(p.f.qd.data(), {static_cast<py::ssize_t>(p.f.q.rows())}, {sizeof(double)}, self);
+      })
+      .def_property_readonly("qdd", [](py::object self) {
+        const Pose& p = self.cast<const Pose&>();
+        return view(p.f.qdd.data(), {static_cast<py::ssize_t>(p.f.q.rows())}, {sizeof(double)}, self);
+      })
+      .def_property_readonly("status", [](const Pose& p) { return p.report.status; })
+      .def_property_readonly("message", [](const Pose& p) { return p.report.message; })
+      .def_property_readonly("iterations", [](const Pose& p) { return p.report.iterations; })
+      .def_property_readonly("residual", [](const Pose& p) { return p.report.residual; })
+      .def_property_readonly("ok", [](const Pose& p) { return static_cast<bool>(p.report); })
+      .def("__bool__", [](const Pose& p) { return static_cast<bool>(p.report); })
+      .def(
+          "body",
+          [](py::object self, const std::string& name, const std::string& what) {
+            const Pose& p = self.cast<const Pose&>();
+            return bodyView(which(p.f, what), 1, bodyIndex(*p.f.model, name), true, self);
+          },
+          py::arg("name"), py::arg("what") = "q",
+          "Body NAME's 6 coordinates (what='q': x, y, z, three angles; 'qd', 'qdd': their rates).")
+      .def(
+          "output",
+          [](py::object self, const std::string& name, int derivative) {
+            const Pose& p = self.cast<const Pose&>();
+            return outputView(p.f.outputs, 1, outputColumn(*p.f.model, name), derivative, true, self);
+          },
+          py::arg("name"), py::arg("derivative") = 0,
+          "Output NAME: a point's (3,) position (derivative 1: velocity, 2: acceleration), else its value.");
+
+  py::class_<Run>(mod, "Run",
+                  "A simulation: the steps solved (all, or those before the failing one), as (N, ...) arrays.")
+      .def_property_readonly("times",
+                             [](py::object self) {
+                               const Run& r = self.cast<const Run&>();
+                               return view(r.f.t.data(), {static_cast<py::ssize_t>(r.f.count)}, {sizeof(double)}, self);
+                             })
+      .def_property_readonly("q", [](py::object self) { const Run& r = self.cast<const Run&>(); return framesOf(r.f.q, r.f.count, self); })
+      .def_property_readonly("qd", [](py::object self) { const Run& r = self.cast<const Run&>(); return framesOf(r.f.qd, r.f.count, self); })
+      .def_property_readonly("qdd", [](py::object self) { const Run& r = self.cast<const Run&>(); return framesOf(r.f.qdd, r.f.count, self); })
+      .def_property_readonly("outputs", [](py::object self) { const Run& r = self.cast<const Run&>(); return framesOf(r.f.outputs, r.f.count, self); },
+                             "Every output's columns per step (see output_columns), as `mbkin simulate`'s outputs.csv.")
+      .def_property_readonly("output_columns", [](const Run& r) { return names(r.f.model->model.outputs.columnNames()); })
+      .def_property_readonly("iterations",
+                             [](py::object self) {
+                               const Run& r = self.cast<const Run&>();
+                               return view(r.f.iterations.data(), {static_cast<py::ssize_t>(r.f.count)}, {sizeof(int)}, self);
+                             })
+      .def_property_readonly("residual",
+                             [](py::object self) {
+                               const Run& r = self.cast<const Run&>();
+                               return view(r.f.residual.data(), {static_cast<py::ssize_t>(r.f.count)}, {sizeof(double)}, self);
+                             })
+      .def_property_readonly("status", [](const Run& r) { return r.report.status; })
+      .def_property_readonly("message", [](const Run& r) { return r.report.message; },
+                             "Empty when every step was solved; else why the failing step failed (the C++ words).")
+      .def_property_readonly("failed_at", [](const Run& r) { return r.report ? std::numeric_limits<double>::quiet_NaN() : r.report.t; })
+      .def_property_readonly("policy", [](const Run& r) { return r.policy; })
+      .def_property_readonly("ok", [](const Run& r) { return static_cast<bool>(r.report); })
+      .def("__bool__", [](const Run& r) { return static_cast<bool>(r.report); })
+      .def("__len__", [](const Run& r) { return r.f.count; })
+      .def(
+          "body",
+          [](py::object self, const std::string& name, const std::string& what) {
+            const Run& r = self.cast<const Run&>();
+            return bodyView(which(r.f, what), r.f.count, bodyIndex(*r.f.model, name), false, self);
+          },
+          py::arg("name"), py::arg("what") = "q", "Body NAME's coordinates per step, (N, 6) (what: 'q', 'qd', 'qdd').")
+      .def(
+          "output",
+          [](py::object self, const std::string& name, int derivative) {
+            const Run& r = self.cast<const Run&>();
+            return outputView(r.f.outputs, r.f.count, outputColumn(*r.f.model, name), derivative, false, self);
+          },
+          py::arg("name"), py::arg("derivative") = 0,
+          "Output NAME per step: a point (N, 3) (derivative 1: velocity, 2: acceleration), else (N,).");
+
+  py::class_<Sweep>(mod, "Sweep", "A batch of poses, one row each with its status (see docs/python.md).")
+      .def_property_readonly("names", [](const Sweep& s) { return names(s.names); }, "What was swept, the columns of values.")
+      .def_property_readonly("values", [](py::object self) { const Sweep& s = self.cast<const Sweep&>(); return framesOf(s.values, s.values.cols(), self); },
+                             "The swept values of each pose, (N, len(names)), in the order the poses were solved.")
+      .def_property_readonly("times", [](py::object self) {
+        const Sweep& s = self.cast<const Sweep&>();
+        return view(s.d.r.times.data(), {static_cast<py::ssize_t>(s.d.r.times.size())}, {sizeof(double)}, self);
+      })
+      .def_property_readonly("q", [](py::object self) { const Sweep& s = self.cast<const Sweep&>(); return framesOf(s.d.r.q, s.d.r.q.cols(), self); })
+      .def_property_readonly("qd", [](py::object self) { const Sweep& s = self.cast<const Sweep&>(); return framesOf(s.d.r.qd, s.d.r.qd.cols(), self); })
+      .def_property_readonly("qdd", [](py::object self) { const Sweep& s = self.cast<const Sweep&>(); return framesOf(s.d.r.qdd, s.d.r.qdd.cols(), self); })
+      .def_property_readonly("outputs", [](py::object self) { const Sweep& s = self.cast<const Sweep&>(); return framesOf(s.d.outputs, s.d.outputs.cols(), self); },
+                             "Every output's columns per pose (NaN for a failed pose), see output_columns.")
+      .def_property_readonly("output_columns", [](const Sweep& s) { return names(s.swept->outputs.columnNames()); })
+      .def_property_readonly("status", [](py::object self) {
+        const Sweep& s = self.cast<const Sweep&>();
+        return view(s.d.codes.data(), {static_cast<py::ssize_t>(s.d.codes.size())}, {1}, self);
+      }, "Each pose's status as its number (uint8): compare with int(mbkin.Status.Success).")
+      .def_property_readonly("ok", [](const Sweep& s) {
+        py::array_t<bool> a(static_cast<py::ssize_t>(s.d.codes.size()));
+        bool* p = a.mutable_data();
+        for (std::size_t k = 0; k < s.d.codes.size(); ++k) p[k] = s.d.codes[k] == 0;
+        return a;
+      }, "Per pose: solved (a new array).")
+      .def_property_readonly("iterations", [](py::object self) {
+        const Sweep& s = self.cast<const Sweep&>();
+        return view(s.d.r.iterations.data(), {static_cast<py::ssize_t>(s.d.r.iterations.size())}, {sizeof(int)}, self);
+      })
+      .def_property_readonly("residual", [](py::object self) {
+        const Sweep& s = self.cast<const Sweep&>();
+        return view(s.d.r.residual.data(), {static_cast<py::ssize_t>(s.d.r.residual.size())}, {sizeof(double)}, self);
+      })
+      .def("__len__", [](const Sweep& s) { return s.d.codes.size(); })
+      .def_property_readonly("solved", [](const Sweep& s) { return s.d.r.succeeded(); })
+      .def_property_readonly("failed", [](const Sweep& s) { return s.d.r.failed(); })
+      .def("message", [](const Sweep& s, Eigen::Index k) {
+        if (k < 0 || k >= static_cast<Eigen::Index>(s.d.codes.size())) throw py::index_error("no pose " + std::to_string(k));
+        return s.d.r.messages[static_cast<std::size_t>(k)];
+      }, py::arg("k"), "Why pose K failed ('' when it was solved).")
+      .def("counts", [](const Sweep& s) {
+        py::dict d;
+        for (mbkin::Status st : s.d.r.status) {
+          py::str key(mbkin::toString(st));
+          d[key] = (d.contains(key) ? d[key].cast<long>() : 0L) + 1;
+        }
+        return d;
+      }, "The number of poses of each status, by its name ('success', 'no convergence', ...).")
+      .def(
+          "body",
+          [](py::object self, const std::string& name, const std::string& what) {
+            const Sweep& s = self.cast<const Sweep&>();
+            const Eigen::MatrixXd& m = whichOf(s.d.r, what);
+            return bodyView(m, m.cols(), bodyIndex(*s.model, name), false, self);
+          },
+          py::arg("name"), py::arg("what") = "q", "Body NAME's coordinates per pose, (N, 6).")
+      .def(
+          "output",
+          [](py::object self, const std::string& name, int derivative) {
+            const Sweep& s = self.cast<const Sweep&>();
+            return outputView(s.d.outputs, s.d.outputs.cols(), outputColumn(*s.model, name), derivative, false, self);
+          },
+          py::arg("name"), py::arg("derivative") = 0, "Output NAME per pose: (N, 3) for a point, else (N,).");
+
+  py::class_<PyModel, std::shared_ptr<PyModel>>(mod, "Model", "A mechanism loaded from a model file (docs/models.md).")
+      .def_property_readonly("name", [](const PyModel& m) { return m.model.name; })
+      .def_property_readonly("path", [](const PyModel& m) { return m.path; })
+      .def_property_readonly("t0", [](const PyModel& m) { return m.model.t0; })
+      .def_property_readonly("coordinates", [](const PyModel& m) { return m.model.system.coordinates(); })
+      .def_property_readonly("equations", [](const PyModel& m) { return m.model.system.equations(); })
+      .def_property_readonly("bodies", [](const PyModel& m) {
+        py::list l;
+        for (int b = 0; b < m.model.system.bodyCount(); ++b) l.append(m.model.system.bodyName(b));
+        return l;
+      })
+      .def_property_readonly("constraints", [](const PyModel& m) {
+        py::list l;
+        for (int k = 0; k < m.model.system.constraintCount(); ++k) l.append(m.model.system.name(k));
+        return l;
+      }, "The joints' and drivers' names, in the file's order.")
+      .def_property_readonly("drivers", [](const PyModel& m) {
+        py::list l;
+        for (int k = 0; k < m.model.system.constraintCount(); ++k)
+          if (m.model.system.isDriver(k)) l.append(m.model.system.name(k));
+        return l;
+      })
+      .def_property_readonly("outputs", [](const PyModel& m) {
+        py::list l;
+        for (const mbkin::OutputQuantity& o : m.model.outputs.quantities()) l.append(o.name);
+        return l;
+      })
+      .def_property_readonly("coordinate_names", [](const PyModel& m) {
+        py::list l;
+        for (int c = 0; c < m.model.system.coordinates(); ++c) l.append(m.model.system.describeCoordinate(c));
+        return l;
+      })
+      .def_property_readonly("guess", [](const PyModel& m) {
+        // a copy: the caller may change it and pass it to solve()
+        py::array_t<double> a(static_cast<py::ssize_t>(m.model.guess.size()));
+        std::copy(m.model.guess.data(), m.model.guess.data() + m.model.guess.size(), a.mutable_data());
+        return a;
+      })
+      .def("check", [](const PyModel& m) { return check(m); },
+           "Counts, degrees of freedom, the assembly at t0 and the dependent equations, as `mbkin check`.")
+      .def("solve", &solve, py::arg("t") = py::none(), py::arg("guess") = py::none(), py::arg("policy") = "sparse",
+           "Position, velocity and acceleration at time T (default t0) from GUESS (default the file's).")
+      .def("simulate", &simulate, py::arg("t1"), py::arg("dt"), py::arg("t0") = py::none(),
+           py::arg("policy") = "sparse", py::arg("max_bytes") = 4.0 * mbkin::kGiB,
+           "Kinematic simulation over t0, t0 + dt, ..., t1, as `mbkin simulate` (policy: sparse, eigen, classical).")
+      .def("sweep", &sweep, py::arg("values"), py::arg("grid") = false, py::arg("t") = py::none(),
+           py::arg("threads") = 0,
+           "The batch solver over poses: VALUES maps driver names (or 't') to 1-D arrays, one pose per entry\n"
+           "(grid=True: every combination, walked serpentine), as `mbkin sweep`.");
+
+  mod.def(
+      "load",
+      [](const std::string& path, bool requireDetermined) {
+        return std::make_shared<PyModel>(loadFrom(mbkin::readModelText(path), path, requireDetermined));
+      },
+      py::arg("path"), py::arg("require_determined") = true,
+      "Loads a model file (docs/models.md). Raises ModelFileError (a ValueError) with the file, line or JSON\n"
+      "pointer and the fix. require_determined=False: a redundant or under-driven model loads too (for check()).");
+  mod.def(
+      "parse",
+      [](const std::string& text, const std::string& source, bool requireDetermined) {
+        return std::make_shared<PyModel>(loadFrom(text, source, requireDetermined));
+      },
+      py::arg("text"), py::arg("source") = "<string>", py::arg("require_determined") = true,
+      "A model from model-file text; SOURCE names it in messages (its folder holds the tables it names).");
+}
