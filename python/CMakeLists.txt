@@ -81,6 +81,7 @@ endif()
 # of the comparisons (MBKIN_CLI).
 set(_mbkin_py_tests "")
 if(MBKIN_BUILD_TESTS)
+  enable_testing()  # this directory is read before the top level's include(CTest)
   execute_process(COMMAND "${Python3_EXECUTABLE}" -c "import pytest" RESULT_VARIABLE _rc OUTPUT_QUIET ERROR_QUIET)
   if(_rc EQUAL 0)
     set(_env "PYTHONPATH=$<TARGET_FILE_DIR:mbkin_python>" "MBKIN_SOURCE_DIR=${PROJECT_SOURCE_DIR}"

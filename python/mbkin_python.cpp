@@ -600,15 +600,19 @@ PYBIND11_MODULE(mbkin, mod) {
     }
   });
 
-  py::enum_<mbkin::Status>(mod, "Status", py::arithmetic(),
-                           "Outcome of a solve (mbkin::Status); a sweep's status array holds these numbers.")
+  py::enum_<mbkin::Status> status(mod, "Status", py::arithmetic(),
+                                  "Outcome of a solve (mbkin::Status); a sweep's status array holds these numbers.");
+  status
       .value("Success", mbkin::Status::Success)
       .value("NoConvergence", mbkin::Status::NoConvergence)
       .value("SingularJacobian", mbkin::Status::SingularJacobian)
       .value("InvalidInput", mbkin::Status::InvalidInput)
       .value("LockUp", mbkin::Status::LockUp)
-      .value("IllConditioned", mbkin::Status::IllConditioned)
-      .def("__str__", [](mbkin::Status s) { return std::string(mbkin::toString(s)); });
+      .value("IllConditioned", mbkin::Status::IllConditioned);
+  // str(): the library's name ("no convergence"), as the command's tables write it; set, not def'd,
+  // because def() would add an overload behind the enum's own __str__
+  status.attr("__str__") = py::cpp_function([](mbkin::Status s) { return std::string(mbkin::toString(s)); },
+                                            py::name("__str__"), py::is_method(status));
 
   py::class_<CheckReport>(mod, "CheckReport", "What `mbkin check` reports, as values; str() is its text.")
       .def_readonly("name", &CheckReport::name)
