@@ -61,19 +61,25 @@ target_compile_options(mbkin_python PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-Wall -Wextra>
   "$<$<CONFIG:Release,RelWithDebInfo,MinSizeRel>:${MBKIN_PYTHON_OPTIMIZATION}>")
 
-# Installed where the interpreter looks for modules under the install prefix: for Debian's python3
-# and the prefix /usr/local that is lib/python3.X/dist-packages; for any other prefix (~/.local,
-# /opt/mbkin) the standard lib/python3.X/site-packages (the user site under ~/.local).
-execute_process(COMMAND "${Python3_EXECUTABLE}" -c
-  "import sysconfig, sys, os\nprefix = os.path.normpath(sys.argv[1])\nplat = os.path.normpath(sysconfig.get_path('platlib'))\nif not plat.startswith(prefix + os.sep):\n    plat = sysconfig.get_path('platlib', 'posix_prefix', vars={'platbase': prefix, 'base': prefix})\nprint(os.path.relpath(plat, prefix))"
-  "${CMAKE_INSTALL_PREFIX}"
-  OUTPUT_VARIABLE _mbkin_py_site OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE _rc)
-if(NOT _rc EQUAL 0 OR NOT _mbkin_py_site)
-  set(_mbkin_py_site "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/site-packages")
-endif()
-set(MBKIN_PYTHON_INSTALL_DIR "${_mbkin_py_site}" CACHE STRING "Where the Python module is installed, relative to the prefix")
+# Installed where the interpreter looks for modules under the prefix given at install time
+# (`cmake --install build --prefix ~/.local` included; python/site_dir.py): for Debian's python3
+# and /usr/local that is lib/python3.X/dist-packages, for any other prefix (~/.local, /opt/mbkin)
+# lib/python3.X/site-packages (the user site under ~/.local). MBKIN_PYTHON_INSTALL_DIR (relative to
+# the prefix) sets another. Component python: `cmake --install build --component python` installs
+# the module alone.
+set(MBKIN_PYTHON_INSTALL_DIR "" CACHE STRING "Where the Python module is installed, relative to the prefix (empty: where the interpreter looks)")
 if(MBKIN_INSTALL)
-  install(TARGETS mbkin_python LIBRARY DESTINATION "${MBKIN_PYTHON_INSTALL_DIR}")
+  install(CODE "
+    set(_site \"${MBKIN_PYTHON_INSTALL_DIR}\")
+    if(NOT _site)
+      execute_process(COMMAND \"${Python3_EXECUTABLE}\" \"${CMAKE_CURRENT_SOURCE_DIR}/site_dir.py\" \"\${CMAKE_INSTALL_PREFIX}\"
+                      OUTPUT_VARIABLE _site OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE _rc)
+      if(NOT _rc EQUAL 0 OR NOT _site)
+        message(FATAL_ERROR \"mbkin: cannot ask ${Python3_EXECUTABLE} where its modules go under \${CMAKE_INSTALL_PREFIX}\")
+      endif()
+    endif()
+    file(INSTALL DESTINATION \"\${CMAKE_INSTALL_PREFIX}/\${_site}\" TYPE MODULE FILES \"$<TARGET_FILE:mbkin_python>\")
+  " COMPONENT python)
 endif()
 
 # The tests (label python): pytest with the interpreter the module is built for, the module found
@@ -94,8 +100,15 @@ if(MBKIN_BUILD_TESTS)
              WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
     set_tests_properties(python.pytest PROPERTIES LABELS python ENVIRONMENT "${_env}" TIMEOUT 300)
     set(_mbkin_py_tests "; tests: python.pytest")
+    if(MBKIN_INSTALL)
+      add_test(NAME python.install
+               COMMAND "${CMAKE_COMMAND}" "-DBUILD=${PROJECT_BINARY_DIR}" "-DPREFIX=${CMAKE_CURRENT_BINARY_DIR}/install-test"
+                       "-DPYTHON=${Python3_EXECUTABLE}" -P "${CMAKE_CURRENT_SOURCE_DIR}/install_check.cmake")
+      set_tests_properties(python.install PROPERTIES LABELS python)
+      set(_mbkin_py_tests "; tests: python.pytest, python.install")
+    endif()
   else()
     set(_mbkin_py_tests "; no pytest for ${Python3_EXECUTABLE}, so no Python tests (apt-get install python3-pytest)")
   endif()
 endif()
-message(STATUS "mbkin: Python module on: ${Python3_EXECUTABLE} (Python ${Python3_VERSION}, pybind11 ${pybind11_VERSION}), installed into <prefix>/${MBKIN_PYTHON_INSTALL_DIR}${_mbkin_py_tests}")
+message(STATUS "mbkin: Python module on: ${Python3_EXECUTABLE} (Python ${Python3_VERSION}, pybind11 ${pybind11_VERSION}), installed where it looks under the prefix${_mbkin_py_tests}")
