@@ -54,12 +54,22 @@ endif()
 # after the configuration's -O3 in optimizing builds (the module's compile time, measured in
 # docs/design.md, is part of every CI run); -g0: no debug information in Release.
 set(MBKIN_PYTHON_OPTIMIZATION "-O2" CACHE STRING "Optimization flags of the Python module in optimizing configurations")
+find_package(Threads REQUIRED)
 pybind11_add_module(mbkin_python MODULE NO_EXTRAS mbkin_python.cpp)
 set_target_properties(mbkin_python PROPERTIES OUTPUT_NAME mbkin LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
 target_link_libraries(mbkin_python PRIVATE mbkin::model)
 target_compile_options(mbkin_python PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-Wall -Wextra>
   "$<$<CONFIG:Release,RelWithDebInfo,MinSizeRel>:${MBKIN_PYTHON_OPTIMIZATION}>")
+
+# The C++ side of benchmarks/python_bench.py: the module's simulate and sweep without Python, with
+# the module's flags. Not part of the default build (the script builds it).
+add_executable(mbkin_python_baseline EXCLUDE_FROM_ALL "${PROJECT_SOURCE_DIR}/benchmarks/python_baseline.cpp")
+target_include_directories(mbkin_python_baseline PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(mbkin_python_baseline PRIVATE mbkin::model Threads::Threads)
+target_compile_options(mbkin_python_baseline PRIVATE
+  "$<$<CONFIG:Release,RelWithDebInfo,MinSizeRel>:${MBKIN_PYTHON_OPTIMIZATION}>")
+set_target_properties(mbkin_python_baseline PROPERTIES OUTPUT_NAME python_baseline)
 
 # Installed where the interpreter looks for modules under the prefix given at install time
 # (`cmake --install build --prefix ~/.local` included; python/site_dir.py): for Debian's python3

@@ -34,6 +34,7 @@
 #include <mbkin/solvers/kinematic_solver.hpp>
 #include <mbkin/version.hpp>
 
+#include "run_core.hpp"
 #include "sweep_core.hpp"
 
 namespace py = pybind11;
@@ -112,23 +113,9 @@ std::pair<int, bool> outputColumn(const PyModel& m, const std::string& name) {
 
 // ---- results ----
 
-// The numbers of solved poses or steps: one column each, `count` of them filled.
-struct Frames {
+// The numbers of solved poses or steps (run_core.hpp) and the model they belong to (for names).
+struct Frames : mbkin_python::FrameData {
   std::shared_ptr<const PyModel> model;
-  Eigen::VectorXd t, residual;
-  Eigen::MatrixXd q, qd, qdd, outputs;
-  std::vector<int> iterations;
-  Eigen::Index count = 0;
-
-  void allocate(Eigen::Index n, Eigen::Index N, Eigen::Index columns) {
-    t.resize(N);
-    residual.resize(N);
-    q.resize(n, N);
-    qd.resize(n, N);
-    qdd.resize(n, N);
-    outputs.resize(columns, N);
-    iterations.assign(static_cast<std::size_t>(N), 0);
-  }
 };
 
 // One solve at one time.
@@ -179,61 +166,7 @@ struct Interrupt {
 template <class Policy>
 mbkin::SolveReport simulateWith(const PyModel& pm, const mbkin::TimeGrid& grid, double maxBytes, Frames& f,
                                 Interrupt& stop) {
-  const mbkin::Model& m = pm.model;
-  const mbkin::RuntimeSystem& sys = m.system;
-  mbkin::KinematicSolver<mbkin::RuntimeSystem, Policy> solver(sys);
-  const Eigen::Index n = sys.coordinates(), columns = m.outputs.columns();
-  int points = 0;
-  try {
-    points = grid.size();
-  } catch (const mbkin::ModelError&) {
-    points = 0;  // the solver reports the grid
-  }
-  if (points > 0) {
-    // the storage, estimated before it is allocated: a time, residual and count, positions,
-    // velocities, accelerations and the outputs' columns per step
-    const double bytes = static_cast<double>(points) * 8.0 * (3.0 + 3.0 * static_cast<double>(n) + columns);
-    if (maxBytes > 0.0 && bytes > maxBytes) {
-      mbkin::SolveReport rep;
-      rep.status = mbkin::Status::InvalidInput;
-      rep.t = grid.t0;
-      std::ostringstream s;
-      s << "simulate would keep about " << mbkin::formatBytes(bytes) << " (" << points << " steps of " << n
-        << " coordinates, their positions, velocities and accelerations, and " << columns
-        << " output columns), more than max_bytes = " << mbkin::formatBytes(maxBytes)
-        << ": take a coarser grid or a shorter span, or raise max_bytes (0: no limit)";
-      rep.message = s.str();
-      return rep;
-    }
-  }
-  f.allocate(n, points, columns);
-  std::string outputError;
-  Eigen::Index k = 0;
-  mbkin::SolveReport rep = solver.simulate(m.guess, grid, [&](const mbkin::State& s) {
-    f.t[k] = s.t;
-    f.q.col(k) = s.q;
-    f.qd.col(k) = s.qd;
-    f.qdd.col(k) = s.qdd;
-    f.residual[k] = s.residual;
-    f.iterations[static_cast<std::size_t>(k)] = s.iterations;
-    if (columns > 0) {
-      try {
-        // angles continuous from step to step, as in `mbkin simulate`'s outputs.csv
-        m.outputs.evaluate(sys, s.q, s.qd, s.qdd, &f.outputs(0, k), k > 0 ? &f.outputs(0, k - 1) : nullptr);
-      } catch (const mbkin::Error& e) {
-        outputError = e.what();
-        return false;
-      }
-    }
-    ++k;
-    f.count = k;
-    return (k & 255) != 0 || !stop.poll();
-  });
-  if (!outputError.empty()) {
-    rep.status = mbkin::Status::InvalidInput;
-    rep.message = "an output cannot be evaluated: " + outputError;
-  }
-  return rep;
+  return mbkin_python::simulateInto<Policy>(pm.model, grid, maxBytes, f, [&stop] { return stop.poll(); });
 }
 
 Run simulate(std::shared_ptr<const PyModel> pm, double t1, double dt, py::object t0Arg, const std::string& policy,
