@@ -106,7 +106,7 @@ if(MBKIN_BUILD_TESTS)
       list(APPEND _env "MBKIN_CLI=$<TARGET_FILE:mbkin_cli>")
     endif()
     add_test(NAME python.pytest
-             COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider "${CMAKE_CURRENT_SOURCE_DIR}/tests"
+             COMMAND "${Python3_EXECUTABLE}" -m pytest -q -rs -p no:cacheprovider "${CMAKE_CURRENT_SOURCE_DIR}/tests"
              WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
     set_tests_properties(python.pytest PROPERTIES LABELS python ENVIRONMENT "${_env}" TIMEOUT 300)
     set(_mbkin_py_tests "; tests: python.pytest")

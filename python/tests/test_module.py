@@ -127,3 +127,31 @@ def test_import_is_quick():
     best = min(float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
                                     check=True).stdout) for _ in range(3))
     assert best < 0.3
+
+
+def test_the_worked_study_of_docs_python_md_runs(tmp_path):
+    # examples/python/backhoe_study.py as docs/python.md runs it; the plot only where matplotlib is
+    script = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "python", "backhoe_study.py")
+    out = tmp_path / "study.png"
+    p = subprocess.run([sys.executable, script, "--model", model("backhoe.json"), "--out", str(out)],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert "1200 poses: {'success': 1200}" in p.stdout
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        assert "matplotlib is not installed" in p.stdout and not out.exists()
+        pytest.skip("matplotlib is not installed: the study ran, its plot was not drawn")
+    assert out.stat().st_size > 10000
+
+
+def test_the_bucket_angle_does_not_depend_on_the_boom():
+    # the bucket's angle to the arm is set by the bucket linkage alone: the same at every boom length
+    m = mbkin.load(model("backhoe.json"))
+    sw = m.sweep({"bucket cylinder": np.linspace(1.1, 1.5, 9), "boom cylinder": [1.55, 1.8]}, grid=True)
+    assert sw.solved == 18
+    a = sw.output("bucket angle")
+    low, high = sw.values[:, 1] == 1.55, sw.values[:, 1] == 1.8
+    order_low, order_high = np.argsort(sw.values[low, 0]), np.argsort(sw.values[high, 0])
+    assert np.max(np.abs(a[low][order_low] - a[high][order_high])) < 1e-9
+    assert np.ptp(a) > 1.0  # and the bucket cylinder does turn it (70 degrees over the stroke)
