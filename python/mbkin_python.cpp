@@ -82,6 +82,9 @@ struct PyModel {
   std::string path;
   mbkin::detail::model_file::Json root;
   mbkin::Model model;
+  // Python time functions (ModelBuilder): law k is input slot k of the drivers that name it, called
+  // as law(t) -> (value, rate, second rate) with the GIL held (the slow path, docs/python.md)
+  std::vector<py::object> laws;
 };
 
 PyModel loadFrom(const std::string& text, const std::string& path, bool requireDetermined) {
@@ -141,7 +144,8 @@ struct Sweep {
 };
 
 // What a KeyboardInterrupt needs: asked, with the GIL released around it, whether Python has a
-// signal pending; the exception Python's handler raised is kept until the GIL is back.
+// signal pending; the exception Python's handler raised (or a Python time function's) is kept until
+// the GIL is back.
 struct Interrupt {
   PyObject* type = nullptr;
   PyObject* value = nullptr;
@@ -154,6 +158,10 @@ struct Interrupt {
     }
     return false;
   }
+  // With the GIL held: keeps the Python error set now.
+  void keep() {
+    if (!type) PyErr_Fetch(&type, &value, &trace);
+  }
   // With the GIL held: raises what poll() caught, if anything.
   void rethrow() {
     if (!type) return;
@@ -163,10 +171,52 @@ struct Interrupt {
   }
 };
 
+// The Python time functions of \p pm at time \p t into \p in (sized here), with the GIL held; false,
+// with the exception kept in \p stop, when one raises or returns other than three numbers.
+bool evaluateLaws(const PyModel& pm, double t, mbkin_python::TimedInputs& in, Interrupt& stop) {
+  const std::size_t n = pm.laws.size();
+  in.values.resize(n);
+  in.rates.resize(n);
+  in.accelerations.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    try {
+      const py::object r = pm.laws[k](t);
+      if (!py::isinstance<py::sequence>(r) || py::len(r) != 3) throw py::cast_error();
+      const py::sequence v = r.cast<py::sequence>();
+      in.values[k] = v[0].cast<double>();
+      in.rates[k] = v[1].cast<double>();
+      in.accelerations[k] = v[2].cast<double>();
+    } catch (py::error_already_set& e) {
+      e.restore();
+      stop.keep();
+      return false;
+    } catch (const py::cast_error&) {
+      PyErr_SetString(PyExc_TypeError, ("a Python time function must return (value, rate, second rate) at t, three "
+                                        "numbers; time function " + std::to_string(k) + " did not at t = " +
+                                        std::to_string(t))
+                                           .c_str());
+      stop.keep();
+      return false;
+    }
+  }
+  return true;
+}
+
 template <class Policy>
 mbkin::SolveReport simulateWith(const PyModel& pm, const mbkin::TimeGrid& grid, double maxBytes, Frames& f,
                                 Interrupt& stop) {
-  return mbkin_python::simulateInto<Policy>(pm.model, grid, maxBytes, f, [&stop] { return stop.poll(); });
+  if (pm.laws.empty())
+    return mbkin_python::simulateInto<Policy>(pm.model, grid, maxBytes, f, [&stop] { return stop.poll(); });
+  // the slow path: the GIL is taken for every step's time functions, which also lets Ctrl-C through
+  mbkin_python::TimedInputs timed;
+  timed.values.resize(pm.laws.size());
+  timed.rates.resize(pm.laws.size());
+  timed.accelerations.resize(pm.laws.size());
+  timed.at = [&](double t) {
+    py::gil_scoped_acquire gil;
+    return evaluateLaws(pm, t, timed, stop);
+  };
+  return mbkin_python::simulateInto<Policy>(pm.model, grid, maxBytes, f, [&stop] { return stop.poll(); }, &timed);
 }
 
 Run simulate(std::shared_ptr<const PyModel> pm, double t1, double dt, py::object t0Arg, const std::string& policy,
@@ -193,9 +243,12 @@ Run simulate(std::shared_ptr<const PyModel> pm, double t1, double dt, py::object
 }
 
 template <class Policy>
-void solveWith(const PyModel& pm, const Eigen::VectorXd& guess, double t, Pose& p) {
+void solveWith(const PyModel& pm, const Eigen::VectorXd& guess, double t, Pose& p,
+               const mbkin_python::TimedInputs& in) {
   const mbkin::Model& m = pm.model;
   mbkin::KinematicSolver<mbkin::RuntimeSystem, Policy> solver(m.system);
+  if (!pm.laws.empty())
+    solver.setInputs(in.values.data(), static_cast<int>(in.values.size()), in.rates.data(), in.accelerations.data());
   mbkin::State s;
   s.q = guess;
   s.qd.setZero(guess.size());
@@ -232,13 +285,16 @@ Pose solve(std::shared_ptr<const PyModel> pm, py::object tArg, py::object guessA
       guessArg.is_none() ? pm->model.guess : vectorArg(guessArg, pm->model.system.coordinates(), "guess");
   Pose p;
   p.f.model = pm;
+  mbkin_python::TimedInputs in;
+  Interrupt error;
+  if (!evaluateLaws(*pm, t, in, error)) error.rethrow();
   py::gil_scoped_release release;
   if (policy == "eigen")
-    solveWith<mbkin::EigenPolicy>(*pm, guess, t, p);
+    solveWith<mbkin::EigenPolicy>(*pm, guess, t, p, in);
   else if (policy == "classical")
-    solveWith<mbkin::ClassicalPolicy>(*pm, guess, t, p);
+    solveWith<mbkin::ClassicalPolicy>(*pm, guess, t, p, in);
   else
-    solveWith<mbkin::SparseLUPolicy>(*pm, guess, t, p);
+    solveWith<mbkin::SparseLUPolicy>(*pm, guess, t, p, in);
   return p;
 }
 
@@ -271,6 +327,13 @@ struct CheckReport {
 };
 
 CheckReport check(const PyModel& pm) {
+  mbkin_python::TimedInputs in;  // the Python time functions at t0
+  {
+    Interrupt error;
+    if (!evaluateLaws(pm, pm.model.t0, in, error)) error.rethrow();
+  }
+  const mbkin::detail::InputFrame frame{in.values.data(), in.rates.data(), in.accelerations.data(),
+                                        static_cast<int>(in.values.size())};
   const mbkin::Model& model = pm.model;
   const mbkin::RuntimeSystem& sys = model.system;
   const std::string& path = pm.path;
@@ -325,6 +388,7 @@ CheckReport check(const PyModel& pm) {
   bool ok = true;
   try {
     mbkin::KinematicSolver<mbkin::RuntimeSystem, mbkin::SparseLUPolicy> solver(sys);
+    if (!pm.laws.empty()) solver.setInputs(frame.values, frame.count, frame.rates, frame.accelerations);
     const mbkin::SolveReport r = solver.solvePosition(q, model.t0);
     c.iterations = r.iterations;
     c.residual = r.residual;
@@ -349,6 +413,7 @@ CheckReport check(const PyModel& pm) {
     // the equations of Phi_q that depend on the others: a column-pivoting QR of Phi_q^T puts
     // independent equations first (as `mbkin check`)
     mbkin::RuntimeSystem::Data d(sys);
+    d.inputs = pm.laws.empty() ? nullptr : &frame;
     sys.evaluate(q, model.t0, mbkin::kEvalPhi | mbkin::kEvalJacobian, d);
     Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(d.J.transpose());
     qr.setThreshold(kRankThreshold);
@@ -389,6 +454,9 @@ CheckReport check(const PyModel& pm) {
 
 Sweep sweep(std::shared_ptr<const PyModel> pm, const py::dict& values, bool grid, py::object tArg, int threads) {
   if (values.size() == 0) throw py::value_error("sweep needs at least one driver (or \"t\") and its values");
+  if (!pm->laws.empty())
+    throw py::value_error("sweep solves its poses on worker threads without Python, so it cannot call the model's "
+                          "Python time functions: give those drivers laws of the model-file format (a model file's, such as {'type': 'cubicSpline', ...})");
   if (threads < 0 || threads > 4096) throw py::value_error("threads must be 0 (one per core) or a count up to 4096");
   Sweep s;
   s.model = pm;
@@ -442,6 +510,46 @@ Sweep sweep(std::shared_ptr<const PyModel> pm, const py::dict& values, bool grid
   s.swept = std::make_shared<const mbkin::Model>(std::move(models.swept));
   return s;
 }
+
+// ---- models from Python calls ----
+
+// A model built with Python calls: the model file's JSON, written one call at a time (the same names
+// and fields as docs/models.md), read by the same loader when built, so that every joint, driver,
+// time function and output of the file format is there, with the same checks and messages (the
+// JSON pointer names the call: /joints/2/hi). A Python callable as a driver's law becomes an input
+// slot of the model, called at each solve's time.
+struct PyBuilder {
+  mbkin::detail::model_file::Json root;
+  std::vector<py::object> laws;
+
+  // Python values (lists, numbers, numpy arrays and scalars, dicts) as JSON, through Python's json
+  static mbkin::detail::model_file::Json toJson(const py::handle& value) {
+    const py::object dumps = py::module_::import("json").attr("dumps");
+    const py::object tolist = py::cpp_function([](py::object o) -> py::object {
+      if (py::hasattr(o, "tolist")) return o.attr("tolist")();
+      throw py::type_error("cannot write " + py::repr(o).cast<std::string>() + " into a model");
+    });
+    return mbkin::detail::model_file::Json::parse(dumps(value, py::arg("default") = tolist).cast<std::string>());
+  }
+  void add(const char* list, mbkin::detail::model_file::Json item) {
+    if (!root.contains(list)) root[list] = mbkin::detail::model_file::Json::array();
+    root[list].push_back(std::move(item));
+  }
+  mbkin::detail::model_file::Json fields(const py::kwargs& kw) {
+    mbkin::detail::model_file::Json j = mbkin::detail::model_file::Json::object();
+    for (const auto& item : kw) {
+      const std::string key = py::cast<std::string>(item.first);
+      if (key == "law" && PyCallable_Check(item.second.ptr())) {
+        // a Python time function: input slot k, read at each solve's time
+        j[key] = {{"type", "input"}, {"slot", laws.size()}, {"fallback", 0.0}};
+        laws.push_back(py::reinterpret_borrow<py::object>(item.second));
+        continue;
+      }
+      j[key] = toJson(item.second);
+    }
+    return j;
+  }
+};
 
 // ---- accessors shared by Pose, Run and Sweep ----
 
@@ -768,6 +876,76 @@ PYBIND11_MODULE(mbkin, mod) {
            py::arg("threads") = 0,
            "The batch solver over poses: VALUES maps driver names (or 't') to 1-D arrays, one pose per entry\n"
            "(grid=True: every combination, walked serpentine), as `mbkin sweep`.");
+
+  py::class_<PyBuilder>(mod, "ModelBuilder",
+                        "A model built with Python calls, in the words of the model-file format (docs/models.md):\n\n"
+                        "    b = mbkin.ModelBuilder('slider-crank')\n"
+                        "    b.body('crank', euler='Cardan123', angles=[0, 0, 0.3])\n"
+                        "    b.joint('Revolute', 'crank pin', i='ground', j='crank', si=[0, 0, 0], sj=[0, 0, 0],\n"
+                        "            hi=[0, 0, 1], hj=[0, 0, 1])\n"
+                        "    b.driver('RotationDriver', 'crank drive', i='ground', j='crank', hi=[0, 0, 1], hj=[0, 0, 1],\n"
+                        "             law={'type': 'linear', 'f0': 0.3, 'rate': 1.0})   # or law=f: f(t) -> (v, dv, ddv)\n"
+                        "    m = b.build()")
+      .def(py::init([](const std::string& name, double t0) {
+             PyBuilder b;
+             b.root = {{"name", name}, {"units", "SI"}, {"t0", t0}, {"bodies", mbkin::detail::model_file::Json::array()}};
+             return b;
+           }),
+           py::arg("name") = "model", py::arg("t0") = 0.0)
+      .def(
+          "body",
+          [](PyBuilder& b, const std::string& name, const py::kwargs& kw) {
+            mbkin::detail::model_file::Json j = b.fields(kw);
+            j["name"] = name;
+            b.add("bodies", std::move(j));
+          },
+          py::arg("name"), "A moving body: euler=, position=, angles= (the guess), as a model file's body.")
+      .def(
+          "joint",
+          [](PyBuilder& b, const std::string& type, py::object name, const py::kwargs& kw) {
+            mbkin::detail::model_file::Json j = b.fields(kw);
+            j["type"] = type;
+            if (!name.is_none()) j["name"] = name.cast<std::string>();
+            b.add("joints", std::move(j));
+          },
+          py::arg("type"), py::arg("name") = py::none(),
+          "A joint of any type of the model-file format (Revolute, Spherical, ..., Gear), its fields as keywords.")
+      .def(
+          "driver",
+          [](PyBuilder& b, const std::string& type, py::object name, const py::kwargs& kw) {
+            mbkin::detail::model_file::Json j = b.fields(kw);
+            j["type"] = type;
+            if (!name.is_none()) j["name"] = name.cast<std::string>();
+            b.add("drivers", std::move(j));
+          },
+          py::arg("type"), py::arg("name") = py::none(),
+          "A driver (DistanceDriver, RotationDriver, CoordinateDriver); law= a model file's law (a dict) or a\n"
+          "Python callable f(t) -> (value, rate, second rate), called at every step (the slow path).")
+      .def(
+          "output",
+          [](PyBuilder& b, const std::string& name, const std::string& type, const py::kwargs& kw) {
+            mbkin::detail::model_file::Json j = b.fields(kw);
+            j["name"] = name;
+            j["type"] = type;
+            b.add("outputs", std::move(j));
+          },
+          py::arg("name"), py::arg("type"), "A named output: type 'point', 'distance', 'angle' or 'slide'.")
+      .def("to_json", [](const PyBuilder& b) { return b.root.dump(2); },
+           "The model as model-file text (Python time functions appear as input slots).")
+      .def(
+          "build",
+          [](const PyBuilder& b, bool requireDetermined) {
+            auto m = std::make_shared<PyModel>();
+            m->path = "<ModelBuilder '" + b.root.value("name", std::string("model")) + "'>";
+            m->root = b.root;
+            mbkin::detail::model_file::Reader reader(m->path, std::filesystem::current_path(), requireDetermined);
+            m->model = reader.read(m->root);
+            m->laws = b.laws;
+            return m;
+          },
+          py::arg("require_determined") = true,
+          "The model, read by the model-file loader: ModelFileError (a ValueError) names the call at fault\n"
+          "by its JSON pointer (/joints/2/hi) and the fix.");
 
   mod.def(
       "load",

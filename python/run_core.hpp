@@ -5,6 +5,7 @@
 // module runs.
 #pragma once
 
+#include <functional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -36,13 +37,23 @@ struct FrameData {
   }
 };
 
+/// \brief Input values that follow time (the module's Python time functions, which the model's
+///        drivers read as input slots): at(t) fills values, rates and accelerations for time t, or
+///        returns false to stop the run.
+struct TimedInputs {
+  std::function<bool(double)> at;
+  std::vector<double> values, rates, accelerations;
+};
+
 /// \brief Simulates \p m over \p grid into \p f, from the model's guess; \p interrupted() is asked
 ///        every 256 steps whether to stop (then the steps so far are kept and the report is the
 ///        last step's). Storage beyond \p maxBytes (0: no limit) is refused before the run, as
-///        Status::InvalidInput stating the estimate.
+///        Status::InvalidInput stating the estimate. With \p timed, its inputs are set for each
+///        step's time before the step is solved (a failed step's diagnosis, which solves between two
+///        grid times, reads the inputs of the later one).
 template <class Policy, class Poll>
 mbkin::SolveReport simulateInto(const mbkin::Model& m, const mbkin::TimeGrid& grid, double maxBytes, FrameData& f,
-                                Poll&& interrupted) {
+                                Poll&& interrupted, TimedInputs* timed = nullptr) {
   const mbkin::RuntimeSystem& sys = m.system;
   mbkin::KinematicSolver<mbkin::RuntimeSystem, Policy> solver(sys);
   const Eigen::Index n = sys.coordinates(), columns = m.outputs.columns();
@@ -70,6 +81,17 @@ mbkin::SolveReport simulateInto(const mbkin::Model& m, const mbkin::TimeGrid& gr
     }
   }
   f.allocate(n, points, columns);
+  if (timed) {
+    const int slots = static_cast<int>(timed->values.size());
+    solver.setInputs(timed->values.data(), slots, timed->rates.data(), timed->accelerations.data());
+    if (points > 0 && !timed->at(grid.t0)) {
+      mbkin::SolveReport rep;
+      rep.status = mbkin::Status::InvalidInput;
+      rep.t = grid.t0;
+      rep.message = "the time functions could not be evaluated at t0";
+      return rep;
+    }
+  }
   std::string outputError;
   Eigen::Index k = 0;
   mbkin::SolveReport rep = solver.simulate(m.guess, grid, [&](const mbkin::State& s) {
@@ -90,6 +112,7 @@ mbkin::SolveReport simulateInto(const mbkin::Model& m, const mbkin::TimeGrid& gr
     }
     ++k;
     f.count = k;
+    if (timed && k < points && !timed->at(grid.time(static_cast<int>(k)))) return false;
     return (k & 255) != 0 || !interrupted();
   });
   if (!outputError.empty()) {
