@@ -874,7 +874,8 @@ PYBIND11_MODULE(mbkin, mod) {
            "Kinematic simulation over t0, t0 + dt, ..., t1, as `mbkin simulate` (policy: sparse, eigen, classical).")
       .def("sweep", &sweep, py::arg("values"), py::arg("grid") = false, py::arg("t") = py::none(),
            py::arg("threads") = 0,
-           "The batch solver over poses: VALUES maps driver names (or 't') to 1-D arrays, one pose per entry\n"
+           "The batch solver over poses: VALUES maps driver names, 't' or JSON pointers to numbers of the file\n"
+           "(geometry variants: '/joints/1/si/0') to 1-D arrays, one pose per entry\n"
            "(grid=True: every combination, walked serpentine), as `mbkin sweep`.");
 
   py::class_<PyBuilder>(mod, "ModelBuilder",

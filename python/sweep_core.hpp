@@ -1,12 +1,12 @@
 // The sweep of the Python module (mbkin.Model.sweep) and of its C++ benchmark baseline
-// (benchmarks/python_baseline.cpp): the batch solver over poses given by driver values and times of
-// a model file, as `mbkin sweep` (tools/mbkin/sweep.cpp) solves them, into arrays instead of a CSV
-// table. Kept in one header so that the benchmark times the very code the module runs.
+// (benchmarks/python_baseline.cpp): the batch solver over poses given by driver values, times and
+// numbers of a model file (geometry variants), as `mbkin sweep` (tools/mbkin/sweep.cpp) solves them,
+// into arrays instead of a CSV table. Kept in one header so that the benchmark times the very code the module runs.
 //
 // As in `mbkin sweep`: a swept driver's law becomes an input slot of the file (the file's own input
 // laws hold their fallback values), every pose starts from the nominal assembly at t (the file's
 // laws and guess), a grid is walked serpentine and solved with BatchGuess::Chain, a table of poses
-// with BatchGuess::Given, in chunks of 65,536 poses; a grid pose that did not converge, or that
+// with BatchGuess::Given, in chunks of 65,536 poses (2,048 geometry variants); a grid pose that did not converge, or that
 // landed far from the last pose solved (another assembly mode), is solved again by walking to it
 // from that pose.
 #pragma once
@@ -55,7 +55,7 @@ inline mbkin::Model readModel(const std::string& file, const Json& root) {
   return reader.read(root);
 }
 
-/// \brief What a sweep varies: the names (drivers or "t"), and per pose their values, column k of
+/// \brief What a sweep varies: the names (drivers, "t" or JSON pointers), and per pose their values, column k of
 ///        \p values (one row per name).
 struct SweepPlan {
   std::vector<std::string> names;
@@ -101,22 +101,45 @@ inline Eigen::MatrixXd serpentineGrid(const std::vector<std::vector<double>>& ax
 ///        swept one (each named driver's law an input slot); \p slotOf[k] is name k's slot, -1 for "t".
 struct SweepModels {
   mbkin::Model nominal, swept;
-  std::vector<int> slotOf;
+  std::vector<int> slotOf;  ///< per name: its input slot, kTime, or kGeometry
   int slots = 0;
+  std::string file;                      ///< the model file (its folder holds its tables)
+  Json patched;                          ///< the file with the swept drivers' laws as input slots
+  std::vector<Json::json_pointer> pointers;  ///< per name: the number a geometry name varies
+  bool geometry = false;                 ///< some name is a number of the file: a variant per pose
+  static constexpr int kTime = -1, kGeometry = -2;
 };
 
-/// \brief Prepares the sweep of \p names over the model file \p file (JSON \p root as written).
+/// \brief Prepares the sweep of \p names over the model file \p file (JSON \p root as written): each a
+///        driver's name, "t", or a JSON pointer to a number of the file ("/joints/3/si/0": a geometry
+///        variant per pose, the file with that number changed, read as the file is).
 /// \throws SweepArgumentError for a name that is no driver (the words of `mbkin sweep`), ModelError
 ///         for a file the loader refuses
 inline SweepModels prepareSweep(const std::string& file, const Json& root, const std::vector<std::string>& names) {
   SweepModels m;
+  m.file = file;
+  m.pointers.resize(names.size());
   Json patched = withFallbacks(root);
   for (std::size_t c = 0; c < names.size(); ++c) {
     const std::string& name = names[c];
     for (std::size_t b = 0; b < c; ++b)
       if (names[b] == name) throw SweepArgumentError{"'" + name + "' is swept twice"};
     if (name == "t") {
-      m.slotOf.push_back(-1);
+      m.slotOf.push_back(SweepModels::kTime);
+      continue;
+    }
+    if (!name.empty() && name[0] == '/') {
+      try {
+        m.pointers[c] = Json::json_pointer(name);
+      } catch (const Json::exception& e) {
+        throw SweepArgumentError{"'" + name + "' is not a JSON pointer (\"/joints/3/si/0\"): " + e.what()};
+      }
+      if (!root.contains(m.pointers[c])) throw SweepArgumentError{"the model file has no value at " + name};
+      if (!root.at(m.pointers[c]).is_number())
+        throw SweepArgumentError{"the value at " + name + " is " + root.at(m.pointers[c]).dump() +
+                                 ", not a number: a sweep varies numbers"};
+      m.slotOf.push_back(SweepModels::kGeometry);
+      m.geometry = true;
       continue;
     }
     bool found = false;
@@ -132,7 +155,8 @@ inline SweepModels prepareSweep(const std::string& file, const Json& root, const
     if (root.contains("joints") && root.at("joints").is_array())
       for (const Json& j : root.at("joints"))
         if (j.is_object() && j.value("name", std::string()) == name)
-          throw SweepArgumentError{"'" + name + "' is a joint: a sweep varies drivers (by name) or t"};
+          throw SweepArgumentError{"'" + name +
+                                   "' is a joint: a sweep varies drivers (by name), t, or numbers of the file (a JSON pointer)"};
     std::string list;
     if (root.contains("drivers") && root.at("drivers").is_array())
       for (const Json& d : root.at("drivers"))
@@ -140,10 +164,11 @@ inline SweepModels prepareSweep(const std::string& file, const Json& root, const
           list += (list.empty() ? "'" : ", '") + d.at("name").get<std::string>() + "'";
     throw SweepArgumentError{"no driver named '" + name + "'" +
                              (list.empty() ? std::string(": the file names none") : "; the drivers are " + list) +
-                             " (or t)"};
+                             " (or t, or a JSON pointer such as /joints/0/si/0)"};
   }
   m.nominal = readModel(file, withFallbacks(root));
   m.swept = readModel(file, patched);
+  m.patched = std::move(patched);
   return m;
 }
 
@@ -152,11 +177,21 @@ namespace detail {
 // Solves a grid pose again from the solution \p from of an earlier pose (values \p va), walking the
 // swept values to its own (\p vb) in steps of at most 0.01 (rad, m or s) and at least four, each
 // from the last, as `mbkin sweep` does (walkTo there). True, with \p state its pose, when it arrives.
-inline bool walkTo(const SweepModels& m, const SweepPlan& p, const Eigen::VectorXd& from, const Eigen::VectorXd& va,
-                   const Eigen::VectorXd& vb, mbkin::State& state, std::string& why) {
-  const double span = (vb - va).lpNorm<Eigen::Infinity>();
+inline bool walkTo(const SweepModels& m, const SweepPlan& p, const mbkin::RuntimeSystem& sys, const Eigen::VectorXd& from,
+                   const Eigen::VectorXd& va, const Eigen::VectorXd& vb, mbkin::State& state, std::string& why) {
+  double span = 0.0;
+  for (Eigen::Index c = 0; c < va.size(); ++c) {
+    if (m.slotOf[static_cast<std::size_t>(c)] == SweepModels::kGeometry) {
+      if (va[c] != vb[c]) {
+        why = "the pose before it has another geometry";
+        return false;
+      }
+      continue;
+    }
+    span = std::max(span, std::abs(vb[c] - va[c]));
+  }
   const int steps = std::max(4, std::min(1000, static_cast<int>(std::ceil(span / 0.01))));
-  mbkin::KinematicSolver<mbkin::RuntimeSystem, mbkin::SparseLUPolicy> solver(m.swept.system);
+  mbkin::KinematicSolver<mbkin::RuntimeSystem, mbkin::SparseLUPolicy> solver(sys);
   std::vector<double> inputs(static_cast<std::size_t>(std::max(m.slots, 1)), 0.0);
   state.q = from;
   for (int k = 1; k <= steps; ++k) {
@@ -165,9 +200,9 @@ inline bool walkTo(const SweepModels& m, const SweepPlan& p, const Eigen::Vector
     for (Eigen::Index c = 0; c < va.size(); ++c) {
       const double v = k == steps ? vb[c] : va[c] + f * (vb[c] - va[c]);
       const int slot = m.slotOf[static_cast<std::size_t>(c)];
-      if (slot < 0)
+      if (slot == SweepModels::kTime)
         t = v;
-      else
+      else if (slot >= 0)
         inputs[static_cast<std::size_t>(slot)] = v;
     }
     solver.setInputs(inputs.data(), m.slots);
@@ -217,7 +252,8 @@ inline bool runSweep(const SweepModels& m, const SweepPlan& p, SweepData& out,
   options.threads = p.threads;
   options.guess = p.grid ? mbkin::BatchGuess::Chain : mbkin::BatchGuess::Given;
   mbkin::BatchSolver<mbkin::RuntimeSystem, mbkin::SparseLUPolicy> cpu(m.swept.system, options);
-  const Eigen::Index chunk = 65536;
+  // chunks of 65,536 poses, 2,048 geometry variants (a system each), as `mbkin sweep`
+  const Eigen::Index chunk = m.geometry ? 2048 : 65536;
   bool haveLast = false;
   Eigen::Index lastIndex = -1;
   Eigen::VectorXd lastQ, lastV;
@@ -235,12 +271,40 @@ inline bool runSweep(const SweepModels& m, const SweepPlan& p, SweepData& out,
     for (Eigen::Index k = 0; k < C; ++k)
       for (std::size_t c = 0; c < m.slotOf.size(); ++c) {
         const double v = p.values(static_cast<Eigen::Index>(c), first + k);
-        if (m.slotOf[c] < 0)
+        if (m.slotOf[c] == SweepModels::kTime)
           in.times[k] = v;
-        else
+        else if (m.slotOf[c] >= 0)
           in.inputs(m.slotOf[c], k) = v;
       }
-    cpu.solve(in, r);
+    // the geometry variants: the file with the swept numbers changed, read as the file is; one the
+    // loader refuses (or of another structure) is solved on the nominal system, then reported as
+    // invalid input in the loader's words
+    std::vector<mbkin::Model> variants;
+    std::vector<std::string> variantError;
+    std::vector<mbkin::RuntimeSystem> systems;
+    if (m.geometry) {
+      variants.reserve(static_cast<std::size_t>(C));
+      variantError.resize(static_cast<std::size_t>(C));
+      for (Eigen::Index k = 0; k < C; ++k) {
+        Json j = m.patched;
+        for (std::size_t c = 0; c < m.slotOf.size(); ++c)
+          if (m.slotOf[c] == SweepModels::kGeometry) j[m.pointers[c]] = p.values(static_cast<Eigen::Index>(c), first + k);
+        try {
+          variants.push_back(readModel(m.file, j));
+          if (!variants.back().system.sameStructure(m.swept.system))
+            throw mbkin::ModelError("the variant's structure differs");
+        } catch (const mbkin::Error& e) {
+          variantError[static_cast<std::size_t>(k)] = e.what();
+          if (variants.size() == static_cast<std::size_t>(k) + 1) variants.pop_back();
+          variants.push_back(m.swept);
+        }
+      }
+      systems.reserve(variants.size());
+      for (const mbkin::Model& v : variants) systems.push_back(v.system);
+      cpu.solve(in, r, mbkin::BatchVariants<mbkin::RuntimeSystem>(systems));
+    } else {
+      cpu.solve(in, r);
+    }
     if (!r.error.empty()) throw mbkin::ModelError(r.error);
     // twice the median step between consecutive solved poses of a grid: a pose that jumps further is
     // walked to from the last one (as `mbkin sweep`)
@@ -267,20 +331,29 @@ inline bool runSweep(const SweepModels& m, const SweepPlan& p, SweepData& out,
       const Eigen::VectorXd v = p.values.col(first + k);
       mbkin::Status& status = r.status[static_cast<std::size_t>(k)];
       std::string& message = r.messages[static_cast<std::size_t>(k)];
+      const mbkin::RuntimeSystem& sys = m.geometry ? systems[static_cast<std::size_t>(k)] : m.swept.system;
+      if (m.geometry && !variantError[static_cast<std::size_t>(k)].empty()) {
+        status = mbkin::Status::InvalidInput;
+        message = "the geometry variant is not a valid model: " + variantError[static_cast<std::size_t>(k)];
+      }
       if ((status == mbkin::Status::NoConvergence || status == mbkin::Status::SingularJacobian) && haveLast && p.grid) {
         mbkin::State walked;
         std::string why;
-        if (detail::walkTo(m, p, lastQ, lastV, v, walked, why)) {
+        if (detail::walkTo(m, p, sys, lastQ, lastV, v, walked, why)) {
           adopt(k, walked);
           status = mbkin::Status::Success;
           message.clear();
         }
       } else if (status == mbkin::Status::Success && haveLast && jumpLimit > 0.0) {
         const double jump = (r.q.col(k) - lastQ).lpNorm<Eigen::Infinity>();
-        if (jump > jumpLimit * static_cast<double>(first + k - lastIndex)) {
+        bool sameGeometry = true;
+        for (std::size_t c = 0; c < m.slotOf.size(); ++c)
+          if (m.slotOf[c] == SweepModels::kGeometry && v[static_cast<Eigen::Index>(c)] != lastV[static_cast<Eigen::Index>(c)])
+            sameGeometry = false;
+        if (jump > jumpLimit * static_cast<double>(first + k - lastIndex) && sameGeometry) {
           mbkin::State walked;
           std::string why;
-          if (detail::walkTo(m, p, lastQ, lastV, v, walked, why)) {
+          if (detail::walkTo(m, p, sys, lastQ, lastV, v, walked, why)) {
             if ((walked.q - r.q.col(k)).lpNorm<Eigen::Infinity>() > 1e-6) adopt(k, walked);
           } else {
             status = mbkin::Status::NoConvergence;
@@ -298,7 +371,8 @@ inline bool runSweep(const SweepModels& m, const SweepPlan& p, SweepData& out,
         lastIndex = first + k;
         lastQ = r.q.col(k);
         lastV = v;
-        outputs.evaluate(m.swept.system, r.q.col(k), r.qd.col(k), r.qdd.col(k), &out.outputs(0, first + k));
+        const mbkin::Outputs& o = m.geometry ? variants[static_cast<std::size_t>(k)].outputs : outputs;
+        o.evaluate(sys, r.q.col(k), r.qd.col(k), r.qdd.col(k), &out.outputs(0, first + k));
       }
       out.codes[static_cast<std::size_t>(first + k)] = static_cast<std::uint8_t>(status);
       if (direct) continue;

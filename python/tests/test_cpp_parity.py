@@ -129,3 +129,36 @@ def test_sweep_table_and_time(cli, tmp_path):
     assert "other root of RotationDriver 'crank drive'" in sw.message(2)
     q = numbers(rows, len(header) - sw.q.shape[1])
     assert np.max(np.abs(sw.q - q)) <= 1e-12
+
+
+def test_sweep_of_geometry_variants_as_the_command(cli, tmp_path):
+    # the crank's length (the coupler ball's x on the crank) swept with the crank angle: a
+    # geometry variant per pose, read by the loader as the file with that number changed
+    path = model("fourbar.json")
+    out = tmp_path / "sweep.csv"
+    p = cli("sweep", path, "--grid", "/joints/1/si/0=0.045:0.055:3", "--grid", "crank drive=0:1:4", "--out", out,
+            "--coordinates")
+    assert p.returncode == 0, p.stdout + p.stderr
+    header, rows = read_csv(out)
+    sw = mbkin.load(path).sweep({"/joints/1/si/0": 0.045 + (0.055 - 0.045) * np.arange(3) / 2,
+                                 "crank drive": 0 + (1 - 0) * np.arange(4) / 3}, grid=True)
+    assert np.array_equal(sw.values, numbers(rows, 1, 3)) and sw.solved == 12
+    q = numbers(rows, len(header) - sw.q.shape[1])
+    assert np.max(np.abs(sw.q - q)) <= 1e-12
+    # the ball sits on each variant's crank: |ball - crank pin| is the swept length
+    ball = sw.output("coupler mid")  # present in every variant, evaluated on its own geometry
+    assert ball.shape == (12, 3)
+    r = np.hypot(sw.body("coupler")[:, 0], sw.body("coupler")[:, 1])
+    assert np.max(np.abs(r - sw.values[:, 0])) < 1e-10
+
+
+def test_a_geometry_variant_the_loader_refuses_is_a_pose_with_a_status():
+    m = mbkin.load(model("fourbar.json"))
+    sw = m.sweep({"/joints/2/hi/1": [1.0, 0.0]})  # the universal joint's axis: (0, 1, 0), then (0, 0, 0)
+    assert sw.ok.tolist() == [True, False]
+    assert sw.status[1] == int(mbkin.Status.InvalidInput)
+    assert sw.message(1).startswith("the geometry variant is not a valid model: ")
+    with pytest.raises(ValueError, match=r"the value at /joints/0/type is \"Revolute\", not a number"):
+        m.sweep({"/joints/0/type": [0.0]})
+    with pytest.raises(ValueError, match="the model file has no value at /joints/9/si/0"):
+        m.sweep({"/joints/9/si/0": [0.0]})
