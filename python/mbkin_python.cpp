@@ -452,7 +452,8 @@ CheckReport check(const PyModel& pm) {
 
 // ---- sweep ----
 
-Sweep sweep(std::shared_ptr<const PyModel> pm, const py::dict& values, bool grid, py::object tArg, int threads) {
+Sweep sweep(std::shared_ptr<const PyModel> pm, const py::dict& values, bool grid, py::object tArg, int threads,
+            double maxBytes) {
   if (values.size() == 0) throw py::value_error("sweep needs at least one driver (or \"t\") and its values");
   if (!pm->laws.empty())
     throw py::value_error("sweep solves its poses on worker threads without Python, so it cannot call the model's "
@@ -466,6 +467,9 @@ Sweep sweep(std::shared_ptr<const PyModel> pm, const py::dict& values, bool grid
   plan.t = tArg.is_none() ? pm->model.t0 : tArg.cast<double>();
   std::vector<std::vector<double>> columns;
   for (const auto& item : values) {
+    if (!py::isinstance<py::str>(item.first))
+      throw py::type_error("sweep's values are keyed by names (str): a driver's, 't' or a JSON pointer, not " +
+                           py::repr(item.first).cast<std::string>());
     plan.names.push_back(py::cast<std::string>(item.first));
     py::array_t<double, py::array::c_style | py::array::forcecast> a(py::reinterpret_borrow<py::object>(item.second));
     if (a.ndim() != 1)
@@ -476,10 +480,27 @@ Sweep sweep(std::shared_ptr<const PyModel> pm, const py::dict& values, bool grid
       if (!std::isfinite(v)) throw py::value_error("the values of '" + plan.names.back() + "' must be finite numbers");
     if (columns.back().empty()) throw py::value_error("the values of '" + plan.names.back() + "' are empty");
   }
+  {
+    double N = 1.0;
+    if (grid)
+      for (const auto& c : columns) N *= static_cast<double>(c.size());
+    else
+      N = static_cast<double>(columns.front().size());
+    if (N > 1e9) throw py::value_error("the sweep has " + std::to_string(N) + " poses, more than 1,000,000,000");
+    {
+      // what the results keep, estimated before anything is allocated: per pose its positions,
+      // velocities, accelerations, outputs, values, time, residual, count, status and message
+      const double n = pm->model.system.coordinates();
+      const double bytes = N * (8.0 * (3.0 * n + pm->model.outputs.columns() + static_cast<double>(columns.size()) + 2.0) +
+                                sizeof(int) + 1.0 + sizeof(std::string) + sizeof(mbkin::Status));
+      if (maxBytes > 0.0 && bytes > maxBytes)
+        throw py::value_error("the sweep's " + std::to_string(static_cast<long long>(N)) + " poses of " +
+                              std::to_string(pm->model.system.coordinates()) + " coordinates would keep about " +
+                              mbkin::formatBytes(bytes) + ", more than max_bytes = " + mbkin::formatBytes(maxBytes) +
+                              ": take fewer poses, or raise max_bytes (0: no limit)");
+    }
+  }
   if (grid) {
-    double count = 1.0;
-    for (const auto& c : columns) count *= static_cast<double>(c.size());
-    if (count > 1e8) throw py::value_error("the grid has " + std::to_string(count) + " poses, more than 100,000,000");
     plan.values = mbkin_python::serpentineGrid(columns);
   } else {
     const std::size_t N = columns.front().size();
@@ -529,7 +550,16 @@ struct PyBuilder {
       if (py::hasattr(o, "tolist")) return o.attr("tolist")();
       throw py::type_error("cannot write " + py::repr(o).cast<std::string>() + " into a model");
     });
-    return mbkin::detail::model_file::Json::parse(dumps(value, py::arg("default") = tolist).cast<std::string>());
+    std::string text;
+    try {
+      // allow_nan=False: JSON has no NaN or infinity (the loader would refuse them anyway)
+      text = dumps(value, py::arg("default") = tolist, py::arg("allow_nan") = false).cast<std::string>();
+    } catch (py::error_already_set& e) {
+      if (!e.matches(PyExc_ValueError)) throw;
+      throw py::value_error("cannot write " + py::repr(value).cast<std::string>() +
+                            " into a model: " + std::string(py::str(e.value())) + " (numbers must be finite)");
+    }
+    return mbkin::detail::model_file::Json::parse(text);
   }
   void add(const char* list, mbkin::detail::model_file::Json item) {
     if (!root.contains(list)) root[list] = mbkin::detail::model_file::Json::array();
@@ -873,7 +903,7 @@ PYBIND11_MODULE(mbkin, mod) {
            py::arg("policy") = "sparse", py::arg("max_bytes") = 4.0 * mbkin::kGiB,
            "Kinematic simulation over t0, t0 + dt, ..., t1, as `mbkin simulate` (policy: sparse, eigen, classical).")
       .def("sweep", &sweep, py::arg("values"), py::arg("grid") = false, py::arg("t") = py::none(),
-           py::arg("threads") = 0,
+           py::arg("threads") = 0, py::arg("max_bytes") = 4.0 * mbkin::kGiB,
            "The batch solver over poses: VALUES maps driver names, 't' or JSON pointers to numbers of the file\n"
            "(geometry variants: '/joints/1/si/0') to 1-D arrays, one pose per entry\n"
            "(grid=True: every combination, walked serpentine), as `mbkin sweep`.");

@@ -115,10 +115,16 @@ def test_the_gil_is_released_while_solving():
 
     t = threading.Thread(target=count)
     t.start()
-    m.simulate(t1=3.0, dt=1e-3)
+    time.sleep(0.01)
+    before = len(ticks)
+    start = time.monotonic()
+    m.simulate(t1=10.0, dt=1e-3)  # some 0.1 s
+    during = len(ticks) - before
+    elapsed = time.monotonic() - start
     stop.set()
     t.join()
-    assert len(ticks) > 20
+    # a held GIL would leave the thread one or two ticks (Python's switch interval is 5 ms)
+    assert during > max(10, 0.2 * elapsed / 0.001), (during, elapsed)
 
 
 def test_import_is_quick():
@@ -155,3 +161,26 @@ def test_the_bucket_angle_does_not_depend_on_the_boom():
     order_low, order_high = np.argsort(sw.values[low, 0]), np.argsort(sw.values[high, 0])
     assert np.max(np.abs(a[low][order_low] - a[high][order_high])) < 1e-9
     assert np.ptp(a) > 1.0  # and the bucket cylinder does turn it (70 degrees over the stroke)
+
+
+def test_inputs_a_user_can_build_give_statuses_or_python_errors():
+    m = mbkin.load(model("fourbar.json"))
+    assert m.solve(t=float("nan")).status == mbkin.Status.InvalidInput
+    for t1, dt in ((float("nan"), 0.1), (1.0, float("inf")), (1e300, 1e-300)):
+        run = m.simulate(t1=t1, dt=dt)
+        assert run.status == mbkin.Status.InvalidInput and "TimeGrid" in run.message and len(run) == 0
+    with pytest.raises(ValueError, match="must be a 1-D array"):
+        m.sweep({"crank drive": np.zeros((2, 2))})
+    with pytest.raises(ValueError, match="are empty"):
+        m.sweep({"crank drive": []})
+    with pytest.raises(ValueError, match="must be finite"):
+        m.sweep({"crank drive": [np.nan]})
+    with pytest.raises(TypeError, match="keyed by names"):
+        m.sweep({3: [1.0]})
+    with pytest.raises(ValueError, match=r"would keep about .* more than max_bytes"):
+        m.sweep({"crank drive": np.zeros(10), "t": np.zeros(10_000_000)}, grid=True)  # 1e8 poses, ~40 GB
+    b = mbkin.ModelBuilder("x")
+    with pytest.raises(TypeError, match="cannot write"):
+        b.body("a", angles={1, 2})
+    with pytest.raises(ValueError, match="numbers must be finite"):
+        b.body("a", angles=[float("nan"), 0, 0])
