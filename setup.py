@@ -36,8 +36,10 @@ setup(
             ["python/mbkin_python.cpp"],
             include_dirs=[os.path.join(here, "include"), os.path.join(here, "python")] + eigen_include(),
             cxx_std=17,
-            # -O2, as the CMake build (python/CMakeLists.txt); NDEBUG as a Release build
-            extra_compile_args=["-O2", "-g0"],
+            # -O2, as the CMake build (python/CMakeLists.txt), or MBKIN_PYTHON_OPTIMIZATION (-O3: the
+            # library's Release flags, about 1.4x faster simulations, docs/python.md "Speed"); NDEBUG
+            # as a Release build
+            extra_compile_args=os.environ.get("MBKIN_PYTHON_OPTIMIZATION", "-O2").split() + ["-g0"],
             define_macros=[("NDEBUG", None)],
         )
     ],

@@ -7,8 +7,10 @@
   3. `import mbkin` in a fresh interpreter.
 
 The C++ side is benchmarks/python_baseline.cpp (target mbkin_python_baseline), which runs the very
-code the module runs (python/run_core.hpp, python/sweep_core.hpp) with the module's flags; both sides
-are timed in this run, alternating (rounds of 3 simulations or 2 sweeps in a row on each side,
+code the module runs (python/run_core.hpp, python/sweep_core.hpp) with the module's flags (-O2), and
+the same program with the configuration's flags (target mbkin_python_baseline_release, -O3 in
+Release: the library as a C++ user builds it, which shows what the module's -O2 costs); both sides
+are timed in this run, alternating (rounds of 8 simulations or 2 sweeps in a row on each side,
 REPEATS rounds), and each figure is the best of its side, quoted as the ratio Python / C++. Writes benchmarks/results/python-<tag>.json.
 
   python3 benchmarks/python_bench.py --build /tmp/build [--repeats 5] [--tag cpu]
@@ -59,8 +61,10 @@ def main():
     a = ap.parse_args()
     pydir = os.path.join(a.build, "python")
     exe = os.path.join(pydir, "python_baseline")
-    if not os.path.exists(exe):
-        subprocess.run(["cmake", "--build", a.build, "--target", "mbkin_python_baseline", "mbkin_python"], check=True)
+    release = os.path.join(pydir, "python_baseline_release")
+    subprocess.run(["cmake", "--build", a.build, "--target", "mbkin_python_baseline", "mbkin_python_baseline_release",
+                    "mbkin_python"], check=True)
+    host = machine()  # the load before the timings
     sys.path.insert(0, pydir)
     import numpy as np
     import mbkin
@@ -68,13 +72,14 @@ def main():
     m = mbkin.load(BACKHOE)
     values = {name: lo + (hi - lo) * np.arange(n) / (n - 1) for name, lo, hi, n in GRID}
     grid_args = [x for g in GRID for x in g]
-    sim_py, sim_cpp, sweep_py, sweep_cpp = [], [], [], []
+    sim_py, sim_cpp, sweep_py, sweep_cpp, sim_rel, sweep_rel = [], [], [], [], [], []
     for _ in range(a.repeats):
         # alternate the sides, so that a drift of the machine's speed touches both
-        # (each side runs 3 calls in a row in one process, so that both are as warm: the first call
-        # of a process pays for its fresh memory)
-        sim_cpp += baseline(exe, "simulate", BACKHOE, 10.0, 1e-3, 3)["seconds"]
-        for _ in range(3):
+        # (each side runs 8 calls in a row in one process, so that both are as warm: the first calls
+        # of a run pay for fresh memory and a CPU that has not yet sped up)
+        sim_cpp += baseline(exe, "simulate", BACKHOE, 10.0, 1e-3, 8)["seconds"]
+        sim_rel += baseline(release, "simulate", BACKHOE, 10.0, 1e-3, 8)["seconds"]
+        for _ in range(8):
             t = time.perf_counter()
             run = m.simulate(t1=10.0, dt=1e-3)
             sim_py.append(time.perf_counter() - t)
@@ -82,6 +87,7 @@ def main():
     for _ in range(a.repeats):
         b = baseline(exe, "sweep", BACKHOE, 2, *grid_args)
         sweep_cpp += b["seconds"]
+        sweep_rel += baseline(release, "sweep", BACKHOE, 2, *grid_args)["seconds"]
         for _ in range(2):
             t = time.perf_counter()
             sw = m.sweep(values, grid=True)
@@ -101,17 +107,19 @@ def main():
         with_numpy.append(float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                                                env=env, check=True).stdout))
     res = {
-        "machine": machine(),
+        "machine": host,
         "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "repeats": a.repeats,
         "simulate": {"call": "backhoe 10 s at 1 ms (10,001 steps), sparse LU",
                      "python_s": sim_py, "cpp_s": sim_cpp, "ratio_best": min(sim_py) / min(sim_cpp),
                      "ratio_median": statistics.median(sim_py) / statistics.median(sim_cpp),
-                     "limit": 1.2},
+                     "limit": 1.2, "cpp_release_s": sim_rel,
+                     "ratio_best_vs_release": min(sim_py) / min(sim_rel)},
         "sweep": {"call": "backhoe 100,000 poses (grid 50 x 50 x 40 of the three cylinders), arrays included",
                   "python_s": sweep_py, "cpp_s": sweep_cpp, "ratio_best": min(sweep_py) / min(sweep_cpp),
                   "ratio_median": statistics.median(sweep_py) / statistics.median(sweep_cpp),
-                  "solved": int(sw.solved), "limit": 1.1},
+                  "solved": int(sw.solved), "limit": 1.1, "cpp_release_s": sweep_rel,
+                  "ratio_best_vs_release": min(sweep_py) / min(sweep_rel)},
         "import": {"import_mbkin_s": imports, "best_s": min(imports), "limit": 0.3,
                    "import_numpy_and_mbkin_s": with_numpy, "with_numpy_best_s": min(with_numpy)},
     }
@@ -125,6 +133,9 @@ def main():
           f"(medians: {res['simulate']['ratio_median']:.3f}; <= 1.2)")
     print(f"sweep:    Python {min(sweep_py):.3f} s, C++ {min(sweep_cpp):.3f} s, ratio {res['sweep']['ratio_best']:.3f} "
           f"(medians: {res['sweep']['ratio_median']:.3f}; <= 1.1)")
+    print(f"against C++ with the configuration's flags (-O3 in Release): simulate {min(sim_rel):.3f} s, "
+          f"ratio {res['simulate']['ratio_best_vs_release']:.3f}; sweep {min(sweep_rel):.3f} s, "
+          f"ratio {res['sweep']['ratio_best_vs_release']:.3f}")
     print(f"import mbkin: {min(imports) * 1e3:.1f} ms (<= 300 ms); with numpy: {min(with_numpy) * 1e3:.1f} ms")
     print(f"written to {path}")
 

@@ -70,6 +70,12 @@ target_link_libraries(mbkin_python_baseline PRIVATE mbkin::model Threads::Thread
 target_compile_options(mbkin_python_baseline PRIVATE
   "$<$<CONFIG:Release,RelWithDebInfo,MinSizeRel>:${MBKIN_PYTHON_OPTIMIZATION}>")
 set_target_properties(mbkin_python_baseline PROPERTIES OUTPUT_NAME python_baseline)
+# ... and the same program with the configuration's own flags (-O3 in Release), as a C++ user of the
+# library builds it: what the module's -O2 costs
+add_executable(mbkin_python_baseline_release EXCLUDE_FROM_ALL "${PROJECT_SOURCE_DIR}/benchmarks/python_baseline.cpp")
+target_include_directories(mbkin_python_baseline_release PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(mbkin_python_baseline_release PRIVATE mbkin::model Threads::Threads)
+set_target_properties(mbkin_python_baseline_release PROPERTIES OUTPUT_NAME python_baseline_release)
 
 # Installed where the interpreter looks for modules under the prefix given at install time
 # (`cmake --install build --prefix ~/.local` included; python/site_dir.py): for Debian's python3
