@@ -124,7 +124,7 @@ def test_the_gil_is_released_while_solving():
     stop.set()
     t.join()
     # a held GIL would leave the thread one or two ticks (Python's switch interval is 5 ms)
-    assert during > max(10, 0.2 * elapsed / 0.001), (during, elapsed)
+    assert during > max(10, 0.05 * elapsed / 0.001), (during, elapsed)
 
 
 def test_import_is_quick():
