@@ -184,3 +184,14 @@ def test_inputs_a_user_can_build_give_statuses_or_python_errors():
         b.body("a", angles={1, 2})
     with pytest.raises(ValueError, match="numbers must be finite"):
         b.body("a", angles=[float("nan"), 0, 0])
+
+
+def test_keyboard_interrupt_stops_a_long_sweep_between_chunks():
+    m = mbkin.load(model("fourbar.json"))
+    timer = threading.Timer(0.2, _thread.interrupt_main)
+    start = time.monotonic()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        m.sweep({"crank drive": np.linspace(0.0, 6.0, 4 * 65536)}, grid=True)  # 4 chunks, some 14 s uninterrupted
+    timer.join()
+    assert time.monotonic() - start < 5.0
