@@ -50,10 +50,10 @@ if(_mbkin_py_why)
   return()
 endif()
 
-# NO_EXTRAS: no link-time optimization and no stripping, which only lengthen the build here; -O2
-# after the configuration's -O3 in optimizing builds (the module's compile time, measured in
-# docs/design.md, is part of every CI run); -g0: no debug information in Release.
-set(MBKIN_PYTHON_OPTIMIZATION "-O2" CACHE STRING "Optimization flags of the Python module in optimizing configurations")
+# NO_EXTRAS: no link-time optimization and no stripping, which only lengthen the build here. -O3, the
+# library's Release level, by default: at -O2 the module's simulation took 1.39x the C++ Release
+# program's time (issue 19 asks for 1.2x) for 5 s less of CPU at compile (docs/python.md, "Speed").
+set(MBKIN_PYTHON_OPTIMIZATION "-O3" CACHE STRING "Optimization flags of the Python module in optimizing configurations")
 find_package(Threads REQUIRED)
 pybind11_add_module(mbkin_python MODULE NO_EXTRAS mbkin_python.cpp)
 set_target_properties(mbkin_python PROPERTIES OUTPUT_NAME mbkin LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
