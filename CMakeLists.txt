@@ -65,6 +65,14 @@ target_include_directories(mbkin INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(mbkin INTERFACE Eigen3::Eigen)
 
+# The viewer (mbkin/io/animation.hpp) embeds three.js into animation.html, read at run time from this
+# directory (three.min.js, examples/js/controls/OrbitControls.js): Debian's libjs-three by default.
+# The mbkin command and the backhoe example are built with it; $MBKIN_THREE_JS_DIR overrides it.
+set(MBKIN_THREE_JS_DIR "/usr/share/javascript/three" CACHE PATH "three.js directory that animation.html embeds (Debian: libjs-three)")
+if(NOT EXISTS "${MBKIN_THREE_JS_DIR}/three.min.js")
+  message(STATUS "mbkin: three.js not found in ${MBKIN_THREE_JS_DIR} (install libjs-three): animation.html cannot be written until it is")
+endif()
+
 # ----------------------------------------------------------------------------
 # Optional OpenCL layer: target mbkin::opencl (include/mbkin/opencl/, kernels/*.cl embedded into a
 # generated header). On when an OpenCL ICD loader and the C++ bindings (CL/opencl.hpp) are found;

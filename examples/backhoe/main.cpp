@@ -28,6 +28,7 @@
 #include "backhoe_model.hpp"
 #include <mbkin/batch.hpp>
 #include <mbkin/core/resources.hpp>
+#include <mbkin/io/animation.hpp>
 #include <mbkin/io/output_set.hpp>
 
 namespace fs = std::filesystem;
@@ -63,6 +64,7 @@ struct Options {
   std::vector<Waypoint> waypoints = diggingWaypoints();
   std::string waypointSource = "the built-in digging cycle";
   bool studies = true;  // the working envelope and the pin-tolerance study after the cycle
+  bool animation = true;  // animation.html (mbkin/io/animation.hpp), when three.js is installed
   double maxMemory = 2.0 * kGiB;  // the run's limits (0: none), checked before it starts
   double maxOutput = 1.0 * kGiB;
   std::vector<std::string> arguments;  // the command line, for the output set's manifest
@@ -96,6 +98,8 @@ void printHelp(std::ostream& os) {
         "                    the first at t = 0, times increasing; '#' starts a comment. Cubic splines\n"
         "                    with zero end slopes join them, as for the built-in cycle.\n"
         "  --no-studies      the digging cycle only: no working envelope, no pin-tolerance study\n"
+        "  --no-animation    no animation.html (written by default when three.js is found:\n"
+        "                    $MBKIN_THREE_JS_DIR, else " MBKIN_THREE_JS_DIR ", Debian's libjs-three)\n"
         "  --max-memory BYTES\n"
         "                    the most memory the run may keep (it keeps every step; default 2G)\n"
         "  --max-output BYTES\n"
@@ -108,7 +112,8 @@ void printHelp(std::ostream& os) {
         "Outputs in DIR: trajectory.csv (time, 66 coordinates, velocities, accelerations),\n"
         "bucket_tip.csv (tip position/velocity/acceleration, cylinder lengths and rates, joint angles),\n"
         "envelope.csv, side_view.dat, plots.gp and, when gnuplot is on PATH, side_view.png,\n"
-        "cylinders.png and envelope.png (without the envelope's with --no-studies), and\n"
+        "cylinders.png and envelope.png (without the envelope's with --no-studies), animation.html (the\n"
+        "cycle in 3D with the bucket tip, cylinder lengths and joint angles plotted; docs/viewer.md), and\n"
         "mbkin-run.json, the manifest (arguments, times, status, every file with its size).\n"
         "The run writes into a temporary folder beside DIR and swaps it in whole at the end: DIR holds\n"
         "one run's whole set, or what it held before. When the cycle fails, the steps solved are\n"
@@ -256,6 +261,10 @@ Options parseArguments(int argc, char** argv, bool& help) {
     if (a == "-h" || a == "--help") {
       help = true;
       return o;
+    }
+    if (a == "--no-animation") {
+      o.animation = false;
+      continue;
     }
     if (a == "--no-studies") {
       o.studies = false;
@@ -787,6 +796,35 @@ double median(std::vector<double> v) {
   return v[m];
 }
 
+// animation.html: the solved steps in 3D (the scene from the system's joint points, the bodies
+// named), the bucket tip's path, and the tip, the cylinder lengths and the joint angles plotted; a
+// failed cycle's page marks the failure. Returns "" when written, else why not: three.js missing
+// is a note, as a missing gnuplot is, not a failure of the run.
+std::string writeAnimation(const fs::path& file, const DiggingBackhoe& sys, const std::vector<State>& steps,
+                           const SolveReport& report) {
+  io::AnimationScene scene = io::animationScene(sys, "backhoe excavator: digging cycle");
+  for (int b = 0; b < kBodies; ++b) scene.bodies[static_cast<std::size_t>(b)].name = kBodyNames[static_cast<std::size_t>(b)];
+  scene.traces.push_back(io::AnimationTrace{"bucket tip", bucket.kId, inBody(geometry::kTip)});
+  scene.plots = {{"bucket tip", "m", {"x", "y", "z"}},
+                 {"cylinder lengths", "m", {"boom", "arm", "bucket"}},
+                 {"joint angles", "rad", {"boom", "arm", "bucket"}}};
+  io::AnimationWriter anim(std::move(scene));
+  for (const State& s : steps) {
+    const Vec3 tip = tipMotion(s).position;
+    const std::array<CylinderMotion, 3> c = cylinderMotions(s);
+    const JointAngles a = jointAngles(s.q);
+    const double values[9] = {tip.x(), tip.y(), tip.z(), c[0].length, c[1].length, c[2].length, a.boom, a.arm, a.bucket};
+    anim.addStep(sys, s.t, s.q, values);
+  }
+  if (!report) anim.setFailure(report.t, report.message);
+  try {
+    anim.write(file, io::threeJsDirectory());
+  } catch (const io::AnimationError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 template <class Policy>
 int runWith(const Options& opt) {
   const DiggingCycle cycle = cycleThrough(opt.waypoints);
@@ -820,6 +858,10 @@ int runWith(const Options& opt) {
     if (!run.steps.empty()) {
       writeTrajectory(set.file("trajectory.csv"), run.steps);
       writeBucketTip(set.file("bucket_tip.csv"), run.steps);
+      if (opt.animation) {
+        const std::string note = writeAnimation(set.file("animation.html"), sys, run.steps, run.report);
+        if (!note.empty()) std::fprintf(stderr, "backhoe: no animation.html: %s\n", note.c_str());
+      }
     }
     set.commitPartial(failure);
     std::fprintf(stderr, "backhoe: the %zu solved steps are in %s (trajectory.csv, bucket_tip.csv), a partial set: %s"
@@ -879,6 +921,11 @@ int runWith(const Options& opt) {
                      run.steps.back().t);
   files.push_back(opt.out / "plots.gp");
   const std::string pictureNote = renderPictures(set.directory(), opt.out, pictures(opt.studies), files);
+  std::string animationNote;
+  if (opt.animation) {
+    animationNote = writeAnimation(set.file("animation.html"), sys, run.steps, run.report);
+    if (animationNote.empty()) files.push_back(opt.out / "animation.html");
+  }
   set.commit();
   files.push_back(opt.out / io::kManifestName);
 
@@ -910,6 +957,7 @@ int runWith(const Options& opt) {
   std::printf("  outputs\n");
   for (const fs::path& p : files) std::printf("    %s\n", p.string().c_str());
   if (!pictureNote.empty()) std::printf("  pictures: %s\n", pictureNote.c_str());
+  if (!animationNote.empty()) std::printf("  no animation.html: %s\n", animationNote.c_str());
   return 0;
 }
 

@@ -3,6 +3,8 @@
 add_executable(mbkin_cli main.cpp sweep.cpp)
 set_target_properties(mbkin_cli PROPERTIES OUTPUT_NAME mbkin)
 target_link_libraries(mbkin_cli PRIVATE mbkin::model)
+# `mbkin simulate --html` reads three.js from here (top-level CMakeLists.txt)
+target_compile_definitions(mbkin_cli PRIVATE "MBKIN_THREE_JS_DIR=\"${MBKIN_THREE_JS_DIR}\"")
 # `mbkin sweep --device opencl`: the device batch, when mbkin::opencl is on
 if(TARGET mbkin::opencl)
   target_sources(mbkin_cli PRIVATE sweep_opencl.cpp)

@@ -33,6 +33,7 @@
 
 #include <mbkin/analysis/outputs.hpp>
 #include <mbkin/analysis/redundancy.hpp>
+#include <mbkin/io/animation.hpp>
 #include <mbkin/io/output_set.hpp>
 #include <mbkin/linalg/classical_policy.hpp>
 #include <mbkin/linalg/eigen_policy.hpp>
@@ -87,7 +88,7 @@ const char* const kCheckUsage =
 
 const char* const kSimulateUsage =
     "usage: mbkin simulate MODEL.json --t1 T --dt H --out DIR [--t0 T0] [--policy NAME] [--no-plots]\n"
-    "                      [--max-output BYTES]\n"
+    "                      [--html] [--max-output BYTES]\n"
     "\n"
     "Kinematic simulation of MODEL.json over the time grid T0, T0 + H, ..., T (T0: the file's\n"
     "\"t0\", else 0; s): every step solved for positions, velocities and accelerations, each\n"
@@ -100,6 +101,9 @@ const char* const kSimulateUsage =
     "  --out DIR         the output folder (created if missing; replaced whole by each run)\n"
     "  --policy NAME     linear algebra: sparse (default), eigen, classical\n"
     "  --no-plots        no outputs.gp and no pictures\n"
+    "  --html            animation.html too: the run in 3D with the outputs plotted, one file that\n"
+    "                    opens from disk (three.js from $MBKIN_THREE_JS_DIR, else the build's\n"
+    "                    " MBKIN_THREE_JS_DIR "; Debian package libjs-three)\n"
     "  --max-output BYTES\n"
     "                    the most the run may write (default 1G; K, M, G, T: binary units; 0: no\n"
     "                    limit): estimated before the run (about 20 bytes a number, a row of\n"
@@ -116,6 +120,7 @@ const char* const kSimulateUsage =
     "  outputs.gp, NAME.png\n"
     "                    a gnuplot script and, when gnuplot is on PATH, one picture per output:\n"
     "                    its value, rate and second rate against time\n"
+    "  animation.html    with --html: at most 60 frames per simulated second (docs/viewer.md)\n"
     "  mbkin-run.json    the manifest, written last: the command, its arguments, the times, the\n"
     "                    status (complete or partial) and every file with its size\n"
     "The run writes into a temporary folder beside DIR and swaps it in whole at the end, so DIR\n"
@@ -248,7 +253,8 @@ std::string renderPlots(const std::filesystem::path& dir, const std::filesystem:
 // written or the run is interrupted (the previous set stays). \p shown is --out as given.
 template <class Policy>
 int runSimulation(const std::string& path, const mbkin::Model& model, const mbkin::TimeGrid& grid,
-                  mbkin::io::OutputSet& set, const std::filesystem::path& shown, int steps, bool plots) {
+                  mbkin::io::OutputSet& set, const std::filesystem::path& shown, int steps, bool plots,
+                  const std::string& threeJs) {
   const mbkin::RuntimeSystem& sys = model.system;
   const mbkin::Outputs& outputs = model.outputs;
   mbkin::KinematicSolver<mbkin::RuntimeSystem, Policy> solver(sys);
@@ -267,8 +273,14 @@ int runSimulation(const std::string& path, const mbkin::Model& model, const mbki
     return kAnalysisFailed;
   }
   const std::size_t columns = static_cast<std::size_t>(outputs.columns());
-  std::vector<double> row(columns), previous(columns);
+  std::vector<double> row(columns), previous(columns), plotValues;
   bool first = true;
+  // --html: the run's frames, decimated to the display rate (mbkin/io/animation.hpp)
+  std::unique_ptr<mbkin::io::AnimationWriter> animation;
+  if (!threeJs.empty()) {
+    animation = std::make_unique<mbkin::io::AnimationWriter>(mbkin::io::animationScene(sys, model.name));
+    animation->scene().addOutputs(outputs);
+  }
   Progress progress(steps, "simulating", "step");
   int k = 0;
   std::string outputError;
@@ -284,9 +296,11 @@ int runSimulation(const std::string& path, const mbkin::Model& model, const mbki
         return false;
       }
       named->row(s.t, {{row.data(), columns}});
+      if (animation) mbkin::io::outputPlotValues(outputs, row.data(), plotValues);
       std::swap(row, previous);
       first = false;
     }
+    if (animation) animation->addStep(sys, s.t, s.q, plotValues.empty() ? nullptr : plotValues.data());
     progress.step(k++, s.t);
     return trajectory.good() && (!named || named->good()) && mbkin::io::OutputSet::interrupted() == 0;
   });
@@ -310,6 +324,16 @@ int runSimulation(const std::string& path, const mbkin::Model& model, const mbki
     written.push_back(shown / "outputs.gp");
     plotNote = renderPlots(set.directory(), shown, outputs, written);
   }
+  if (animation && trajectory.rows() > 0 && mbkin::io::OutputSet::interrupted() == 0) {
+    if (!failure.empty()) animation->setFailure(rep.t, failure);
+    try {
+      animation->write(set.file("animation.html"), threeJs);
+      written.push_back(shown / "animation.html");
+    } catch (const mbkin::io::AnimationError& e) {
+      std::cerr << "mbkin simulate: " << e.what() << "; " << shown.string() << " was left as it was\n";
+      return kAnalysisFailed;
+    }
+  }
   if (!failure.empty()) {
     set.commitPartial(failure + "\nThe files hold the " + std::to_string(trajectory.rows()) +
                       " step(s) solved before it.");
@@ -329,7 +353,7 @@ int runSimulation(const std::string& path, const mbkin::Model& model, const mbki
 int simulate(const std::vector<std::string>& args) {
   std::string file, outDir, policy = "sparse";
   double t0 = 0.0, t1 = 0.0, dt = 0.0, maxOutput = kDefaultMaxOutput;
-  bool haveT0 = false, haveT1 = false, haveDt = false, plots = true;
+  bool haveT0 = false, haveT1 = false, haveDt = false, plots = true, html = false;
   for (std::size_t k = 1; k < args.size(); ++k) {
     const std::string& a = args[k];
     const auto value = [&](const char* name) -> const std::string* {
@@ -373,6 +397,8 @@ int simulate(const std::vector<std::string>& args) {
       }
     } else if (a == "--no-plots") {
       plots = false;
+    } else if (a == "--html") {
+      html = true;
     } else if (!a.empty() && a[0] == '-') {
       std::cerr << "mbkin simulate: unknown option '" << a << "'\n" << kSimulateUsage;
       return kBadInput;
@@ -397,6 +423,17 @@ int simulate(const std::vector<std::string>& args) {
   } catch (const mbkin::Error& e) {
     std::cerr << "mbkin simulate: " << e.what() << '\n';
     return kBadInput;
+  }
+  // --html needs three.js: checked before the run, not after it
+  std::string threeJs;
+  if (html) {
+    threeJs = mbkin::io::threeJsDirectory();
+    try {
+      mbkin::io::readThreeJs(threeJs);
+    } catch (const mbkin::io::AnimationError& e) {
+      std::cerr << "mbkin simulate: --html: " << e.what() << '\n';
+      return kBadInput;
+    }
   }
   if (!haveT0) t0 = model.t0;
   if (!(dt > 0.0) || !(t1 > t0)) {
@@ -446,10 +483,10 @@ int simulate(const std::vector<std::string>& args) {
   mbkin::TimeGrid grid{t0, t1, dt};
   const int steps = static_cast<int>(count);
   try {
-    if (policy == "eigen") return runSimulation<mbkin::EigenPolicy>(file, model, grid, *set, outDir, steps, plots);
+    if (policy == "eigen") return runSimulation<mbkin::EigenPolicy>(file, model, grid, *set, outDir, steps, plots, threeJs);
     if (policy == "classical")
-      return runSimulation<mbkin::ClassicalPolicy>(file, model, grid, *set, outDir, steps, plots);
-    return runSimulation<mbkin::SparseLUPolicy>(file, model, grid, *set, outDir, steps, plots);
+      return runSimulation<mbkin::ClassicalPolicy>(file, model, grid, *set, outDir, steps, plots, threeJs);
+    return runSimulation<mbkin::SparseLUPolicy>(file, model, grid, *set, outDir, steps, plots, threeJs);
   } catch (const mbkin::io::Interrupted& e) {
     std::cerr << "mbkin simulate: " << e.what() << '\n';
     return 128 + e.signal();
