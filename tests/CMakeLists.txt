@@ -479,3 +479,6 @@ if(MBKIN_BUILD_FUZZERS)
     set_tests_properties(fuzz.model_corpus_replay PROPERTIES LABELS fuzz)
   endif()
 endif()
+
+# The viewer in a browser (tests/viewer: animation.html in headless Chromium, label viewer).
+add_subdirectory(viewer)
