@@ -352,52 +352,60 @@ const plots = [];
     offset += p.series.length;
   });
 })();
-const PAD_L = 52, PAD_R = 8, PAD_T = 4, PAD_B = 16;
+// Each series in a band of its own (a point's x, y and z, say, whose ranges may differ by orders
+// of magnitude), with its own range; the time axis is shared and marks the failure.
+const PAD_L = 56, PAD_R = 8, PAD_T = 4, PAD_B = 16, BAND = 84, BAND_MULTI = 54;
 function drawPlots() {
   plots.forEach(function (pl) {
-    const w = Math.max(200, pl.base.parentNode.clientWidth), h = 110;
+    const n = pl.p.series.length, bh = n > 1 ? BAND_MULTI : BAND;
+    const w = Math.max(200, pl.base.parentNode.clientWidth), h = PAD_T + n * bh + PAD_B;
     [pl.base, pl.cur].forEach(function (c) { c.width = w; c.height = h; });
-    let lo = Infinity, hi = -Infinity;
-    for (let f = 0; f < NF; ++f)
-      for (let s = 0; s < pl.p.series.length; ++s) {
+    pl.w = w; pl.h = h; pl.bh = bh; pl.lo = []; pl.hi = [];
+    const g = pl.base.getContext('2d');
+    g.fillStyle = '#fff'; g.fillRect(0, 0, w, h);
+    g.font = '10px sans-serif';
+    for (let s = 0; s < n; ++s) {
+      let lo = Infinity, hi = -Infinity;
+      for (let f = 0; f < NF; ++f) {
         const v = D.values[f * NV + pl.offset + s];
         if (v !== null) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
       }
-    if (!(hi >= lo)) { lo = -1; hi = 1; }
-    if (hi - lo < 1e-12 * Math.max(1, Math.abs(hi))) { lo -= 0.5 * Math.max(1e-9, Math.abs(lo) * 0.01); hi += 0.5 * Math.max(1e-9, Math.abs(hi) * 0.01); }
-    const m = 0.06 * (hi - lo);
-    pl.lo = lo - m; pl.hi = hi + m; pl.w = w; pl.h = h;
-    const g = pl.base.getContext('2d');
-    g.fillStyle = '#fff'; g.fillRect(0, 0, w, h);
-    g.strokeStyle = '#ccd'; g.strokeRect(PAD_L + 0.5, PAD_T + 0.5, w - PAD_L - PAD_R, h - PAD_T - PAD_B);
-    g.fillStyle = '#555'; g.font = '10px sans-serif'; g.textAlign = 'right';
-    g.fillText(fmt(hi), PAD_L - 4, PAD_T + 9);
-    g.fillText(fmt(lo), PAD_L - 4, h - PAD_B);
-    g.textAlign = 'left'; g.fillText(fmt(T0) + ' s', PAD_L, h - 3);
-    g.textAlign = 'right'; g.fillText(fmt(T1) + ' s', w - PAD_R, h - 3);
-    for (let s = 0; s < pl.p.series.length; ++s) {
-      g.strokeStyle = pl.colors[s % pl.colors.length]; g.lineWidth = 1.5;
+      if (!(hi >= lo)) { lo = -1; hi = 1; }
+      if (hi - lo <= 1e-9 * Math.max(1, Math.abs(hi))) { const e = 0.005 * Math.max(1e-6, Math.abs(hi)); lo -= e; hi += e; }
+      const m = 0.08 * (hi - lo);
+      pl.lo.push(lo - m); pl.hi.push(hi + m);
+      const top = PAD_T + s * bh;
+      g.strokeStyle = '#ccd'; g.lineWidth = 1; g.strokeRect(PAD_L + 0.5, top + 0.5, w - PAD_L - PAD_R, bh - 1);
+      g.fillStyle = '#555'; g.textAlign = 'right';
+      g.fillText(fmt(hi), PAD_L - 4, top + 10);
+      g.fillText(fmt(lo), PAD_L - 4, top + bh - 3);
+      const color = pl.colors[s % pl.colors.length];
+      if (n > 1) { g.fillStyle = color; g.textAlign = 'left'; g.fillText(pl.p.series[s], PAD_L + 4, top + 11); }
+      g.strokeStyle = color; g.lineWidth = 1.5;
       g.beginPath();
       let pen = false;
       for (let f = 0; f < NF; ++f) {
         const v = D.values[f * NV + pl.offset + s];
         if (v === null) { pen = false; continue; }
-        const x = px(pl, D.t[f]), y = py(pl, v);
+        const x = px(pl, D.t[f]), y = py(pl, s, v);
         if (pen) g.lineTo(x, y); else g.moveTo(x, y);
         pen = true;
       }
       g.stroke();
     }
+    g.fillStyle = '#555';
+    g.textAlign = 'left'; g.fillText(fmt(T0) + ' s', PAD_L, h - 3);
+    g.textAlign = 'right'; g.fillText(fmt(T1) + ' s', w - PAD_R, h - 3);
     if (D.failure) {
       const x = px(pl, D.failure.t);
       g.strokeStyle = '#d0302a'; g.setLineDash([4, 3]); g.lineWidth = 1.5;
       g.beginPath(); g.moveTo(x, PAD_T); g.lineTo(x, h - PAD_B); g.stroke(); g.setLineDash([]);
-      g.fillStyle = '#d0302a'; g.textAlign = 'right'; g.fillText('failed', x - 3, PAD_T + 20);
+      g.fillStyle = '#d0302a'; g.textAlign = 'right'; g.fillText('failed', x - 3, h - 3);
     }
   });
 }
 function px(pl, t) { return PAD_L + (pl.w - PAD_L - PAD_R) * (t - T0) / (T1 - T0); }
-function py(pl, v) { return PAD_T + (pl.h - PAD_T - PAD_B) * (pl.hi - v) / (pl.hi - pl.lo); }
+function py(pl, s, v) { return PAD_T + s * pl.bh + 2 + (pl.bh - 4) * (pl.hi[s] - v) / (pl.hi[s] - pl.lo[s]); }
 function drawCursors(f) {
   plots.forEach(function (pl) {
     const g = pl.cur.getContext('2d');
@@ -406,11 +414,16 @@ function drawCursors(f) {
     const x = px(pl, D.t[f]);
     g.strokeStyle = '#222'; g.lineWidth = 1;
     g.beginPath(); g.moveTo(x + 0.5, PAD_T); g.lineTo(x + 0.5, pl.h - PAD_B); g.stroke();
+    g.font = '10px sans-serif';
     for (let s = 0; s < pl.p.series.length; ++s) {
       const v = D.values[f * NV + pl.offset + s];
       if (v === null) continue;
-      g.fillStyle = pl.colors[s % pl.colors.length];
-      g.beginPath(); g.arc(x, py(pl, v), 3, 0, 2 * Math.PI); g.fill();
+      const color = pl.colors[s % pl.colors.length];
+      g.fillStyle = color;
+      g.beginPath(); g.arc(x, py(pl, s, v), 3, 0, 2 * Math.PI); g.fill();
+      // the value at the cursor, at the band's right
+      g.textAlign = 'right';
+      g.fillText(fmt(v, 5), pl.w - PAD_R - 3, PAD_T + s * pl.bh + 11);
     }
   });
 }
