@@ -855,17 +855,20 @@ int runWith(const Options& opt) {
     const std::string failure = line + run.report.message + "\n";
     std::fprintf(stderr, "backhoe: %s", failure.c_str());
     // what was solved, as a partial set: the steps' files and FAILED.txt with the message above
+    bool animated = false;
     if (!run.steps.empty()) {
       writeTrajectory(set.file("trajectory.csv"), run.steps);
       writeBucketTip(set.file("bucket_tip.csv"), run.steps);
       if (opt.animation) {
         const std::string note = writeAnimation(set.file("animation.html"), sys, run.steps, run.report);
         if (!note.empty()) std::fprintf(stderr, "backhoe: no animation.html: %s\n", note.c_str());
+        animated = note.empty();
       }
     }
     set.commitPartial(failure);
-    std::fprintf(stderr, "backhoe: the %zu solved steps are in %s (trajectory.csv, bucket_tip.csv), a partial set: %s"
-                 " holds the failure\n", run.steps.size(), opt.out.string().c_str(), io::kFailureName);
+    std::fprintf(stderr, "backhoe: the %zu solved steps are in %s (trajectory.csv, bucket_tip.csv%s), a partial set: %s"
+                 " holds the failure\n", run.steps.size(), opt.out.string().c_str(), animated ? ", animation.html" : "",
+                 io::kFailureName);
     return 1;
   }
   const Envelope env = opt.studies ? sweepEnvelope<Policy>(opt) : Envelope{};

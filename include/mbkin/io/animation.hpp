@@ -265,7 +265,9 @@ using RuntimeShapes =
 
 template <class... S>
 bool addRuntimeShape(AnimationScene& scene, const RuntimeSystem& sys, int k, ShapeList<S...>) {
-  const auto [bi, bj] = sys.bodiesOf(k);
+  // plain variables, not a structured binding: C++17 lambdas cannot capture those (clang rejects it)
+  const std::pair<int, int> bodies = sys.bodiesOf(k);
+  const int bi = bodies.first, bj = bodies.second;
   const auto one = [&](const auto* shape) {
     if (!shape) return false;
     addShape(scene, *shape, bi, bj, sys.label(k));
