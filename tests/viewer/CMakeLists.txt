@@ -29,7 +29,7 @@ if(MBKIN_BUILD_EXAMPLES AND EXISTS "${PROJECT_SOURCE_DIR}/examples/backhoe/CMake
   mbkin_viewer_test(backhoe
     PROGRAM "$<TARGET_FILE:backhoe>" ARGS "--duration|2|--no-studies|--out|${_work}/backhoe" EXIT 0
     OUT "${_work}/backhoe"
-    EXPECT "ok=true|webgl=true|frames=121|bodies=11|steps=2001|plots=3|traces=1|failed=false|failureMarker=false"
+    EXPECT "ok=true|webgl=true|viewsDrawn=true|playOk=true|frames=121|bodies=11|steps=2001|plots=3|traces=1|failed=false|failureMarker=false"
     AT_LEAST "nonBlankPixels=2000|changedPixels=500")
 endif()
 if(TARGET mbkin_cli)
@@ -39,7 +39,7 @@ if(TARGET mbkin_cli)
     PROGRAM "$<TARGET_FILE:mbkin_cli>"
     ARGS "simulate|${PROJECT_SOURCE_DIR}/tests/model/data/overreach.json|--t1|1|--dt|0.01|--html|--out|${_work}/failed"
     EXIT 1 OUT "${_work}/failed" MATCH "hold the 51 step\\(s\\) solved before it"
-    EXPECT "ok=true|webgl=true|bodies=3|steps=51|failed=true|failureMarker=true|failureTime=0.51"
+    EXPECT "ok=true|webgl=true|viewsDrawn=true|playOk=true|bodies=3|steps=51|failed=true|failureMarker=true|failureTime=0.51"
     AT_LEAST "frames=20|nonBlankPixels=2000|changedPixels=100")
   # --html without three.js: refused before the run (status 2), naming the path and the package
   add_test(NAME viewer/no_three_js

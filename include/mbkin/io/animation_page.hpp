@@ -465,7 +465,7 @@ $('frames').checked = !!opts.frames;
 $('frames').onchange = function () { const on = this.checked; axes.forEach(function (a) { a.visible = on; }); dirty = true; };
 $('paths').onchange = function () { const on = this.checked; traces.forEach(function (k) { k.path.visible = on; }); dirty = true; };
 document.addEventListener('keydown', function (e) {
-  if (e.target.tagName === 'SELECT') return;
+  if (e.target.tagName === 'SELECT' || e.target.tagName === 'INPUT') return;  // the slider has its own keys
   if (e.key === ' ') { play(!playing); e.preventDefault(); }
   else if (e.key === 'ArrowRight' || e.key === 'ArrowLeft') { play(false); setFrame(frame + (e.key === 'ArrowRight' ? 1 : -1)); simTime = D.t[frame]; e.preventDefault(); }
 });
@@ -502,18 +502,22 @@ function render() {
   dirty = false;
 }
 
+// one step of playback: the simulated time advances by the wall time elapsed times the speed
+// (at most 0.25 s at once, after a stall), looping at the end
+function advance(seconds) {
+  if (!playing) return;
+  simTime += Math.min(0.25, seconds) * speed;
+  if (simTime > TL) simTime = T0 + (simTime - TL) % Math.max(TL - T0, 1e-9);
+  const f = frameAt(simTime);
+  if (f !== frame) setFrame(f);
+}
 if (selftest) {
   runSelftest();
 } else {
   if (opts.t !== undefined) { setFrame(frameAt(+opts.t)); simTime = D.t[frame] || T0; } else { setFrame(0); play(NF > 1); }
   let last = performance.now();
   const tick = function (now) {
-    if (playing) {
-      simTime += Math.min(0.25, (now - last) / 1000) * speed;
-      if (simTime > TL) simTime = T0 + (simTime - TL) % Math.max(TL - T0, 1e-9);
-      const f = frameAt(simTime);
-      if (f !== frame) setFrame(f);
-    }
+    advance((now - last) / 1000);
     last = now;
     if (dirty) render();
     requestAnimationFrame(tick);
@@ -549,6 +553,24 @@ function runSelftest() {
     report.positions = [D.t[0], D.t[f2]];
     report.nonBlankPixels = nonBlank;
     report.changedPixels = changed;
+    // the standard views: each draws the mechanism (pixels other than the background)
+    report.views = {};
+    ['front', 'side', 'top', 'iso'].forEach(function (v) {
+      setView(v); render();
+      const p = read();
+      let n = 0;
+      for (let k = 0; k < p.length; k += 4)
+        if (Math.abs(p[k] - bg[0]) + Math.abs(p[k + 1] - bg[1]) + Math.abs(p[k + 2] - bg[2]) > 24) ++n;
+      report.views[v] = n;
+    });
+    // playback: from the start at speed 2, 0.2 s of wall time (ten steps of 20 ms) take the
+    // simulated time 0.4 s on (looped over the run's span), and the frame shown is the one there
+    setFrame(0); simTime = T0; speed = 2; play(true);
+    for (let k = 0; k < 10; ++k) advance(0.02);
+    const span = TL - T0, expected = span > 0 ? T0 + 0.4 % span : T0;
+    report.played = { to: simTime, expected: expected, frame: frame };
+    report.playOk = NF < 2 || (Math.abs(simTime - expected) < 1e-6 && frame === frameAt(simTime) && (expected < D.t[1] || frame > 0));
+    play(false); speed = 1;
     // render rate: frames drawn and finished (a one-pixel read waits for each) in one second
     const one = new Uint8Array(4);
     const start = performance.now();
@@ -558,8 +580,9 @@ function runSelftest() {
     }
     report.renderFps = Math.round(n / ((performance.now() - start) / 1000));
   }
+  report.viewsDrawn = !!report.views && Object.keys(report.views).every(function (v) { return report.views[v] > 500; });
   report.ok = report.webgl && NF > 0 && report.nonBlankPixels > 500 && (NF < 2 || report.changedPixels > 50) &&
-    (!report.failed || report.failureMarker);
+    report.viewsDrawn && report.playOk && (!report.failed || report.failureMarker);
   const pre = $('selftest');
   pre.textContent = JSON.stringify(report);
   pre.setAttribute('data-ok', report.ok ? 'true' : 'false');
