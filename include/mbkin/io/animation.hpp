@@ -703,8 +703,9 @@ class AnimationWriter {
       const std::size_t s = stride();
       std::size_t kept = 0;
       for (std::size_t k = 0; k < frames_; k += 2, ++kept)
-        std::copy_n(data_.begin() + static_cast<std::ptrdiff_t>(k * s), s,
-                    data_.begin() + static_cast<std::ptrdiff_t>(kept * s));
+        if (k != kept)  // frame k moves down to place kept (< k): a forward copy, no overlap
+          std::copy_n(data_.begin() + static_cast<std::ptrdiff_t>(k * s), s,
+                      data_.begin() + static_cast<std::ptrdiff_t>(kept * s));
       frames_ = kept;
       data_.resize(frames_ * s);
       interval_ *= 2.0;
