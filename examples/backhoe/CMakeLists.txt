@@ -9,7 +9,7 @@ if(NOT TARGET mbkin::mbkin)
   find_package(mbkin 0.1 CONFIG REQUIRED)
 endif()
 
-add_executable(backhoe main.cpp backhoe_model.hpp)
+add_executable(backhoe main.cpp animation.cpp animation.hpp backhoe_model.hpp)
 target_link_libraries(backhoe PRIVATE mbkin::mbkin)
 target_include_directories(backhoe PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
 target_compile_features(backhoe PRIVATE cxx_std_17)

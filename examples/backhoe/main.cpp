@@ -25,10 +25,10 @@
 #include <vector>
 
 #include <mbkin/linalg/eigen_policy.hpp>
+#include "animation.hpp"
 #include "backhoe_model.hpp"
 #include <mbkin/batch.hpp>
 #include <mbkin/core/resources.hpp>
-#include <mbkin/io/animation.hpp>
 #include <mbkin/io/output_set.hpp>
 
 namespace fs = std::filesystem;
@@ -99,7 +99,7 @@ void printHelp(std::ostream& os) {
         "                    with zero end slopes join them, as for the built-in cycle.\n"
         "  --no-studies      the digging cycle only: no working envelope, no pin-tolerance study\n"
         "  --no-animation    no animation.html (written by default when three.js is found:\n"
-        "                    $MBKIN_THREE_JS_DIR, else " MBKIN_THREE_JS_DIR ", Debian's libjs-three)\n"
+        "                    $MBKIN_THREE_JS_DIR, else " << builtThreeJsDirectory() << ", Debian's libjs-three)\n"
         "  --max-memory BYTES\n"
         "                    the most memory the run may keep (it keeps every step; default 2G)\n"
         "  --max-output BYTES\n"
@@ -794,35 +794,6 @@ double median(std::vector<double> v) {
   const std::size_t m = v.size() / 2;
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m), v.end());
   return v[m];
-}
-
-// animation.html: the solved steps in 3D (the scene from the system's joint points, the bodies
-// named), the bucket tip's path, and the tip, the cylinder lengths and the joint angles plotted; a
-// failed cycle's page marks the failure. Returns "" when written, else why not: three.js missing
-// is a note, as a missing gnuplot is, not a failure of the run.
-std::string writeAnimation(const fs::path& file, const DiggingBackhoe& sys, const std::vector<State>& steps,
-                           const SolveReport& report) {
-  io::AnimationScene scene = io::animationScene(sys, "backhoe excavator: digging cycle");
-  for (int b = 0; b < kBodies; ++b) scene.bodies[static_cast<std::size_t>(b)].name = kBodyNames[static_cast<std::size_t>(b)];
-  scene.traces.push_back(io::AnimationTrace{"bucket tip", bucket.kId, inBody(geometry::kTip)});
-  scene.plots = {{"bucket tip", "m", {"x", "y", "z"}},
-                 {"cylinder lengths", "m", {"boom", "arm", "bucket"}},
-                 {"joint angles", "rad", {"boom", "arm", "bucket"}}};
-  io::AnimationWriter anim(std::move(scene));
-  for (const State& s : steps) {
-    const Vec3 tip = tipMotion(s).position;
-    const std::array<CylinderMotion, 3> c = cylinderMotions(s);
-    const JointAngles a = jointAngles(s.q);
-    const double values[9] = {tip.x(), tip.y(), tip.z(), c[0].length, c[1].length, c[2].length, a.boom, a.arm, a.bucket};
-    anim.addStep(sys, s.t, s.q, values);
-  }
-  if (!report) anim.setFailure(report.t, report.message);
-  try {
-    anim.write(file, io::threeJsDirectory());
-  } catch (const io::AnimationError& e) {
-    return e.what();
-  }
-  return "";
 }
 
 template <class Policy>

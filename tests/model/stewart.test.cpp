@@ -4,21 +4,28 @@
 // its "input" laws (KinematicSolver::setInputs), and the solved platform pose, velocity and
 // acceleration must be the prescribed ones. The closed-form derivatives are themselves checked
 // against central differences, the mechanism against the redundancy check at its home pose, and
-// the loader's "input" law type on a mechanism whose coordinates are its inputs.
+// the loader's "input" law type on a mechanism whose coordinates are its inputs. Near Fichter's
+// singular pose (the platform turned 90 degrees about the vertical) no Success may be wrong.
 
 #include <catch2/catch.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/LU>
+#include <Eigen/SVD>
 
 #include <mbkin/analysis/redundancy.hpp>
 #include <mbkin/body/euler.hpp>
 #include <mbkin/linalg/sparse_policy.hpp>
 #include <mbkin/model/model.hpp>
 #include <mbkin/solvers/kinematic_solver.hpp>
+
+#include "../support/policies.hpp"
 
 using namespace mbkin;
 using Catch::Matchers::Contains;
@@ -119,8 +126,7 @@ Rotation platformRotation(const Pose& x) {
 struct Legs {
   double l[6], dl[6], ddl[6];
 };
-Legs legLengths(double t) {
-  const Pose x = prescribed(t);
+Legs legsOf(const Pose& x) {
   const Rotation R = platformRotation(x);
   Legs g;
   for (int k = 0; k < 6; ++k) {
@@ -134,6 +140,7 @@ Legs legLengths(double t) {
   }
   return g;
 }
+Legs legLengths(double t) { return legsOf(prescribed(t)); }
 
 int bodyIndex(const RuntimeSystem& s, const std::string& name) {
   for (int b = 0; b < s.bodyCount(); ++b)
@@ -318,4 +325,113 @@ TEST_CASE("model files: a bad input law is named at its pointer", "[model][stewa
                       "finite number"));
   CHECK_THAT(inputsError(R"({ "type": "input", "slots": 0 })").what(),
              Contains("/drivers/0/law/slots: unknown field \"slots\" in an input law (did you mean \"slot\"?)"));
+}
+
+namespace {
+
+// The Jacobian of the six leg lengths over the platform's twist (velocity of its frame's origin,
+// angular velocity, both in the ground frame): row k = [u_k^T, (A b_k x u_k)^T], u_k the unit
+// vector along leg k. The forward kinematics is singular where it is (Gough-Stewart theory).
+Eigen::Matrix<double, 6, 6> legJacobian(const Pose& x) {
+  const Mat3 A = platformRotation(x).A;
+  Eigen::Matrix<double, 6, 6> J;
+  for (int k = 0; k < 6; ++k) {
+    const Vec3 arm = A * platformJoint(k);
+    const Vec3 u = (x.p() + arm - baseJoint(k)).normalized();
+    J.row(k).head<3>() = u.transpose();
+    J.row(k).tail<3>() = arm.cross(u).transpose();
+  }
+  return J;
+}
+
+Pose yawed(double yaw) {
+  Pose x;
+  x.q << 0.0, 0.0, kHomeHeight, 0.0, 0.0, yaw;
+  x.qd.setZero();
+  x.qdd.setZero();
+  return x;
+}
+
+}  // namespace
+
+TEST_CASE("Stewart platform: the leg Jacobian is singular at the platform turned 90 degrees (Fichter)",
+          "[model][stewart][conditioning]") {
+  // the oracle of the near-singular test below: det J changes sign at yaw = pi/2 and nowhere else
+  // between home and there; J's smallest singular value vanishes like the distance to pi/2
+  const auto det = [](double yaw) { return legJacobian(yawed(yaw)).determinant(); };
+  CHECK(det(0.0) > 0.0);
+  for (int n = 0; n < 90; ++n) CHECK(det(n * kPi / 180.0) * det(0.0) > 0.0);
+  CHECK(det(kPi / 2 - 1e-3) * det(kPi / 2 + 1e-3) < 0.0);
+  const auto smallest = [](double yaw) {
+    return Eigen::JacobiSVD<Eigen::Matrix<double, 6, 6>>(legJacobian(yawed(yaw))).singularValues()[5];
+  };
+  CHECK(smallest(kPi / 2) <= 1e-14);
+  CHECK(smallest(kPi / 2 - 1e-4) / smallest(kPi / 2 - 1e-3) == Approx(0.1).epsilon(1e-2));
+}
+
+TEMPLATE_TEST_CASE("Stewart platform: near its singular pose no Success is wrong", "[model][stewart][conditioning]",
+                   MBKIN_TEST_POLICIES) {
+  // The platform at home height turned by yaw = pi/2 - 10^-e about the vertical, e uniform in
+  // [1, 10], with a random velocity and acceleration; its leg lengths and their rates from the
+  // inverse kinematics (closed form) drive the model, and the forward solve must give back the
+  // platform's rates or refuse them (IllConditioned). The poses are taken from far to near, each
+  // solve starting from the one before, after a march from home in 2-degree steps.
+  const Model m = loadModel(kModelFile);
+  const int platform = bodyIndex(m.system, "platform");
+  const SolverOptions opt;
+  KinematicSolver<RuntimeSystem, TestType> solver(m.system);
+  State state;
+  state.q = m.guess;
+  const double singular = kPi / 2;
+  for (int n = 2; n <= 80; n += 2) {
+    const Legs g = legsOf(yawed(n * kPi / 180.0));
+    solver.setInputs(g.l, 6, g.dl, g.ddl);
+    INFO("march to " << n << " degrees");
+    REQUIRE(solver.solve(state, 0.0));
+  }
+
+  std::mt19937 rng(20261222);
+  std::uniform_real_distribution<double> exponent(1.0, 10.0), rate(-0.2, 0.2);
+  std::vector<double> distances(40);
+  for (double& d : distances) d = std::pow(10.0, -exponent(rng));
+  std::sort(distances.begin(), distances.end(), std::greater<double>());
+  int successes = 0, illConditioned = 0, other = 0, wrong = 0;
+  for (const double d : distances) {
+    Pose x = yawed(singular - d);
+    for (int k = 0; k < 6; ++k) {
+      x.qd[k] = rate(rng);
+      x.qdd[k] = rate(rng);
+    }
+    const Legs g = legsOf(x);
+    solver.setInputs(g.l, 6, g.dl, g.ddl);
+    State s = state;
+    const SolveReport rep = solver.solve(s, 0.0);
+    const Eigen::Index at = 6 * platform;
+    const double placed = (s.q.segment<6>(at) - x.q).cwiseAbs().maxCoeff();
+    if (rep.status == Status::Success && placed < 1e-6) {
+      ++successes;
+      // the error relative to the scales of resultTolerance: |qd|_inf and max(|qdd|_inf, |qd|_inf^2)
+      const double v = s.qd.lpNorm<Eigen::Infinity>();
+      const double av = std::max(s.qdd.lpNorm<Eigen::Infinity>(), v * v);
+      const double e = std::max((s.qd.segment<6>(at) - x.qd).cwiseAbs().maxCoeff() / v,
+                                (s.qdd.segment<6>(at) - x.qdd).cwiseAbs().maxCoeff() / av);
+      INFO("yaw " << d << " rad before pi/2, error " << e << ", rcond " << rep.reciprocalCondition);
+      // a factor of 100 separates the check's estimate from the errors it exists to catch (order 1)
+      if (e > 100 * opt.resultTolerance) ++wrong;
+      CHECK(e <= 100 * opt.resultTolerance);
+      state = s;
+    } else if (rep.status == Status::IllConditioned) {
+      ++illConditioned;
+      INFO(rep.message);
+      CHECK_THAT(rep.message, Contains("leg") || Contains("platform ball") || Contains("base cross"));
+    } else {
+      ++other;  // a position solve that found the pose singular, or the other assembly branch
+    }
+  }
+  INFO(successes << " successes, " << illConditioned << " ill-conditioned, " << other << " other");
+  CHECK(wrong == 0);
+  CHECK(successes >= 10);       // the check does not refuse everything near the singular pose ...
+  CHECK(illConditioned >= 5);  // ... nor nothing
+  WARN("policy " << TestType::kName << ": " << successes << " Success (none wrong), " << illConditioned
+                 << " IllConditioned, " << other << " other of 40 poses near the Stewart platform's singular pose");
 }

@@ -9,6 +9,8 @@
 #include <catch2/catch.hpp>
 #include <mbkin/mbkin.hpp>
 
+#include "policies.hpp"  // MBKIN_TEST_POLICIES
+
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
@@ -26,11 +28,6 @@ inline const double kPi = std::acos(-1.0);
 /// \brief The angle \p a reduced to (-pi, pi].
 inline double wrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 
-/// Every solver test runs over every policy: TEMPLATE_TEST_CASE(..., MBKIN_TEST_POLICIES). A build
-/// may name fewer (the sanitizer job of .ci/run: -DMBKIN_TEST_POLICIES=ClassicalPolicy,SparseLUPolicy).
-#ifndef MBKIN_TEST_POLICIES
-#define MBKIN_TEST_POLICIES ClassicalPolicy, EigenPolicy, SparseLUPolicy
-#endif
 
 /// \brief Another CPU policy (Eigen, or Classical for Eigen), for cross-policy agreement checks.
 template <class Policy>
