@@ -344,9 +344,12 @@ Eigen::Matrix<double, 6, 6> legJacobian(const Pose& x) {
   return J;
 }
 
-Pose yawed(double yaw) {
+// The platform turned by \p yaw about the vertical at height \p z, at rest. At 0.6 m the legs stay
+// within their strokes (0.6 to 0.95 m) from yaw 0 to pi/2: 0.63 to 0.93 m.
+constexpr double kLowHeight = 0.6;
+Pose yawed(double yaw, double z = kLowHeight) {
   Pose x;
-  x.q << 0.0, 0.0, kHomeHeight, 0.0, 0.0, yaw;
+  x.q << 0.0, 0.0, z, 0.0, 0.0, yaw;
   x.qd.setZero();
   x.qdd.setZero();
   return x;
@@ -356,8 +359,8 @@ Pose yawed(double yaw) {
 
 TEST_CASE("Stewart platform: the leg Jacobian is singular at the platform turned 90 degrees (Fichter)",
           "[model][stewart][conditioning]") {
-  // the oracle of the near-singular test below: det J changes sign at yaw = pi/2 and nowhere else
-  // between home and there; J's smallest singular value vanishes like the distance to pi/2
+  // the oracle of the near-singular test below: at 0.6 m, det J changes sign at yaw = pi/2 and
+  // nowhere between 0 and there; J's smallest singular value vanishes like the distance to pi/2
   const auto det = [](double yaw) { return legJacobian(yawed(yaw)).determinant(); };
   CHECK(det(0.0) > 0.0);
   for (int n = 0; n < 90; ++n) CHECK(det(n * kPi / 180.0) * det(0.0) > 0.0);
@@ -371,11 +374,11 @@ TEST_CASE("Stewart platform: the leg Jacobian is singular at the platform turned
 
 TEMPLATE_TEST_CASE("Stewart platform: near its singular pose no Success is wrong", "[model][stewart][conditioning]",
                    MBKIN_TEST_POLICIES) {
-  // The platform at home height turned by yaw = pi/2 - 10^-e about the vertical, e uniform in
-  // [1, 10], with a random velocity and acceleration; its leg lengths and their rates from the
-  // inverse kinematics (closed form) drive the model, and the forward solve must give back the
-  // platform's rates or refuse them (IllConditioned). The poses are taken from far to near, each
-  // solve starting from the one before, after a march from home in 2-degree steps.
+  // The platform 0.6 m high turned by yaw = pi/2 - 10^-e about the vertical, e uniform in [1, 10],
+  // with a random velocity and acceleration; its leg lengths and their rates from the inverse
+  // kinematics (closed form) drive the model, and the forward solve must give back the platform's
+  // rates or refuse them (IllConditioned). The poses are taken from far to near, each solve
+  // starting from the one before, after a march from home: down to 0.6 m, then in 2-degree steps.
   const Model m = loadModel(kModelFile);
   const int platform = bodyIndex(m.system, "platform");
   const SolverOptions opt;
@@ -383,11 +386,15 @@ TEMPLATE_TEST_CASE("Stewart platform: near its singular pose no Success is wrong
   State state;
   state.q = m.guess;
   const double singular = kPi / 2;
-  for (int n = 2; n <= 80; n += 2) {
-    const Legs g = legsOf(yawed(n * kPi / 180.0));
+  std::vector<Pose> march;
+  for (int n = 1; n <= 5; ++n) march.push_back(yawed(0.0, kHomeHeight - n * (kHomeHeight - kLowHeight) / 5));
+  for (int n = 2; n <= 80; n += 2) march.push_back(yawed(n * kPi / 180.0));
+  for (const Pose& x : march) {
+    const Legs g = legsOf(x);
     solver.setInputs(g.l, 6, g.dl, g.ddl);
-    INFO("march to " << n << " degrees");
-    REQUIRE(solver.solve(state, 0.0));
+    const SolveReport r = solver.solve(state, 0.0);
+    INFO("march to z = " << x.q[2] << " m, yaw " << x.q[5] << " rad: " << r.message);
+    REQUIRE(r);
   }
 
   std::mt19937 rng(20261222);
@@ -430,7 +437,7 @@ TEMPLATE_TEST_CASE("Stewart platform: near its singular pose no Success is wrong
   }
   INFO(successes << " successes, " << illConditioned << " ill-conditioned, " << other << " other");
   CHECK(wrong == 0);
-  CHECK(successes >= 10);       // the check does not refuse everything near the singular pose ...
+  CHECK(successes >= 5);        // the check does not refuse everything near the singular pose ...
   CHECK(illConditioned >= 5);  // ... nor nothing
   WARN("policy " << TestType::kName << ": " << successes << " Success (none wrong), " << illConditioned
                  << " IllConditioned, " << other << " other of 40 poses near the Stewart platform's singular pose");

@@ -1095,9 +1095,16 @@ class SolverCore {
     else
       evaluate(q, nullptr, t, kEvalJacobian | kEvalNu, back);
     rep.sensitivity = std::max(dv, da);
-    checkedMove_ = move;
-    checkedRc_ = lastRc_;
-    checkedChange_ = rep.sensitivity;
+    // A change measured at rest is no basis for skipping later checks: rates that are zero stay zero
+    // at any conditioning (nu = 0, gamma = 0), so the change is 0 whatever the amplification, and a
+    // later pose in motion at the same conditioning may change by much more.
+    const double vScale = qd.template lpNorm<Eigen::Infinity>();
+    const bool atRest = !(vScale > 0.0) && !(qdd && qdd->template lpNorm<Eigen::Infinity>() > 0.0);
+    if (!atRest) {
+      checkedMove_ = move;
+      checkedRc_ = lastRc_;
+      checkedChange_ = rep.sensitivity;
+    }
     if (rep.sensitivity <= opt_.resultTolerance) return true;
     const bool velocities = dv >= da;
     std::ostringstream m;
