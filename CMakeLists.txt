@@ -123,6 +123,15 @@ if(nlohmann_json_FOUND)
   set_target_properties(mbkin_model PROPERTIES EXPORT_NAME model)
   target_link_libraries(mbkin_model INTERFACE mbkin nlohmann_json::nlohmann_json)
   message(STATUS "mbkin: nlohmann_json ${nlohmann_json_VERSION} found: target mbkin::model is on")
+  # The loader compiled once, for the source tree's own programs and tests (the mbkin command, the
+  # Python module, tests/model): each of their units would otherwise compile it (some 6 s of CPU at
+  # -O1, 10 s at -O3). Not installed: a user's program stays header-only, or does the same with the
+  # macros of include/mbkin/model/model.hpp. Built only where linked.
+  add_library(mbkin_model_loader STATIC EXCLUDE_FROM_ALL src/model_loader.cpp)
+  target_link_libraries(mbkin_model_loader PUBLIC mbkin_model)
+  target_compile_definitions(mbkin_model_loader PUBLIC MBKIN_MODEL_SEPARATE)
+  set_target_properties(mbkin_model_loader PROPERTIES POSITION_INDEPENDENT_CODE ON)  # the Python module links it
+  target_compile_options(mbkin_model_loader PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-Wall -Wextra -Wpedantic>)
   if(MBKIN_BUILD_TOOLS)
     add_subdirectory(tools/mbkin)
   endif()

@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
     }
     if (a.size() >= 7 && (a.size() - 3) % 4 == 0 && a[0] == "sweep") {
       const std::string file = a[1];
-      const mbkin_python::Json root = mbkin::detail::model_file::parseText(mbkin::readModelText(file), file);
+      const mbkin_python::Json root = mbkin::parseModelJson(mbkin::readModelText(file), file);
       mbkin_python::SweepPlan plan;
       plan.grid = true;
       std::vector<std::vector<double>> axes;

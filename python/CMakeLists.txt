@@ -57,7 +57,7 @@ set(MBKIN_PYTHON_OPTIMIZATION "-O3" CACHE STRING "Optimization flags of the Pyth
 find_package(Threads REQUIRED)
 pybind11_add_module(mbkin_python MODULE NO_EXTRAS mbkin_python.cpp)
 set_target_properties(mbkin_python PROPERTIES OUTPUT_NAME mbkin LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
-target_link_libraries(mbkin_python PRIVATE mbkin::model)
+target_link_libraries(mbkin_python PRIVATE mbkin_model_loader)  # mbkin::model, its loader compiled once
 target_compile_options(mbkin_python PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-Wall -Wextra>
   "$<$<CONFIG:Release,RelWithDebInfo,MinSizeRel>:${MBKIN_PYTHON_OPTIMIZATION}>")

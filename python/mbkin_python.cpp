@@ -31,6 +31,7 @@
 #include <mbkin/linalg/eigen_policy.hpp>
 #include <mbkin/linalg/sparse_policy.hpp>
 #include <mbkin/model/model.hpp>
+#include <nlohmann/json.hpp>
 #include <mbkin/solvers/kinematic_solver.hpp>
 #include <mbkin/version.hpp>
 
@@ -80,7 +81,7 @@ py::array framesOf(const Eigen::MatrixXd& m, Eigen::Index count, py::handle owne
 // the caller gave the file (messages say it).
 struct PyModel {
   std::string path;
-  mbkin::detail::model_file::Json root;
+  nlohmann::json root;
   mbkin::Model model;
   // Python time functions (ModelBuilder): law k is input slot k of the drivers that name it, called
   // as law(t) -> (value, rate, second rate) with the GIL held (the slow path, docs/python.md)
@@ -90,9 +91,8 @@ struct PyModel {
 PyModel loadFrom(const std::string& text, const std::string& path, bool requireDetermined) {
   PyModel m;
   m.path = path;
-  m.root = mbkin::detail::model_file::parseText(text, path);
-  mbkin::detail::model_file::Reader reader(path, std::filesystem::path(path).parent_path(), requireDetermined);
-  m.model = reader.read(m.root);  // as loadModel() reads it
+  m.root = mbkin::parseModelJson(text, path);
+  m.model = mbkin::readModel(m.root, path, std::filesystem::path(path).parent_path(), requireDetermined);  // as loadModel()
   return m;
 }
 
@@ -540,11 +540,11 @@ Sweep sweep(std::shared_ptr<const PyModel> pm, const py::dict& values, bool grid
 // JSON pointer names the call: /joints/2/hi). A Python callable as a driver's law becomes an input
 // slot of the model, called at each solve's time.
 struct PyBuilder {
-  mbkin::detail::model_file::Json root;
+  nlohmann::json root;
   std::vector<py::object> laws;
 
   // Python values (lists, numbers, numpy arrays and scalars, dicts) as JSON, through Python's json
-  static mbkin::detail::model_file::Json toJson(const py::handle& value) {
+  static nlohmann::json toJson(const py::handle& value) {
     const py::object dumps = py::module_::import("json").attr("dumps");
     const py::object tolist = py::cpp_function([](py::object o) -> py::object {
       if (py::hasattr(o, "tolist")) return o.attr("tolist")();
@@ -559,14 +559,14 @@ struct PyBuilder {
       throw py::value_error("cannot write " + py::repr(value).cast<std::string>() +
                             " into a model: " + std::string(py::str(e.value())) + " (numbers must be finite)");
     }
-    return mbkin::detail::model_file::Json::parse(text);
+    return nlohmann::json::parse(text);
   }
-  void add(const char* list, mbkin::detail::model_file::Json item) {
-    if (!root.contains(list)) root[list] = mbkin::detail::model_file::Json::array();
+  void add(const char* list, nlohmann::json item) {
+    if (!root.contains(list)) root[list] = nlohmann::json::array();
     root[list].push_back(std::move(item));
   }
-  mbkin::detail::model_file::Json fields(const py::kwargs& kw) {
-    mbkin::detail::model_file::Json j = mbkin::detail::model_file::Json::object();
+  nlohmann::json fields(const py::kwargs& kw) {
+    nlohmann::json j = nlohmann::json::object();
     for (const auto& item : kw) {
       const std::string key = py::cast<std::string>(item.first);
       if (key == "law" && PyCallable_Check(item.second.ptr())) {
@@ -919,14 +919,14 @@ PYBIND11_MODULE(mbkin, mod) {
                         "    m = b.build()")
       .def(py::init([](const std::string& name, double t0) {
              PyBuilder b;
-             b.root = {{"name", name}, {"units", "SI"}, {"t0", t0}, {"bodies", mbkin::detail::model_file::Json::array()}};
+             b.root = {{"name", name}, {"units", "SI"}, {"t0", t0}, {"bodies", nlohmann::json::array()}};
              return b;
            }),
            py::arg("name") = "model", py::arg("t0") = 0.0)
       .def(
           "body",
           [](PyBuilder& b, const std::string& name, const py::kwargs& kw) {
-            mbkin::detail::model_file::Json j = b.fields(kw);
+            nlohmann::json j = b.fields(kw);
             j["name"] = name;
             b.add("bodies", std::move(j));
           },
@@ -934,7 +934,7 @@ PYBIND11_MODULE(mbkin, mod) {
       .def(
           "joint",
           [](PyBuilder& b, const std::string& type, py::object name, const py::kwargs& kw) {
-            mbkin::detail::model_file::Json j = b.fields(kw);
+            nlohmann::json j = b.fields(kw);
             j["type"] = type;
             if (!name.is_none()) j["name"] = name.cast<std::string>();
             b.add("joints", std::move(j));
@@ -944,7 +944,7 @@ PYBIND11_MODULE(mbkin, mod) {
       .def(
           "driver",
           [](PyBuilder& b, const std::string& type, py::object name, const py::kwargs& kw) {
-            mbkin::detail::model_file::Json j = b.fields(kw);
+            nlohmann::json j = b.fields(kw);
             j["type"] = type;
             if (!name.is_none()) j["name"] = name.cast<std::string>();
             b.add("drivers", std::move(j));
@@ -955,7 +955,7 @@ PYBIND11_MODULE(mbkin, mod) {
       .def(
           "output",
           [](PyBuilder& b, const std::string& name, const std::string& type, const py::kwargs& kw) {
-            mbkin::detail::model_file::Json j = b.fields(kw);
+            nlohmann::json j = b.fields(kw);
             j["name"] = name;
             j["type"] = type;
             b.add("outputs", std::move(j));
@@ -969,8 +969,7 @@ PYBIND11_MODULE(mbkin, mod) {
             auto m = std::make_shared<PyModel>();
             m->path = "<ModelBuilder '" + b.root.value("name", std::string("model")) + "'>";
             m->root = b.root;
-            mbkin::detail::model_file::Reader reader(m->path, std::filesystem::current_path(), requireDetermined);
-            m->model = reader.read(m->root);
+            m->model = mbkin::readModel(m->root, m->path, std::filesystem::current_path(), requireDetermined);
             m->laws = b.laws;
             return m;
           },

@@ -51,8 +51,7 @@ inline Json withFallbacks(Json root) {
 
 /// \brief The model of JSON \p root read as the file \p file (its folder holds its tables).
 inline mbkin::Model readModel(const std::string& file, const Json& root) {
-  mbkin::detail::model_file::Reader reader(file, std::filesystem::path(file).parent_path());
-  return reader.read(root);
+  return mbkin::readModel(root, file, std::filesystem::path(file).parent_path());
 }
 
 /// \brief What a sweep varies: the names (drivers, "t" or JSON pointers), and per pose their values, column k of

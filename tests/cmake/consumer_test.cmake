@@ -35,6 +35,7 @@ endfunction()
 file(REMOVE_RECURSE "${WORK_DIR}")
 file(MAKE_DIRECTORY "${WORK_DIR}")
 set(build_dir "${WORK_DIR}/build")
+string(TOUPPER "${CONFIG}" CONFIG_UPPER)
 set(prefix "${WORK_DIR}/prefix")
 
 set(configure_args
@@ -42,6 +43,9 @@ set(configure_args
   "-DMBKIN_MODE=${MODE}"
   "-DMBKIN_SOURCE_DIR=${MBKIN_SOURCE_DIR}"
   "-DCMAKE_BUILD_TYPE=${CONFIG}"
+  # The consumer tests packaging (targets, include paths, the config file), not the optimizer: at
+  # -O0 its two programs compile in a fraction of the time (find_package mode took 32 s at -O3).
+  "-DCMAKE_CXX_FLAGS_${CONFIG_UPPER}=-O0"
   # Only find what we installed: no user/system package registry.
   -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF
   -DCMAKE_FIND_USE_SYSTEM_PACKAGE_REGISTRY=OFF)

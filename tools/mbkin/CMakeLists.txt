@@ -2,7 +2,7 @@
 # Included from the top-level CMakeLists.txt when nlohmann_json is found and MBKIN_BUILD_TOOLS is on.
 add_executable(mbkin_cli main.cpp sweep.cpp)
 set_target_properties(mbkin_cli PROPERTIES OUTPUT_NAME mbkin)
-target_link_libraries(mbkin_cli PRIVATE mbkin::model)
+target_link_libraries(mbkin_cli PRIVATE mbkin_model_loader)  # mbkin::model, its loader compiled once
 # `mbkin simulate --html` reads three.js from here (top-level CMakeLists.txt)
 target_compile_definitions(mbkin_cli PRIVATE "MBKIN_THREE_JS_DIR=\"${MBKIN_THREE_JS_DIR}\"")
 # `mbkin sweep --device opencl`: the device batch, when mbkin::opencl is on

@@ -270,8 +270,7 @@ struct Plan {
 };
 
 mbkin::Model readModel(const Plan& p, const Json& j) {
-  mbkin::detail::model_file::Reader reader(p.modelFile, std::filesystem::path(p.modelFile).parent_path());
-  return reader.read(j);
+  return mbkin::readModel(j, p.modelFile, std::filesystem::path(p.modelFile).parent_path());
 }
 
 // The geometry variant of pose values \p v: the file with the swept numbers replaced.
@@ -727,7 +726,7 @@ int sweep(const std::vector<std::string>& args) {
   Plan p;
   p.modelFile = file;
   try {
-    p.root = mbkin::detail::model_file::parseText(mbkin::readModelText(file), file);
+    p.root = mbkin::parseModelJson(mbkin::readModelText(file), file);
     p.patched = p.root;
     // the file's own input laws hold their fallback values, as in mbkin check and simulate: the
     // sweep's input slots are its own

@@ -19,6 +19,13 @@
 /// same mechanism give the same numbers.
 ///
 /// Needs nlohmann/json 3.10 or later (CMake target mbkin::model).
+///
+/// **Compiled once.** Header-only by default: every unit that calls the loader compiles it (some
+/// 6 s of CPU at -O1, more at -O3). A program of several such units may compile it in one: define
+/// MBKIN_MODEL_SEPARATE in every unit (the header then declares the loader's functions and parses
+/// only nlohmann/json_fwd.hpp) and compile one unit that defines MBKIN_MODEL_IMPLEMENTATION too
+/// before it includes this header (mbkin's own command, Python module and tests do so: the CMake
+/// target mbkin_model_loader of the source tree, docs/design.md).
 
 #include <algorithm>
 #include <cctype>
@@ -38,7 +45,11 @@
 #include <vector>
 
 #include <Eigen/Core>
+#if defined(MBKIN_MODEL_SEPARATE) && !defined(MBKIN_MODEL_IMPLEMENTATION)
+#include <nlohmann/json_fwd.hpp>  // the loader is compiled elsewhere: its declarations need no more
+#else
 #include <nlohmann/json.hpp>
+#endif
 
 #include "../analysis/outputs.hpp"
 #include "../constraints/joints.hpp"
@@ -109,6 +120,49 @@ struct Model {
 ///        64 MiB (the largest model of models/, backhoe.json, has 12 KB). loadModel() and
 ///        readModelText() take another limit as an argument.
 inline constexpr std::size_t kMaxModelFileBytes = std::size_t{64} << 20;
+
+// The loader's functions, declared with their defaults; defined below (header-only, the default,
+// or in the unit that defines MBKIN_MODEL_IMPLEMENTATION) or in another unit (MBKIN_MODEL_SEPARATE).
+#if defined(MBKIN_MODEL_SEPARATE) || defined(MBKIN_MODEL_IMPLEMENTATION)
+#define MBKIN_MODEL_INLINE  // defined once, in the unit with MBKIN_MODEL_IMPLEMENTATION
+#else
+#define MBKIN_MODEL_INLINE inline
+#endif
+
+/// \brief The mechanism described by model-file text \p text; \p sourceName names it in messages
+///        (and its folder is where table files are read from).
+/// \throws ModelFileError for anything that is not a valid, kinematically determined model
+/// \param requireDetermined false: a model that is not kinematically determined loads too (for
+///        `mbkin check`, which names a redundant set's repeated equations); a solver refuses it
+MBKIN_MODEL_INLINE Model parseModel(const std::string& text, const std::string& sourceName, bool requireDetermined = true);
+
+/// \brief The text of the model file at \p path, refused beyond \p maxBytes (see kMaxModelFileBytes)
+///        before it is read whole; a FIFO or a device such as /dev/zero is read only up to the limit.
+/// \throws ModelFileError naming the file, its size (or that it gave more) and the limit, or that it
+///         cannot be opened or read
+MBKIN_MODEL_INLINE std::string readModelText(const std::string& path, std::size_t maxBytes = kMaxModelFileBytes);
+
+/// \brief The mechanism of the model file at \p path (table files are read relative to its folder).
+///        Files larger than \p maxBytes (64 MiB, kMaxModelFileBytes) are refused before they are read.
+/// \throws ModelFileError when the file cannot be read, is too large, or is not a valid,
+///         kinematically determined model
+MBKIN_MODEL_INLINE Model loadModel(const std::string& path, bool requireDetermined = true,
+                                   std::size_t maxBytes = kMaxModelFileBytes);
+
+/// \brief The JSON of model-file text \p text (comments allowed; an object that gives a key twice
+///        is refused), as parseModel() reads it; for programs that edit a model before reading it
+///        (readModel()), such as the sweep's geometry variants.
+/// \throws ModelFileError naming \p sourceName, the line and the column of a syntax error
+MBKIN_MODEL_INLINE nlohmann::json parseModelJson(const std::string& text, const std::string& sourceName);
+
+/// \brief The mechanism of the model-file JSON \p root (parseModelJson()); \p sourceName names it in
+///        messages, table files are read from \p folder.
+/// \throws ModelFileError for anything that is not a valid (with \p requireDetermined, kinematically
+///         determined) model
+MBKIN_MODEL_INLINE Model readModel(const nlohmann::json& root, const std::string& sourceName, const std::filesystem::path& folder,
+                                   bool requireDetermined = true);
+
+#if !defined(MBKIN_MODEL_SEPARATE) || defined(MBKIN_MODEL_IMPLEMENTATION)
 
 namespace detail {
 namespace model_file {
@@ -971,35 +1025,34 @@ class Reader {
 }  // namespace model_file
 }  // namespace detail
 
-/// \brief The mechanism described by model-file text \p text; \p sourceName names it in messages
-///        (and its folder is where table files are read from).
-/// \throws ModelFileError for anything that is not a valid, kinematically determined model
-/// \param requireDetermined false: a model that is not kinematically determined loads too (for
-///        `mbkin check`, which names a redundant set's repeated equations); a solver refuses it
-inline Model parseModel(const std::string& text, const std::string& sourceName, bool requireDetermined = true) {
-  const nlohmann::json root = detail::model_file::parseText(text, sourceName);
-  detail::model_file::Reader reader(sourceName, std::filesystem::path(sourceName).parent_path(), requireDetermined);
+MBKIN_MODEL_INLINE nlohmann::json parseModelJson(const std::string& text, const std::string& sourceName) {
+  return detail::model_file::parseText(text, sourceName);
+}
+
+MBKIN_MODEL_INLINE Model readModel(const nlohmann::json& root, const std::string& sourceName,
+                                   const std::filesystem::path& folder, bool requireDetermined) {
+  detail::model_file::Reader reader(sourceName, folder, requireDetermined);
   return reader.read(root);
 }
 
-/// \brief The text of the model file at \p path, refused beyond \p maxBytes (see kMaxModelFileBytes)
-///        before it is read whole; a FIFO or a device such as /dev/zero is read only up to the limit.
-/// \throws ModelFileError naming the file, its size (or that it gave more) and the limit, or that it
-///         cannot be opened or read
-inline std::string readModelText(const std::string& path, std::size_t maxBytes = kMaxModelFileBytes) {
+MBKIN_MODEL_INLINE Model parseModel(const std::string& text, const std::string& sourceName, bool requireDetermined) {
+  return readModel(detail::model_file::parseText(text, sourceName), sourceName,
+                   std::filesystem::path(sourceName).parent_path(), requireDetermined);
+}
+
+MBKIN_MODEL_INLINE std::string readModelText(const std::string& path, std::size_t maxBytes) {
   std::string text, why;
   const std::string raise = " (mbkin::kMaxModelFileBytes; loadModel's maxBytes argument sets another)";
   if (!detail::model_file::readCapped(path, maxBytes, raise, text, why)) throw ModelFileError(path, "", why);
   return text;
 }
 
-/// \brief The mechanism of the model file at \p path (table files are read relative to its folder).
-///        Files larger than \p maxBytes (64 MiB, kMaxModelFileBytes) are refused before they are read.
-/// \throws ModelFileError when the file cannot be read, is too large, or is not a valid,
-///         kinematically determined model
-inline Model loadModel(const std::string& path, bool requireDetermined = true,
-                       std::size_t maxBytes = kMaxModelFileBytes) {
+MBKIN_MODEL_INLINE Model loadModel(const std::string& path, bool requireDetermined, std::size_t maxBytes) {
   return parseModel(readModelText(path, maxBytes), path, requireDetermined);
 }
+
+#endif  // !MBKIN_MODEL_SEPARATE || MBKIN_MODEL_IMPLEMENTATION
+
+#undef MBKIN_MODEL_INLINE
 
 }  // namespace mbkin
