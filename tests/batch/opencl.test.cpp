@@ -1,13 +1,15 @@
 // The OpenCL batch path (mbkin/opencl/batch.hpp) on the CPU device (PoCL): the generated kernel's
 // poses against the CPU batch and the poses solved alone, to 1e-10 relative in q, qd and qdd; bad
 // poses answered by the host with the CPU's status and message; times through spline drivers; the
-// rotation driver (slider-crank); N = 0 and N = 1; pinned and pageable transfers alike.
+// rotation driver (slider-crank); N = 0 and N = 1; pinned and pageable transfers alike; one batch
+// split over two contexts and the CPU (mbkin/opencl/multi_batch.hpp).
 #include <mbkin/linalg/eigen_policy.hpp>
 #include "batch_support.hpp"
 
 #ifdef MBKIN_BATCH_HAVE_OPENCL
 
 #include <mbkin/opencl/batch.hpp>
+#include <mbkin/opencl/multi_batch.hpp>
 #include <mbkin/opencl/opencl.hpp>
 
 #include "../support/mechanisms.hpp"
@@ -181,6 +183,68 @@ TEST_CASE("OpenCL batch (PoCL): a batch pipelined in chunks over three queues gi
   CHECK(four.q == one.q);
   CHECK(four.qdd == one.qdd);
   CHECK(worstDeviceVsCpu(four, BatchSolver<InputBackhoe>(sys).solve(common)) < 1e-10);
+}
+
+TEST_CASE("OpenCL batch (PoCL): one batch split over two contexts and the CPU equals the CPU batch, pose by pose",
+          "[batch][opencl]") {
+  // two Runtimes on the one PoCL device are two contexts (two devices to the splitter) and the CPU
+  // BatchSolver a third participant
+  const auto sys = makeInputBackhoe();
+  const opencl::DeviceSelection pocl = opencl::selectDevice(opencl::DeviceSelector::cpu());
+  opencl::MultiDeviceBatchSolver<InputBackhoe> multi(
+      sys, {std::make_shared<opencl::Runtime>(pocl), std::make_shared<opencl::Runtime>(pocl)}, {}, true, 1);
+  REQUIRE(multi.participants() == 3);
+  CHECK(multi.names()[2] == "CPU (1 thread)");
+  REQUIRE(multi.prepare(backhoe::initialGuess(1.65, 1.75, 1.30), 0.0, Eigen::Vector3d(1.65, 1.75, 1.30)));
+
+  BatchInputs in = randomInputs(600, 65u, true);
+  in.inputs(0, 17) = 2.5;   // out of stroke, in the first device's part: the host answers
+  in.inputs(0, 450) = 2.5;  // ... and in the CPU's
+  const BatchResult c = BatchSolver<InputBackhoe>(sys).solve(in);
+
+  // the first call splits evenly and measures each participant's rate
+  CHECK(multi.split(600) == std::vector<Eigen::Index>{200, 200, 200});
+  const BatchResult even = multi.solve(in);
+  REQUIRE(multi.parts().size() == 3);
+  for (int k = 0; k < 3; ++k) {
+    CHECK(multi.parts()[static_cast<std::size_t>(k)].first == 200 * k);
+    CHECK(multi.parts()[static_cast<std::size_t>(k)].count == 200);
+    CHECK(multi.rates()[static_cast<std::size_t>(k)] > 0.0);
+  }
+  CHECK(even.failed() == 2);
+  CHECK(even.status[17] == Status::InvalidInput);
+  CHECK(even.status[450] == Status::InvalidInput);
+  CHECK(even.messages[450] == c.messages[450]);
+  CHECK(even.status == c.status);
+  CHECK(worstDeviceVsCpu(even, c) < 1e-10);
+  CHECK(worstAgainstAlone<SparseLUPolicy>(sys, in, even) < 1e-10);
+
+  // later calls split by rate; a participant not measured gets the mean of the measured ones
+  multi.setRates({3.0, 1.0, 0.0});
+  CHECK(multi.split(600) == std::vector<Eigen::Index>{300, 100, 200});
+  CHECK(multi.split(7) == std::vector<Eigen::Index>{4, 1, 2});  // the remainder to the fastest
+  const BatchResult byRate = multi.solve(in);
+  CHECK(multi.parts()[0].count == 300);
+  CHECK(multi.parts()[1].first == 300);
+  CHECK(multi.parts()[2].first == 400);
+  CHECK(byRate.status == c.status);
+  CHECK(worstDeviceVsCpu(byRate, c) < 1e-10);
+  const BatchResult none = multi.solve(randomInputs(0, 66u, true));
+  CHECK(none.size() == 0);
+  CHECK(none.error.empty());
+
+  CHECK_THROWS_AS(multi.setRates({1.0}), opencl::Error);
+  CHECK_THROWS_AS(multi.setRates({1.0, -1.0, 0.0}), opencl::Error);
+  BatchOptions chained;
+  chained.guess = BatchGuess::Chain;
+  opencl::MultiDeviceBatchSolver<InputBackhoe> chain(sys, {std::make_shared<opencl::Runtime>(pocl)}, chained);
+  CHECK_THAT(chain.solve(in).error, Catch::Contains("BatchGuess::Chain"));
+  CHECK_THROWS_AS(opencl::MultiDeviceBatchSolver<InputBackhoe>(sys, {}), opencl::Error);
+  // every GPU of the host (none in CI) and the CPU beside them
+  const auto gpus = opencl::MultiDeviceBatchSolver<InputBackhoe>::everyGpu(sys, {}, true);
+  CHECK(gpus.names().back().rfind("CPU (", 0) == 0);
+  WARN("split over " << multi.names()[0] << " twice and the CPU: rates " << multi.rates()[0] << ", "
+                     << multi.rates()[1] << ", " << multi.rates()[2] << " poses/s");
 }
 
 #else
