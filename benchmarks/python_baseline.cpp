@@ -92,9 +92,6 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "python_baseline: %s\n", e.what());
     return 2;
-  } catch (const mbkin_python::SweepArgumentError& e) {
-    std::fprintf(stderr, "python_baseline: %s\n", e.message.c_str());
-    return 2;
   }
   std::fprintf(stderr,
                "usage: python_baseline simulate MODEL T1 DT REPEATS\n"

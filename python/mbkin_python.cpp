@@ -16,7 +16,6 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
-#include <Eigen/QR>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -26,10 +25,10 @@
 #include <vector>
 
 #include <mbkin/analysis/outputs.hpp>
-#include <mbkin/analysis/redundancy.hpp>
 #include <mbkin/linalg/classical_policy.hpp>
 #include <mbkin/linalg/eigen_policy.hpp>
 #include <mbkin/linalg/sparse_policy.hpp>
+#include <mbkin/model/check.hpp>
 #include <mbkin/model/model.hpp>
 #include <mbkin/solvers/kinematic_solver.hpp>
 #include <mbkin/version.hpp>
@@ -300,31 +299,7 @@ Pose solve(std::shared_ptr<const PyModel> pm, py::object tArg, py::object guessA
 
 // ---- check: `mbkin check`'s report, as values and as its text ----
 
-std::string number3(double x) {
-  std::ostringstream s;
-  s.precision(3);
-  s << x;
-  return s.str();
-}
-
-// Pivots of the QR below this fraction of the largest count as zero (the value of `mbkin check`).
-constexpr double kRankThreshold = 1e-6;
-
-struct CheckReport {
-  std::string name;
-  int bodies = 0, coordinates = 0, equations = 0, jointEquations = 0, driverEquations = 0, degreesOfFreedom = 0;
-  bool determined = false;
-  bool assembled = false;
-  int iterations = 0;
-  double residual = std::numeric_limits<double>::quiet_NaN();
-  int rank = -1;
-  double smallestPivot = std::numeric_limits<double>::quiet_NaN();
-  std::vector<std::string> dependent;  // the equations that depend on the others, in words
-  std::vector<std::string> problems;   // what `mbkin check` says on stderr, without its prefix
-  std::string text;                    // what `mbkin check` prints on stdout
-  Eigen::VectorXd q;                   // the assembled (or last) pose
-  bool ok = false;
-};
+using mbkin::CheckReport;
 
 CheckReport check(const PyModel& pm) {
   mbkin_python::TimedInputs in;  // the Python time functions at t0
@@ -332,128 +307,18 @@ CheckReport check(const PyModel& pm) {
     Interrupt error;
     if (!evaluateLaws(pm, pm.model.t0, in, error)) error.rethrow();
   }
-  const mbkin::detail::InputFrame frame{in.values.data(), in.rates.data(), in.accelerations.data(),
-                                        static_cast<int>(in.values.size())};
-  const mbkin::Model& model = pm.model;
-  const mbkin::RuntimeSystem& sys = model.system;
-  const std::string& path = pm.path;
-  CheckReport c;
-  std::ostringstream out;
-  c.name = model.name;
-  c.bodies = sys.bodyCount();
-  c.coordinates = sys.coordinates();
-  c.equations = sys.equations();
-  c.driverEquations = sys.driverEquations();
-  c.jointEquations = sys.equations() - sys.driverEquations();
-  c.degreesOfFreedom = sys.coordinates() - c.jointEquations;
-  c.determined = sys.determined();
-  out << "model: " << model.name << " (" << path << ")\n"
-      << "  " << sys.counts() << ", " << sys.constraintCount() << " joints and drivers\n"
-      << "  degrees of freedom: " << c.degreesOfFreedom << " (" << sys.coordinates() << " coordinates - "
-      << c.jointEquations << " joint equations), " << sys.driverEquations() << " driven\n"
-      << "  kinematically determined: " << (sys.determined() ? "yes" : "no") << '\n';
-  Eigen::VectorXd q = model.guess;
-  if (!sys.determined()) {
-    const int missing = sys.coordinates() - sys.equations();
-    if (missing > 0 || sys.bodyCount() == 0) {
-      c.problems.push_back(path + ": the mechanism is not kinematically determined: " + sys.counts() +
-                           (sys.bodyCount() == 0 ? std::string("; add bodies")
-                                                 : "; " + std::to_string(missing) +
-                                                       " more equation(s) are needed (a driver per degree of freedom)"));
-    } else {
-      const mbkin::SolveReport ls = mbkin::solvePositionLeastSquares(sys, q, model.t0);
-      c.residual = ls.residual;
-      c.iterations = ls.iterations;
-      c.assembled = static_cast<bool>(ls);
-      out << "  least-squares assembly at t0 = " << model.t0 << " s: " << (ls ? "converged" : "FAILED")
-          << ", residual " << number3(ls.residual) << '\n';
-      try {
-        const mbkin::RedundancyReport r = mbkin::checkRedundancy(sys, q, model.t0);
-        out << "  " << r.message << '\n';
-        c.rank = r.rank;
-        for (const mbkin::RedundantEquation& e : r.redundant) c.dependent.push_back(sys.describeEquation(e.row));
-      } catch (const mbkin::Error& e) {
-        c.problems.push_back(path + ": cannot evaluate the Jacobian: " + e.what());
-      }
-      c.problems.push_back(path + ": the mechanism is not kinematically determined: " + sys.counts() + "; " +
-                           std::to_string(-missing) +
-                           " equation(s) too many: remove the repeated equations named above (a joint that "
-                           "repeats another's, or one of a weaker kind: a spherical for a revolute)");
-    }
-    out << "FAILED\n";
-    c.text = out.str();
-    c.q = q;
-    return c;
-  }
-  bool ok = true;
-  try {
-    mbkin::KinematicSolver<mbkin::RuntimeSystem, mbkin::SparseLUPolicy> solver(sys);
-    if (!pm.laws.empty()) solver.setInputs(frame.values, frame.count, frame.rates, frame.accelerations);
-    const mbkin::SolveReport r = solver.solvePosition(q, model.t0);
-    c.iterations = r.iterations;
-    c.residual = r.residual;
-    c.assembled = static_cast<bool>(r);
-    out << "  assembly at t0 = " << model.t0 << " s: " << (r ? "converged in " : "FAILED after ") << r.iterations
-        << " iteration" << (r.iterations == 1 ? "" : "s") << ", residual " << number3(r.residual) << '\n';
-    if (!r) {
-      std::ostringstream s;
-      s << path << ": no assembly at t0 = " << model.t0 << " s: " << r.message;
-      c.problems.push_back(s.str());
-      ok = false;
-    }
-  } catch (const mbkin::Error& e) {
-    std::ostringstream s;
-    s << path << ": no assembly at t0 = " << model.t0 << " s: " << e.what();
-    c.problems.push_back(s.str());
-    c.text = out.str();
-    c.q = q;
-    return c;
-  }
-  try {
-    // the equations of Phi_q that depend on the others: a column-pivoting QR of Phi_q^T puts
-    // independent equations first (as `mbkin check`)
-    mbkin::RuntimeSystem::Data d(sys);
-    d.inputs = pm.laws.empty() ? nullptr : &frame;
-    sys.evaluate(q, model.t0, mbkin::kEvalPhi | mbkin::kEvalJacobian, d);
-    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(d.J.transpose());
-    qr.setThreshold(kRankThreshold);
-    c.rank = static_cast<int>(qr.rank());
-    const Eigen::Index k = std::min(qr.matrixR().rows(), qr.matrixR().cols());
-    c.smallestPivot =
-        k > 0 ? std::abs(qr.matrixR()(k - 1, k - 1)) / std::max(std::abs(qr.matrixR()(0, 0)), 1e-300) : 0.0;
-    std::vector<int> rows;
-    for (Eigen::Index j = c.rank; j < d.J.rows(); ++j) rows.push_back(qr.colsPermutation().indices()[j]);
-    const char* where = ok ? "assembled pose" : "last pose";
-    if (rows.empty()) {
-      out << "  Jacobian at the " << where << ": full rank (" << c.rank << "), smallest relative pivot "
-          << number3(c.smallestPivot) << '\n';
-    } else {
-      out << "  Jacobian at the " << where << ": rank " << c.rank << " of " << sys.equations() << " (pivots below "
-          << number3(kRankThreshold) << " of the largest count as zero); " << rows.size() << " equation"
-          << (rows.size() == 1 ? " depends" : "s depend") << " on the others:\n";
-      for (int row : rows) {
-        out << "    " << sys.describeEquation(row) << '\n';
-        c.dependent.push_back(sys.describeEquation(row));
-      }
-      c.problems.push_back(path + ": the Jacobian at the " + where + " is singular (rank " + std::to_string(c.rank) +
-                           " of " + std::to_string(sys.equations()) + ")");
-      ok = false;
-    }
-  } catch (const mbkin::Error& e) {
-    c.problems.push_back(path + ": cannot evaluate the Jacobian: " + e.what());
-    ok = false;
-  }
-  out << (ok ? "ok\n" : "FAILED\n");
-  c.ok = ok;
-  c.text = out.str();
-  c.q = q;
-  return c;
+  mbkin::CheckInputs inputs;
+  if (!pm.laws.empty())
+    inputs = {in.values.data(), in.rates.data(), in.accelerations.data(), static_cast<int>(in.values.size())};
+  return mbkin::checkModel(pm.model, pm.path, inputs);
 }
 
 // ---- sweep ----
 
 Sweep sweep(std::shared_ptr<const PyModel> pm, const py::dict& values, bool grid, py::object tArg, int threads,
-            double maxBytes) {
+            double maxBytes, const std::string& policy) {
+  if (policy != "sparse" && policy != "eigen" && policy != "classical")
+    throw py::value_error("unknown policy '" + policy + "': sparse, eigen or classical");
   if (values.size() == 0) throw py::value_error("sweep needs at least one driver (or \"t\") and its values");
   if (!pm->laws.empty())
     throw py::value_error("sweep solves its poses on worker threads without Python, so it cannot call the model's "
@@ -518,12 +383,18 @@ Sweep sweep(std::shared_ptr<const PyModel> pm, const py::dict& values, bool grid
   try {
     models = mbkin_python::prepareSweep(pm->path, pm->root, plan.names);
   } catch (const mbkin_python::SweepArgumentError& e) {
-    throw py::value_error(e.message);
+    throw py::value_error(e.what());
   }
   Interrupt stop;
   {
     py::gil_scoped_release release;
-    mbkin_python::runSweep(models, plan, s.d, [&stop] { return stop.poll(); });
+    const auto poll = [&stop] { return stop.poll(); };
+    if (policy == "eigen")
+      mbkin_python::runSweep<mbkin::EigenPolicy>(models, plan, s.d, poll);
+    else if (policy == "classical")
+      mbkin_python::runSweep<mbkin::ClassicalPolicy>(models, plan, s.d, poll);
+    else
+      mbkin_python::runSweep<mbkin::SparseLUPolicy>(models, plan, s.d, poll);
   }
   stop.rethrow();
   s.names = plan.names;
@@ -903,10 +774,10 @@ PYBIND11_MODULE(mbkin, mod) {
            py::arg("policy") = "sparse", py::arg("max_bytes") = 4.0 * mbkin::kGiB,
            "Kinematic simulation over t0, t0 + dt, ..., t1, as `mbkin simulate` (policy: sparse, eigen, classical).")
       .def("sweep", &sweep, py::arg("values"), py::arg("grid") = false, py::arg("t") = py::none(),
-           py::arg("threads") = 0, py::arg("max_bytes") = 4.0 * mbkin::kGiB,
+           py::arg("threads") = 0, py::arg("max_bytes") = 4.0 * mbkin::kGiB, py::arg("policy") = "sparse",
            "The batch solver over poses: VALUES maps driver names, 't' or JSON pointers to numbers of the file\n"
            "(geometry variants: '/joints/1/si/0') to 1-D arrays, one pose per entry\n"
-           "(grid=True: every combination, walked serpentine), as `mbkin sweep`.");
+           "(grid=True: every combination, walked serpentine), as `mbkin sweep` (policy: sparse, eigen, classical).");
 
   py::class_<PyBuilder>(mod, "ModelBuilder",
                         "A model built with Python calls, in the words of the model-file format (docs/models.md):\n\n"

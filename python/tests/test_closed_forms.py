@@ -2,6 +2,7 @@
 import math
 
 import numpy as np
+import pytest
 
 import mbkin
 from conftest import model
@@ -57,6 +58,29 @@ def test_slider_crank_single_solve_and_sweep_match_the_closed_form():
     x, _, _ = slider_closed_form(sw.values[:, 0])
     assert np.max(np.abs(sw.body("slider")[:, 0] - x)) < 1e-10
     assert np.max(np.abs(sw.body("slider", "qd"))) < 1e-12
+
+
+
+@pytest.mark.parametrize("grid", [True, False])
+def test_sweep_policies_give_the_same_poses(grid):
+    """The sweep's CPU batch and walks with each linear-algebra policy: the dense and classical
+    solvers are independent of the sparse LU, so the poses agree to 1e-12, and each is the closed
+    form's."""
+    m = mbkin.load(model("slider_crank.json"))
+    if grid:  # a full turn, walked
+        values = {"crank drive": np.linspace(0.3, 6.5, 25), "t": np.array([0.0, 0.5])}
+    else:  # a table, each pose from the nominal one
+        values = {"crank drive": np.linspace(-0.2, 0.9, 25), "t": np.linspace(0.0, 1.0, 25)}
+    runs = {p: m.sweep(values, grid=grid, policy=p) for p in ("sparse", "eigen", "classical")}
+    for p, sw in runs.items():
+        assert sw.solved == len(sw) and sw.failed == 0, p
+        x, _, _ = slider_closed_form(sw.values[:, 0])
+        assert np.max(np.abs(sw.body("slider")[:, 0] - x)) < 1e-10, p
+    for p in ("eigen", "classical"):
+        for field in ("q", "qd", "qdd"):
+            assert np.max(np.abs(getattr(runs[p], field) - getattr(runs["sparse"], field))) < 1e-12, (p, field)
+    with pytest.raises(ValueError, match="unknown policy 'dense': sparse, eigen or classical"):
+        m.sweep(values, grid=grid, policy="dense")
 
 
 A, B, C, D = 0.05, 0.15, 0.09, 0.12  # four-bar: crank, coupler, rocker, ground link

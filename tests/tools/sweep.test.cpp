@@ -262,6 +262,42 @@ TEST_CASE("mbkin sweep: poses out of stroke are rows with their status, the othe
   CHECK_THAT(log, Catch::Contains("4 poses, 3 solved, 1 failed (1 invalid input)"));
 }
 
+TEST_CASE("mbkin sweep: the three policies give the same poses on a slider-crank grid", "[tools]") {
+  // the CPU batch and its walks with each linear-algebra policy: the same poses (the dense and the
+  // classical solvers are independent of the sparse LU), to 1e-12 in every coordinate
+  const std::string grid = "'" + kModels + "/slider_crank.json' --grid 'crank drive=0.3:6.5:25' --coordinates --threads 2";
+  std::string logSparse, logEigen, logClassical;
+  const Table sparse = sweep(grid + " --policy sparse", 0, logSparse);
+  const Table eigen = sweep(grid + " --policy eigen", 0, logEigen);
+  const Table classical = sweep(grid + " --policy classical", 0, logClassical);
+  REQUIRE(sparse.rows.size() == 25);
+  REQUIRE(eigen.header == sparse.header);
+  REQUIRE(classical.header == sparse.header);
+  const std::size_t first = sparse.col("message") + 1;  // the outputs, then the coordinates
+  REQUIRE(sparse.header.size() > first + 12);
+  double err = 0.0;
+  for (std::size_t k = 0; k < sparse.rows.size(); ++k) {
+    REQUIRE(sparse.text(k, "status") == "success");
+    REQUIRE(eigen.text(k, "status") == "success");
+    REQUIRE(classical.text(k, "status") == "success");
+    for (std::size_t c = first; c < sparse.header.size(); ++c) {
+      const double x = std::stod(sparse.rows[k][c]);
+      err = std::max({err, std::abs(std::stod(eigen.rows[k][c]) - x), std::abs(std::stod(classical.rows[k][c]) - x)});
+    }
+  }
+  CAPTURE(err);
+  CHECK(err < 1e-12);
+  // and each policy's slider travel is the closed form's
+  const SliderCrankGeometry g;
+  double exact = 0.0;
+  for (const Table* t : {&sparse, &eigen, &classical})
+    for (std::size_t k = 0; k < t->rows.size(); ++k)
+      exact = std::max(exact, std::abs(t->num(k, "slider travel") -
+                                       sliderCrankExact(g, TimeValue{t->num(k, "crank drive"), 0.0, 0.0}).x));
+  CAPTURE(exact);
+  CHECK(exact < 1e-10);
+}
+
 #ifdef MBKIN_CLI_OPENCL
 TEST_CASE("mbkin sweep: the OpenCL device batch gives the CPU batch's workspace", "[tools][opencl]") {
   const std::string grid = "'" + kModels +

@@ -203,6 +203,8 @@ message(STATUS "${out}${err}")
                  sweep "${_fourbar}" --samples "${_src}/tests/model/data/bad_samples.csv" --out "${_swept}")
   mbkin_cli_test(sweep_bad_device 2 "unknown device 'tpu': cpu or opencl"
                  sweep "${_fourbar}" --grid "crank drive=0:1:2" --out "${_swept}" --device tpu)
+  mbkin_cli_test(sweep_bad_policy 2 "mbkin sweep: unknown policy 'dense': sparse, eigen or classical"
+                 sweep "${_fourbar}" --grid "crank drive=0:1:2" --out "${_swept}" --policy dense)
   mbkin_cli_test(sweep_invalid_model 2 "/drivers/0/law/f0: a linear law's"
                  sweep "${_src}/tests/model/data/invalid.json" --grid "t=0:1:2" --out "${_swept}")
   mbkin_cli_test(help 0 "usage: mbkin <command>" --help)

@@ -13,7 +13,6 @@
 
 #include <unistd.h>  // isatty
 
-#include <Eigen/QR>
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -32,12 +31,12 @@
 #include <vector>
 
 #include <mbkin/analysis/outputs.hpp>
-#include <mbkin/analysis/redundancy.hpp>
 #include <mbkin/io/animation.hpp>
 #include <mbkin/io/output_set.hpp>
 #include <mbkin/linalg/classical_policy.hpp>
 #include <mbkin/linalg/eigen_policy.hpp>
 #include <mbkin/linalg/sparse_policy.hpp>
+#include <mbkin/model/check.hpp>
 #include <mbkin/model/model.hpp>
 #include <mbkin/solvers/kinematic_solver.hpp>
 #include <mbkin/version.hpp>
@@ -499,67 +498,9 @@ int simulate(const std::vector<std::string>& args) {
   }
 }
 
-std::string number(double x) {
-  std::ostringstream s;
-  s.precision(3);
-  s << x;
-  return s.str();
-}
-
-// Pivots of the QR below this fraction of the largest count as zero. Newton converges (slowly) even
-// onto a singular pose, where the pivot left is about the square root of the residual, so the
-// threshold sits far above round-off; a sound mechanism's smallest pivot is many orders larger.
-constexpr double kRankThreshold = 1e-6;
-
-// The equations of Phi_q that depend on the others at q: a column-pivoting QR of Phi_q^T puts
-// independent equations first; those after its rank are dependent. Returns the rank; \p smallest
-// is the smallest pivot relative to the largest.
-int dependentEquations(const mbkin::RuntimeSystem& sys, const Eigen::VectorXd& q, double t, std::vector<int>& rows,
-                       double& smallest) {
-  mbkin::RuntimeSystem::Data d(sys);
-  sys.evaluate(q, t, mbkin::kEvalPhi | mbkin::kEvalJacobian, d);
-  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(d.J.transpose());
-  qr.setThreshold(kRankThreshold);
-  const int rank = static_cast<int>(qr.rank());
-  const Eigen::Index n = std::min(qr.matrixR().rows(), qr.matrixR().cols());
-  smallest = n > 0 ? std::abs(qr.matrixR()(n - 1, n - 1)) / std::max(std::abs(qr.matrixR()(0, 0)), 1e-300) : 0.0;
-  rows.clear();
-  for (Eigen::Index k = rank; k < d.J.rows(); ++k) rows.push_back(qr.colsPermutation().indices()[k]);
-  return rank;
-}
-
-// A model whose equations do not match its coordinates is bad input: with too few, the drivers
-// missing are counted; with too many, the set is assembled by least squares from the file's guess
-// and its repeated equations are named (mbkin::checkRedundancy), for the designer to remove.
-int notDetermined(const std::string& path, const mbkin::Model& model) {
-  const mbkin::RuntimeSystem& sys = model.system;
-  const int missing = sys.coordinates() - sys.equations();
-  if (missing > 0 || sys.bodyCount() == 0) {
-    std::cerr << "mbkin check: " << path << ": the mechanism is not kinematically determined: " << sys.counts()
-              << (sys.bodyCount() == 0 ? std::string("; add bodies")
-                                       : "; " + std::to_string(missing) +
-                                             " more equation(s) are needed (a driver per degree of freedom)")
-              << '\n';
-    std::cout << "FAILED\n";
-    return kBadInput;
-  }
-  Eigen::VectorXd q = model.guess;
-  const mbkin::SolveReport ls = mbkin::solvePositionLeastSquares(sys, q, model.t0);
-  std::cout << "  least-squares assembly at t0 = " << model.t0 << " s: "
-            << (ls ? "converged" : "FAILED") << ", residual " << number(ls.residual) << '\n';
-  try {
-    const mbkin::RedundancyReport r = mbkin::checkRedundancy(sys, q, model.t0);
-    std::cout << "  " << r.message << '\n';
-  } catch (const mbkin::Error& e) {
-    std::cerr << "mbkin check: " << path << ": cannot evaluate the Jacobian: " << e.what() << '\n';
-  }
-  std::cerr << "mbkin check: " << path << ": the mechanism is not kinematically determined: " << sys.counts() << "; "
-            << -missing << " equation(s) too many: remove the repeated equations named above (a joint that "
-            << "repeats another's, or one of a weaker kind: a spherical for a revolute)\n";
-  std::cout << "FAILED\n";
-  return kBadInput;
-}
-
+// `mbkin check`: the report of mbkin::checkModel, its lines on stdout and its problems on stderr in
+// the order they were found. Exit status 2 for a model that is not kinematically determined (bad
+// input), 1 for one that does not assemble or is singular there.
 int check(const std::string& path) {
   mbkin::Model model;
   try {
@@ -568,60 +509,15 @@ int check(const std::string& path) {
     std::cerr << "mbkin check: " << e.what() << '\n';
     return kBadInput;
   }
-  const mbkin::RuntimeSystem& sys = model.system;
-  const int jointEquations = sys.equations() - sys.driverEquations();
-  std::cout << "model: " << model.name << " (" << path << ")\n"
-            << "  " << sys.counts() << ", " << sys.constraintCount() << " joints and drivers\n"
-            << "  degrees of freedom: " << sys.coordinates() - jointEquations << " (" << sys.coordinates()
-            << " coordinates - " << jointEquations << " joint equations), " << sys.driverEquations()
-            << " driven\n"
-            << "  kinematically determined: " << (sys.determined() ? "yes" : "no") << '\n';
-
-  if (!sys.determined()) return notDetermined(path, model);
-
-  int status = kOk;
-  Eigen::VectorXd q = model.guess;
-  try {
-    mbkin::KinematicSolver<mbkin::RuntimeSystem, mbkin::SparseLUPolicy> solver(sys);
-    const mbkin::SolveReport r = solver.solvePosition(q, model.t0);
-    if (r) {
-      std::cout << "  assembly at t0 = " << model.t0 << " s: converged in " << r.iterations << " iteration"
-                << (r.iterations == 1 ? "" : "s") << ", residual " << number(r.residual) << '\n';
-    } else {
-      std::cout << "  assembly at t0 = " << model.t0 << " s: FAILED after " << r.iterations << " iteration"
-                << (r.iterations == 1 ? "" : "s") << ", residual " << number(r.residual) << '\n';
-      std::cerr << "mbkin check: " << path << ": no assembly at t0 = " << model.t0 << " s: " << r.message << '\n';
-      status = kAnalysisFailed;
-    }
-  } catch (const mbkin::Error& e) {
-    std::cerr << "mbkin check: " << path << ": no assembly at t0 = " << model.t0 << " s: " << e.what() << '\n';
-    return kAnalysisFailed;
+  const mbkin::CheckReport c = mbkin::checkModel(model, path);
+  std::size_t at = 0;
+  for (std::size_t k = 0; k < c.problems.size(); ++k) {
+    std::cout << c.text.substr(at, c.problemAt[k] - at) << std::flush;
+    at = c.problemAt[k];
+    std::cerr << "mbkin check: " << c.problems[k] << '\n';
   }
-
-  try {
-    std::vector<int> dependent;
-    double smallest = 0.0;
-    const int rank = dependentEquations(sys, q, model.t0, dependent, smallest);
-    const char* where = status == kOk ? "assembled pose" : "last pose";
-    if (dependent.empty()) {
-      std::cout << "  Jacobian at the " << where << ": full rank (" << rank << "), smallest relative pivot "
-                << number(smallest) << '\n';
-    } else {
-      std::cout << "  Jacobian at the " << where << ": rank " << rank << " of " << sys.equations()
-                << " (pivots below " << number(kRankThreshold) << " of the largest count as zero); "
-                << dependent.size() << " equation" << (dependent.size() == 1 ? " depends" : "s depend")
-                << " on the others:\n";
-      for (int row : dependent) std::cout << "    " << sys.describeEquation(row) << '\n';
-      std::cerr << "mbkin check: " << path << ": the Jacobian at the " << where << " is singular (rank " << rank
-                << " of " << sys.equations() << ")\n";
-      status = kAnalysisFailed;
-    }
-  } catch (const mbkin::Error& e) {
-    std::cerr << "mbkin check: " << path << ": cannot evaluate the Jacobian: " << e.what() << '\n';
-    status = kAnalysisFailed;
-  }
-  std::cout << (status == kOk ? "ok\n" : "FAILED\n");
-  return status;
+  std::cout << c.text.substr(at);
+  return !c.determined ? kBadInput : c.ok ? kOk : kAnalysisFailed;
 }
 
 }  // namespace

@@ -24,9 +24,11 @@
 #include <mbkin/analysis/outputs.hpp>
 #include <mbkin/batch/batch_solver.hpp>
 #include <mbkin/io/output_set.hpp>
+#include <mbkin/linalg/classical_policy.hpp>
+#include <mbkin/linalg/eigen_policy.hpp>
 #include <mbkin/linalg/sparse_policy.hpp>
 #include <mbkin/model/model.hpp>
-#include <mbkin/solvers/kinematic_solver.hpp>
+#include <mbkin/model/sweep.hpp>
 
 #include "common.hpp"
 
@@ -38,7 +40,7 @@ using Json = nlohmann::json;
 
 const char* const kSweepUsage =
     "usage: mbkin sweep MODEL.json (--grid NAME=MIN:MAX:COUNT ... | --samples FILE.csv) --out FILE.csv\n"
-    "                  [--t T] [--coordinates] [--threads N] [--device cpu|opencl]\n"
+    "                  [--t T] [--coordinates] [--threads N] [--policy NAME] [--device cpu|opencl]\n"
     "\n"
     "Solves MODEL.json at many independent poses with the batch solver (position, velocity and\n"
     "acceleration of each), one CSV row per pose with its status.\n"
@@ -59,6 +61,10 @@ const char* const kSweepUsage =
     "  --t SECONDS       the time of every pose unless t varies (default: the file's t0)\n"
     "  --coordinates     add every coordinate of each pose to its row\n"
     "  --threads N       worker threads (default: one per core)\n"
+    "  --policy NAME     linear algebra of the CPU batch and its walks: sparse (default), eigen,\n"
+    "                    classical (as mbkin simulate)\n"
+    "  --policy NAME     linear algebra of the CPU batch and the walks: sparse (default), eigen,\n"
+    "                    classical (as mbkin simulate)\n"
     "  --device NAME     cpu (default), or opencl: the OpenCL device batch (a GPU if there is one,\n"
     "                    else any OpenCL device), when this mbkin was built with OpenCL\n"
     "  --max-output BYTES\n"
@@ -80,14 +86,7 @@ const char* const kSweepUsage =
 
 constexpr double kMaxPoses = 1e7;
 
-// What one column of the sweep varies.
-struct Column {
-  enum class Kind { Time, Driver, Geometry };
-  std::string name;
-  Kind kind = Kind::Time;
-  int slot = -1;               // a driver's input slot
-  Json::json_pointer pointer;  // a geometry number
-};
+using Column = mbkin::SweepColumn;
 
 struct Axis {
   double lo = 0.0, hi = 0.0;
@@ -99,56 +98,6 @@ struct Axis {
 struct BadInput {
   std::string message;
 };
-
-std::vector<std::string> driverNames(const Json& root) {
-  std::vector<std::string> names;
-  if (root.contains("drivers") && root.at("drivers").is_array())
-    for (const Json& d : root.at("drivers"))
-      if (d.is_object() && d.contains("name") && d.at("name").is_string()) names.push_back(d.at("name").get<std::string>());
-  return names;
-}
-
-// Resolves \p name to a column; a driver's law in \p patched becomes input slot \p slots (then counted).
-Column resolve(const std::string& name, const Json& root, Json& patched, int& slots, const std::vector<Column>& seen) {
-  for (const Column& c : seen)
-    if (c.name == name) throw BadInput{"'" + name + "' is swept twice"};
-  Column c;
-  c.name = name;
-  if (name == "t") {
-    c.kind = Column::Kind::Time;
-    return c;
-  }
-  if (!name.empty() && name[0] == '/') {
-    c.kind = Column::Kind::Geometry;
-    try {
-      c.pointer = Json::json_pointer(name);
-    } catch (const Json::exception& e) {
-      throw BadInput{"'" + name + "' is not a JSON pointer (\"/joints/3/si/0\"): " + e.what()};
-    }
-    if (!root.contains(c.pointer)) throw BadInput{"the model file has no value at " + name};
-    if (!root.at(c.pointer).is_number())
-      throw BadInput{"the value at " + name + " is " + root.at(c.pointer).dump() + ", not a number: a sweep varies numbers"};
-    return c;
-  }
-  c.kind = Column::Kind::Driver;
-  Json& drivers = patched["drivers"];
-  if (drivers.is_array())
-    for (Json& d : drivers)
-      if (d.is_object() && d.value("name", std::string()) == name) {
-        d["law"] = Json{{"type", "input"}, {"slot", static_cast<unsigned>(slots)}, {"fallback", 0.0}};
-        c.slot = slots++;
-        return c;
-      }
-  if (root.contains("joints") && root.at("joints").is_array())
-    for (const Json& j : root.at("joints"))
-      if (j.is_object() && j.value("name", std::string()) == name)
-        throw BadInput{"'" + name + "' is a joint: a sweep varies drivers (by name), t, or numbers of the file (a JSON pointer)"};
-  const std::vector<std::string> names = driverNames(root);
-  std::string list;
-  for (const std::string& n : names) list += (list.empty() ? "'" : ", '") + n + "'";
-  throw BadInput{"no driver named '" + name + "'" + (names.empty() ? std::string(": the file names none") : "; the drivers are " + list) +
-                 " (or t, or a JSON pointer such as /joints/0/si/0)"};
-}
 
 // "NAME=MIN:MAX:COUNT"
 std::pair<std::string, Axis> parseGrid(const std::string& text) {
@@ -234,33 +183,20 @@ void readSamples(const std::string& file, std::vector<std::string>& header, std:
   if (rows.empty()) throw BadInput{file + ": the samples table has a header but no rows"};
 }
 
-// The values of pose \p k of a grid, walked serpentine: each axis runs back when the axes after it
-// have an odd sum of indices, so that consecutive poses differ by one step of one axis.
+// The values of pose \p k of a grid, walked serpentine (mbkin::serpentineDigits).
 void gridPose(const std::vector<Axis>& axes, long k, double* values) {
-  std::vector<long> digit(axes.size());
-  for (std::size_t a = 0; a < axes.size(); ++a) {
-    digit[a] = k % axes[a].count;
-    k /= axes[a].count;
-  }
-  long higher = 0;
-  for (std::size_t a = axes.size(); a-- > 0;) {
-    const long d = (higher % 2 == 0) ? digit[a] : axes[a].count - 1 - digit[a];
-    values[a] = axes[a].at(d);
-    higher += digit[a];
-  }
+  std::vector<long> counts(axes.size()), index;
+  for (std::size_t a = 0; a < axes.size(); ++a) counts[a] = axes[a].count;
+  mbkin::serpentineDigits(counts, k, index);
+  for (std::size_t a = 0; a < axes.size(); ++a) values[a] = axes[a].at(index[a]);
 }
 
 struct Plan {
-  std::string modelFile;
-  Json root;     // the file as written
-  Json patched;  // swept drivers' laws as input slots
-  std::vector<Column> columns;
-  int slots = 0;
-  bool geometry = false;
+  Json root;                  // the file as written
+  mbkin::SweepLayout layout;  // the file, its JSON with swept drivers' laws as input slots, the columns, t
   std::vector<Axis> axes;                 // a grid, or
   std::vector<std::vector<double>> rows;  // samples
   long poses = 0;
-  double t = 0.0;
   void values(long k, double* v) const {
     if (rows.empty())
       gridPose(axes, k, v);
@@ -269,91 +205,20 @@ struct Plan {
   }
 };
 
-mbkin::Model readModel(const Plan& p, const Json& j) {
-  mbkin::detail::model_file::Reader reader(p.modelFile, std::filesystem::path(p.modelFile).parent_path());
-  return reader.read(j);
-}
-
-// The geometry variant of pose values \p v: the file with the swept numbers replaced.
-Json variantJson(const Plan& p, const double* v) {
-  Json j = p.patched;
-  for (std::size_t c = 0; c < p.columns.size(); ++c)
-    if (p.columns[c].kind == Column::Kind::Geometry) j[p.columns[c].pointer] = v[c];
-  return j;
-}
-
-// Why a pose the batch reports solved is not the one asked for (a rotation driver on its
-// equation's other root): the library's check of a converged solve (RuntimeSystem::wrongRoot), for
-// the device batch's poses, which it does not make; the CPU batch's solves make it themselves.
-// \p scratch: a workspace of \p sys; \p inputs: the pose's input slot values.
-std::string wrongRoot(const mbkin::RuntimeSystem& sys, const Eigen::VectorXd& q, double t, const double* inputs,
-                      int slots, mbkin::RuntimeSystem::Data& scratch) {
-  sys.setPositions(q, scratch);
-  const mbkin::detail::InputFrame frame{inputs, nullptr, nullptr, slots};
-  scratch.inputs = slots > 0 ? &frame : nullptr;
-  std::string why = sys.wrongRoot(scratch, t);
-  scratch.inputs = nullptr;
-  return why;
-}
-
-/// Whether two poses have one geometry, so that a walk joins them.
-bool sameGeometry(const Plan& p, const std::vector<double>& va, const std::vector<double>& vb) {
-  for (std::size_t c = 0; c < va.size(); ++c)
-    if (p.columns[c].kind == Column::Kind::Geometry && va[c] != vb[c]) return false;
-  return true;
-}
-
-// Solves a pose again that landed on a rotation driver's other root: from the solution \p from of
-// its neighbour (values \p va), walking the swept values to its own (\p vb) in steps of at most
-// 0.01 (rad, m or s) and at least four steps, each from the last, as a simulation follows a motion.
-// True, with \p state its pose, when the walk arrives on the right branch.
-bool walkTo(const Plan& p, const mbkin::RuntimeSystem& sys, const Eigen::VectorXd& from, const std::vector<double>& va,
-            const std::vector<double>& vb, mbkin::State& state, std::string& why) {
-  if (!sameGeometry(p, va, vb)) {
-    why = "the pose before it has another geometry";
-    return false;
-  }
-  double span = 0.0;
-  for (std::size_t c = 0; c < va.size(); ++c)
-    if (p.columns[c].kind != Column::Kind::Geometry) {
-      span = std::max(span, std::abs(vb[c] - va[c]));
-    }
-  const int steps = std::max(4, std::min(1000, static_cast<int>(std::ceil(span / 0.01))));
-  mbkin::KinematicSolver<mbkin::RuntimeSystem, mbkin::SparseLUPolicy> solver(sys);
-  std::vector<double> inputs(static_cast<std::size_t>(std::max(p.slots, 1)), 0.0), v(va.size());
-  state.q = from;
-  for (int k = 1; k <= steps; ++k) {
-    const double f = static_cast<double>(k) / steps;
-    double t = p.t;
-    for (std::size_t c = 0; c < va.size(); ++c) {
-      v[c] = k == steps ? vb[c] : va[c] + f * (vb[c] - va[c]);
-      if (p.columns[c].kind == Column::Kind::Time) t = v[c];
-      if (p.columns[c].kind == Column::Kind::Driver) inputs[static_cast<std::size_t>(p.columns[c].slot)] = v[c];
-    }
-    solver.setInputs(inputs.data(), p.slots);
-    const mbkin::SolveReport r = k == steps ? solver.solve(state, t) : solver.solvePosition(state.q, t);
-    if (!r) {  // a rotation driver's other root included: the solve checks it
-      why = r.message;
-      return false;
-    }
-    state.t = t;
-  }
-  return true;
-}
-
 // The limits of a sweep's table and memory (docs/robustness.md, "Resource guards").
 struct Limits {
   double maxOutput = kDefaultMaxOutput;
   double maxMemory = kDefaultMaxMemory;
 };
 
+template <class Policy>
 int run(Plan& p, const std::string& outFile, bool coordinates, int threads, const std::string& device,
         const Limits& limits) {
   const auto start = std::chrono::steady_clock::now();
   mbkin::Model nominal, swept;
   try {
-    nominal = readModel(p, p.root);
-    swept = readModel(p, p.patched);
+    nominal = mbkin::readSweepModel(p.layout.file, p.root);
+    swept = mbkin::readSweepModel(p.layout.file, p.layout.patched);
   } catch (const mbkin::Error& e) {
     std::cerr << "mbkin sweep: " << e.what() << '\n';
     return kBadInput;
@@ -361,20 +226,19 @@ int run(Plan& p, const std::string& outFile, bool coordinates, int threads, cons
   // the pose every other starts from: the nominal assembly at t
   Eigen::VectorXd q0 = nominal.guess;
   {
-    mbkin::KinematicSolver<mbkin::RuntimeSystem, mbkin::SparseLUPolicy> solver(nominal.system);
-    const mbkin::SolveReport r = solver.solvePosition(q0, p.t);
+    const mbkin::SolveReport r = mbkin::sweepStart<Policy>(nominal, p.layout.t, q0);
     if (!r) {
-      std::cerr << "mbkin sweep: " << p.modelFile << ": no assembly at the nominal driver values at t = " << p.t
-                << " s, where every pose starts: " << r.message << '\n';
+      std::cerr << "mbkin sweep: " << p.layout.file << ": no assembly at the nominal driver values at t = "
+                << p.layout.t << " s, where every pose starts: " << r.message << '\n';
       return kAnalysisFailed;
     }
   }
   const int n = swept.system.coordinates();
   const mbkin::Outputs& outputs = swept.outputs;
-  const std::size_t nc = p.columns.size();
+  const std::size_t nc = p.layout.columns.size();
 
   std::vector<std::string> header{"pose"};
-  for (const Column& c : p.columns) header.push_back(c.name);
+  for (const Column& c : p.layout.columns) header.push_back(c.name);
   for (const char* h : {"status", "iterations", "residual", "message"}) header.push_back(h);
   for (const std::string& c : outputs.columnNames()) header.push_back(c);
   if (coordinates)
@@ -384,11 +248,11 @@ int run(Plan& p, const std::string& outFile, bool coordinates, int threads, cons
   // Memory: the poses are solved in chunks of `chunk`, each pose's positions, velocities and
   // accelerations (3 x n doubles) with its time, inputs, iterations, residual and message kept for
   // its chunk; a samples table is held whole (each row a vector of its numbers).
-  const long chunk = p.geometry ? 2048 : 65536;
+  const long chunk = p.layout.geometry ? 2048 : 65536;
   {
     const double poses = static_cast<double>(p.poses), perChunk = static_cast<double>(std::min(chunk, p.poses));
     const double output = (poses + 1.0) * static_cast<double>(header.size()) * kCsvNumberBytes;
-    const double memory = perChunk * (8.0 * (3.0 * n + 3.0 + p.slots) + sizeof(std::string) + sizeof(int)) +
+    const double memory = perChunk * (8.0 * (3.0 * n + 3.0 + p.layout.slots) + sizeof(std::string) + sizeof(int)) +
                           static_cast<double>(p.rows.size()) * (sizeof(std::vector<double>) + 16.0 + 8.0 * nc);
     const bool tooLarge = limits.maxOutput > 0.0 && output > limits.maxOutput;
     const bool tooMuch = limits.maxMemory > 0.0 && memory > limits.maxMemory;
@@ -421,11 +285,11 @@ int run(Plan& p, const std::string& outFile, bool coordinates, int threads, cons
 
   mbkin::BatchOptions options;
   options.threads = threads;
-  options.guess = p.rows.empty() ? mbkin::BatchGuess::Chain : mbkin::BatchGuess::Given;
-  mbkin::BatchSolver<mbkin::RuntimeSystem, mbkin::SparseLUPolicy> cpu(swept.system, options);
+  mbkin::SweepChunks<Policy> chunks(p.layout, swept, q0, options);
   std::unique_ptr<DeviceSweep> gpu;
   if (device == "opencl") {
     std::string error;
+    options.guess = p.rows.empty() ? mbkin::BatchGuess::Chain : mbkin::BatchGuess::Given;
     gpu = makeDeviceSweep(swept.system, options, error);
     if (!gpu) {
       std::cerr << "mbkin sweep: --device opencl: " << error << '\n';
@@ -433,13 +297,12 @@ int run(Plan& p, const std::string& outFile, bool coordinates, int threads, cons
     }
     std::cerr << "  device: " << gpu->name() << '\n';
   }
-
-  mbkin::RuntimeSystem::Data scratch(swept.system);  // the device poses' root check
-  long spurious = 0, repaired = 0, otherMode = 0, walkedToFailed = 0;
-  bool haveLast = false;  // a pose before, in the walk's order, was solved: the last one's index, solution and values
-  long lastIndex = -1;
-  Eigen::VectorXd lastQ;
-  std::vector<double> lastV;
+  typename mbkin::SweepChunks<Policy>::Device onDevice;
+  if (gpu)
+    onDevice = [&gpu](const mbkin::BatchInputs& in, const std::vector<mbkin::RuntimeSystem>* variants) {
+      return gpu->solve(in, variants);
+    };
+  const auto values = [&p](long k, double* v) { p.values(k, v); };
 
   long failed = 0, solved = 0;
   std::map<std::string, long> byStatus;
@@ -448,133 +311,18 @@ int run(Plan& p, const std::string& outFile, bool coordinates, int threads, cons
   std::ofstream& s = out.stream();
   for (long first = 0; first < p.poses; first += chunk) {
     const long N = std::min(chunk, p.poses - first);
-    mbkin::BatchInputs in;
-    in.times = Eigen::VectorXd::Constant(N, p.t);
-    if (p.slots > 0) in.inputs = Eigen::MatrixXd::Zero(p.slots, N);
-    in.guess = q0;
-    std::vector<mbkin::Model> variants;
-    std::vector<std::string> variantError;
-    if (p.geometry) {
-      variants.reserve(static_cast<std::size_t>(N));
-      variantError.resize(static_cast<std::size_t>(N));
-    }
-    for (long k = 0; k < N; ++k) {
-      p.values(first + k, v.data());
-      for (std::size_t c = 0; c < nc; ++c) {
-        if (p.columns[c].kind == Column::Kind::Time) in.times[k] = v[c];
-        if (p.columns[c].kind == Column::Kind::Driver) in.inputs(p.columns[c].slot, k) = v[c];
-      }
-      if (p.geometry) {
-        try {
-          variants.push_back(readModel(p, variantJson(p, v.data())));
-          if (!variants.back().system.sameStructure(swept.system)) throw mbkin::ModelError("the variant's structure differs");
-        } catch (const mbkin::Error& e) {
-          // solved on the nominal system, then reported as invalid input with the loader's words
-          variantError[static_cast<std::size_t>(k)] = e.what();
-          if (!variants.empty() && variants.size() == static_cast<std::size_t>(k) + 1) variants.pop_back();
-          variants.push_back(swept);
-        }
-      }
-    }
     mbkin::BatchResult r;
-    std::vector<mbkin::RuntimeSystem> systems;
-    if (p.geometry)
-      for (const mbkin::Model& m : variants) systems.push_back(m.system);
-    if (gpu)
-      r = gpu->solve(in, p.geometry ? &systems : nullptr);
-    else
-      r = p.geometry ? cpu.solve(in, mbkin::BatchVariants<mbkin::RuntimeSystem>(systems)) : cpu.solve(in);
-    if (!r.error.empty()) {
-      std::cerr << "mbkin sweep: " << r.error << '\n';
+    try {
+      chunks.solve(first, N, values, r, onDevice);
+    } catch (const mbkin::Error& e) {
+      std::cerr << "mbkin sweep: " << e.what() << '\n';
       return kAnalysisFailed;
     }
-    // twice the median step between consecutive solved poses of a grid (none for samples, whose rows
-    // need not be neighbours): a pose that jumps further is walked to from the last one, which
-    // changes nothing where it was on the neighbours' assembly mode, so a low limit costs only walks
-    double jumpLimit = 0.0;
-    if (p.rows.empty()) {
-      std::vector<double> steps;
-      for (long k = 1; k < N; ++k)
-        if (r.status[static_cast<std::size_t>(k)] == mbkin::Status::Success &&
-            r.status[static_cast<std::size_t>(k - 1)] == mbkin::Status::Success)
-          steps.push_back((r.q.col(k) - r.q.col(k - 1)).lpNorm<Eigen::Infinity>());
-      if (!steps.empty()) {
-        std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
-        jumpLimit = 2.0 * steps[steps.size() / 2] + 1e-9;
-      }
-    }
-    // pose k's results from a walk to it
-    const auto adopt = [&r](long k, const mbkin::State& walked) {
-      r.q.col(k) = walked.q;
-      r.qd.col(k) = walked.qd;
-      r.qdd.col(k) = walked.qdd;
-      r.iterations[static_cast<std::size_t>(k)] = walked.iterations;
-      r.residual[k] = walked.residual;
-    };
     for (long k = 0; k < N; ++k) {
       p.values(first + k, v.data());
-      std::string message = r.messages[static_cast<std::size_t>(k)];
-      mbkin::Status status = r.status[static_cast<std::size_t>(k)];
-      if (p.geometry && !variantError[static_cast<std::size_t>(k)].empty()) {
-        status = mbkin::Status::InvalidInput;
-        message = "the geometry variant is not a valid model: " + variantError[static_cast<std::size_t>(k)];
-      }
-      if ((status == mbkin::Status::NoConvergence || status == mbkin::Status::SingularJacobian) && haveLast &&
-          p.rows.empty()) {
-        // a grid pose that did not converge from its guess: walk there from the last pose solved
-        mbkin::State walked;
-        std::string why;
-        const mbkin::RuntimeSystem& sys = p.geometry ? systems[static_cast<std::size_t>(k)] : swept.system;
-        if (walkTo(p, sys, lastQ, lastV, v, walked, why)) {
-          adopt(k, walked);
-          status = mbkin::Status::Success;
-          message.clear();
-          ++walkedToFailed;
-        }
-      } else if (status == mbkin::Status::Success) {
-        const mbkin::RuntimeSystem& sys = p.geometry ? systems[static_cast<std::size_t>(k)] : swept.system;
-        const std::string branch =
-            gpu ? wrongRoot(sys, r.q.col(k), in.times[k], p.slots > 0 ? &in.inputs(0, k) : nullptr, p.slots, scratch)
-                : std::string();
-        bool walk = !branch.empty();
-        double jump = 0.0;
-        if (!walk && haveLast && jumpLimit > 0.0) {
-          // a grid's neighbours are close: a pose far from the last one solved, beyond what the
-          // neighbours' steps suggest, may be another assembly mode (the bucket linkage flipped)
-          jump = (r.q.col(k) - lastQ).lpNorm<Eigen::Infinity>();
-          walk = jump > jumpLimit * static_cast<double>(first + k - lastIndex) && sameGeometry(p, lastV, v);
-        }
-        if (walk) {
-          // walk there from the last pose solved, as a simulation follows a motion
-          mbkin::State walked;
-          std::string why;
-          if (haveLast && walkTo(p, sys, lastQ, lastV, v, walked, why)) {
-            if (!branch.empty() || (walked.q - r.q.col(k)).lpNorm<Eigen::Infinity>() > 1e-6) {
-              adopt(k, walked);
-              ++(branch.empty() ? otherMode : repaired);
-            }
-          } else if (!branch.empty()) {
-            status = mbkin::Status::NoConvergence;
-            message = "position analysis failed: " + branch;
-            ++spurious;
-          } else {
-            status = mbkin::Status::NoConvergence;
-            std::ostringstream m;
-            m << "position analysis converged to a pose " << jump << " (in coordinates) from pose " << lastIndex
-              << ", more than the grid's steps suggest (another assembly mode?), and walking there from it failed: "
-              << why;
-            message = m.str();
-            ++spurious;
-          }
-        }
-      }
+      const std::string& message = r.messages[static_cast<std::size_t>(k)];
+      const mbkin::Status status = r.status[static_cast<std::size_t>(k)];
       const bool ok = status == mbkin::Status::Success;
-      if (ok) {
-        haveLast = true;
-        lastIndex = first + k;
-        lastQ = r.q.col(k);
-        lastV = v;
-      }
       (ok ? solved : failed) += 1;
       ++byStatus[mbkin::toString(status)];
       s << first + k;
@@ -583,9 +331,7 @@ int run(Plan& p, const std::string& outFile, bool coordinates, int threads, cons
         << r.residual[k] << ',' << csvCell(message);
       if (!outputs.empty()) {
         if (ok) {
-          const mbkin::Outputs& o = p.geometry ? variants[static_cast<std::size_t>(k)].outputs : outputs;
-          const mbkin::RuntimeSystem& sys = p.geometry ? systems[static_cast<std::size_t>(k)] : swept.system;
-          o.evaluate(sys, r.q.col(k), r.qd.col(k), r.qdd.col(k), row.data());
+          chunks.outputs(k).evaluate(chunks.system(k), r.q.col(k), r.qd.col(k), r.qdd.col(k), row.data());
           for (double x : row) s << ',' << x;
         } else {
           for (std::size_t c = 0; c < row.size(); ++c) s << ',';
@@ -595,7 +341,7 @@ int run(Plan& p, const std::string& outFile, bool coordinates, int threads, cons
         for (int c = 0; c < n; ++c) s << ',' << r.q(c, k);
       out.endRow();
     }
-    progress.step(static_cast<int>(first + N - 1), p.t);
+    progress.step(static_cast<int>(first + N - 1), p.layout.t);
     if (!out.good()) break;
   }
   progress.done();
@@ -622,17 +368,17 @@ int run(Plan& p, const std::string& outFile, bool coordinates, int threads, cons
       }
     std::cout << ")";
   }
-  std::cout << ", in " << seconds << " s; written to " << outFile << '\n';  if (walkedToFailed > 0)
-    std::cout << "  " << walkedToFailed << " pose(s) did not converge from the nominal pose and were solved walking "
+  std::cout << ", in " << seconds << " s; written to " << outFile << '\n';  if (chunks.repairs.walkedToFailed > 0)
+    std::cout << "  " << chunks.repairs.walkedToFailed << " pose(s) did not converge from the nominal pose and were solved walking "
               << "from the pose before each\n";
-  if (otherMode > 0)
-    std::cout << "  " << otherMode << " pose(s) had converged onto another assembly mode (far from their neighbours) "
+  if (chunks.repairs.otherMode > 0)
+    std::cout << "  " << chunks.repairs.otherMode << " pose(s) had converged onto another assembly mode (far from their neighbours) "
               << "and were solved again, walking from the pose before each\n";
-  if (repaired > 0)
-    std::cout << "  " << repaired << " pose(s) had converged onto a rotation driver's other root (angle + pi) and "
+  if (chunks.repairs.repaired > 0)
+    std::cout << "  " << chunks.repairs.repaired << " pose(s) had converged onto a rotation driver's other root (angle + pi) and "
               << "were solved again, walking from the pose before each\n";
-  if (spurious > 0)
-    std::cout << "  " << spurious << " pose(s) converged onto a rotation driver's other root (angle + pi) and are "
+  if (chunks.repairs.spurious > 0)
+    std::cout << "  " << chunks.repairs.spurious << " pose(s) converged onto a rotation driver's other root (angle + pi) and are "
               << "reported as failed: see their message\n";
   return failed > 0 ? kAnalysisFailed : kOk;
 }
@@ -651,7 +397,7 @@ int sweep(const std::vector<std::string>& args) {
     std::cout << kSweepUsage;
     return kOk;
   }
-  std::string file, outFile, samples, device = "cpu";
+  std::string file, outFile, samples, device = "cpu", policy = "sparse";
   std::vector<std::string> grids;
   double t = 0.0;
   bool haveT = false, coordinates = false;
@@ -698,6 +444,13 @@ int sweep(const std::vector<std::string>& args) {
         std::cerr << "mbkin sweep: unknown device '" << device << "': cpu or opencl\n";
         return kBadInput;
       }
+    } else if (a == "--policy") {
+      if (!(v = value("--policy"))) return kBadInput;
+      policy = *v;
+      if (policy != "sparse" && policy != "eigen" && policy != "classical") {
+        std::cerr << "mbkin sweep: unknown policy '" << policy << "': sparse, eigen or classical\n";
+        return kBadInput;
+      }
     } else if (a == "--max-output" || a == "--max-memory") {
       if (!(v = value(a.c_str()))) return kBadInput;
       if (!mbkin::parseByteCount(*v, a == "--max-output" ? limits.maxOutput : limits.maxMemory)) {
@@ -725,18 +478,14 @@ int sweep(const std::vector<std::string>& args) {
     return kBadInput;
   }
   Plan p;
-  p.modelFile = file;
+  p.layout.file = file;
   try {
     p.root = mbkin::detail::model_file::parseText(mbkin::readModelText(file), file);
-    p.patched = p.root;
     // the file's own input laws hold their fallback values, as in mbkin check and simulate: the
     // sweep's input slots are its own
-    if (p.patched.contains("drivers") && p.patched["drivers"].is_array())
-      for (Json& d : p.patched["drivers"])
-        if (d.is_object() && d.contains("law") && d["law"].is_object() && d["law"].value("type", std::string()) == "input")
-          d["law"] = Json{{"type", "constant"}, {"value", d["law"].value("fallback", 0.0)}};
+    p.layout.patched = mbkin::withInputFallbacks(p.root);
     // the file must load as it is (its own errors first, with their pointers)
-    (void)readModel(p, p.root);
+    (void)mbkin::readSweepModel(file, p.root);
   } catch (const mbkin::Error& e) {
     std::cerr << "mbkin sweep: " << e.what() << '\n';
     return kBadInput;
@@ -758,8 +507,8 @@ int sweep(const std::vector<std::string>& args) {
                        " poses, more than 10,000,000: take fewer values per axis"};
     }
     for (const std::string& name : names) {
-      p.columns.push_back(resolve(name, p.root, p.patched, p.slots, p.columns));
-      p.geometry = p.geometry || p.columns.back().kind == Column::Kind::Geometry;
+      p.layout.columns.push_back(mbkin::resolveSweepColumn(name, p.root, p.layout.patched, p.layout.slots, p.layout.columns));
+      p.layout.geometry = p.layout.geometry || p.layout.columns.back().kind == Column::Kind::Geometry;
     }
     long poses = 1;
     for (const Axis& a : p.axes) poses *= a.count;
@@ -767,9 +516,15 @@ int sweep(const std::vector<std::string>& args) {
   } catch (const BadInput& b) {
     std::cerr << "mbkin sweep: " << b.message << '\n';
     return kBadInput;
+  } catch (const mbkin::SweepArgumentError& b) {
+    std::cerr << "mbkin sweep: " << b.what() << '\n';
+    return kBadInput;
   }
-  p.t = haveT ? t : p.root.value("t0", 0.0);
-  return run(p, outFile, coordinates, threads, device, limits);
+  p.layout.grid = p.rows.empty();
+  p.layout.t = haveT ? t : p.root.value("t0", 0.0);
+  if (policy == "eigen") return run<mbkin::EigenPolicy>(p, outFile, coordinates, threads, device, limits);
+  if (policy == "classical") return run<mbkin::ClassicalPolicy>(p, outFile, coordinates, threads, device, limits);
+  return run<mbkin::SparseLUPolicy>(p, outFile, coordinates, threads, device, limits);
 }
 
 }  // namespace mbkin_cli
