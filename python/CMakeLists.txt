@@ -58,6 +58,15 @@ find_package(Threads REQUIRED)
 pybind11_add_module(mbkin_python MODULE NO_EXTRAS mbkin_python.cpp)
 set_target_properties(mbkin_python PROPERTIES OUTPUT_NAME mbkin LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
 target_link_libraries(mbkin_python PRIVATE mbkin::model)
+# Model.sweep(device="opencl"): the OpenCL device batch of `mbkin sweep`, its object
+# (tools/mbkin/sweep_opencl.cpp, compiled once for both), when the command is built with OpenCL
+if(TARGET mbkin_sweep_opencl)
+  target_link_libraries(mbkin_python PRIVATE mbkin_sweep_opencl mbkin::opencl)
+  target_compile_definitions(mbkin_python PRIVATE MBKIN_PYTHON_OPENCL)
+  set(_mbkin_py_opencl "with the OpenCL device batch")
+else()
+  set(_mbkin_py_opencl "without OpenCL (mbkin::opencl off, or the mbkin command not built: Model.sweep(device=\"opencl\") raises)")
+endif()
 target_compile_options(mbkin_python PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-Wall -Wextra>
   "$<$<CONFIG:Release,RelWithDebInfo,MinSizeRel>:${MBKIN_PYTHON_OPTIMIZATION}>")
@@ -127,4 +136,4 @@ if(MBKIN_BUILD_TESTS)
     set(_mbkin_py_tests "; no pytest for ${Python3_EXECUTABLE}, so no Python tests (apt-get install python3-pytest)")
   endif()
 endif()
-message(STATUS "mbkin: Python module on: ${Python3_EXECUTABLE} (Python ${Python3_VERSION}, pybind11 ${pybind11_VERSION}), installed where it looks under the prefix${_mbkin_py_tests}")
+message(STATUS "mbkin: Python module on: ${Python3_EXECUTABLE} (Python ${Python3_VERSION}, pybind11 ${pybind11_VERSION}), ${_mbkin_py_opencl}, installed where it looks under the prefix${_mbkin_py_tests}")

@@ -10,7 +10,8 @@
 // back every 256 steps, and a sweep between chunks of 65,536 poses, to let Python handle Ctrl-C: a
 // pending KeyboardInterrupt stops the run and is raised.
 //
-// One translation unit, compiled at -O2 (python/CMakeLists.txt), to keep the build short.
+// One translation unit of its own, compiled at -O3 (python/CMakeLists.txt), to keep the build short;
+// with OpenCL, the command's compiled device-sweep unit (tools/mbkin/sweep_opencl.cpp) is linked in.
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -35,6 +36,9 @@
 
 #include "run_core.hpp"
 #include "sweep_core.hpp"
+#ifdef MBKIN_PYTHON_OPENCL
+#include "../tools/mbkin/sweep.hpp"  // mbkin_cli::makeDeviceSweep (tools/mbkin/sweep_opencl.cpp)
+#endif
 
 namespace py = pybind11;
 
@@ -140,6 +144,7 @@ struct Sweep {
   Eigen::MatrixXd values;
   mbkin_python::SweepData d;
   std::shared_ptr<const mbkin::Model> swept;  // the system the poses were solved on (its outputs)
+  std::string device = "cpu";                 // "cpu", or the OpenCL device's name
 };
 
 // What a KeyboardInterrupt needs: asked, with the GIL released around it, whether Python has a
@@ -316,9 +321,10 @@ CheckReport check(const PyModel& pm) {
 // ---- sweep ----
 
 Sweep sweep(std::shared_ptr<const PyModel> pm, const py::dict& values, bool grid, py::object tArg, int threads,
-            double maxBytes, const std::string& policy) {
+            double maxBytes, const std::string& policy, const std::string& device) {
   if (policy != "sparse" && policy != "eigen" && policy != "classical")
     throw py::value_error("unknown policy '" + policy + "': sparse, eigen or classical");
+  if (device != "cpu" && device != "opencl") throw py::value_error("unknown device '" + device + "': cpu or opencl");
   if (values.size() == 0) throw py::value_error("sweep needs at least one driver (or \"t\") and its values");
   if (!pm->laws.empty())
     throw py::value_error("sweep solves its poses on worker threads without Python, so it cannot call the model's "
@@ -385,16 +391,37 @@ Sweep sweep(std::shared_ptr<const PyModel> pm, const py::dict& values, bool grid
   } catch (const mbkin_python::SweepArgumentError& e) {
     throw py::value_error(e.what());
   }
+  // device="opencl": the device batch of `mbkin sweep --device opencl` (tools/mbkin/sweep_opencl.cpp)
+  mbkin::SweepChunks<>::Device onDevice;
+#ifdef MBKIN_PYTHON_OPENCL
+  std::unique_ptr<mbkin_cli::DeviceSweep> gpu;
+  if (device == "opencl") {
+    mbkin::BatchOptions options;
+    options.threads = threads;
+    options.guess = grid ? mbkin::BatchGuess::Chain : mbkin::BatchGuess::Given;
+    std::string error;
+    gpu = mbkin_cli::makeDeviceSweep(models.swept.system, options, error);
+    if (!gpu) throw mbkin::Error("device='opencl': " + error);
+    s.device = gpu->name();
+    onDevice = [&gpu](const mbkin::BatchInputs& in, const std::vector<mbkin::RuntimeSystem>* variants) {
+      return gpu->solve(in, variants);
+    };
+  }
+#else
+  if (device == "opencl")
+    throw mbkin::Error("device='opencl': this mbkin module was built without OpenCL (the OpenCL headers and ICD loader "
+                       "were not found when it was configured, or the mbkin command was not built): use device='cpu'");
+#endif
   Interrupt stop;
   {
     py::gil_scoped_release release;
     const auto poll = [&stop] { return stop.poll(); };
     if (policy == "eigen")
-      mbkin_python::runSweep<mbkin::EigenPolicy>(models, plan, s.d, poll);
+      mbkin_python::runSweep<mbkin::EigenPolicy>(models, plan, s.d, poll, onDevice);
     else if (policy == "classical")
-      mbkin_python::runSweep<mbkin::ClassicalPolicy>(models, plan, s.d, poll);
+      mbkin_python::runSweep<mbkin::ClassicalPolicy>(models, plan, s.d, poll, onDevice);
     else
-      mbkin_python::runSweep<mbkin::SparseLUPolicy>(models, plan, s.d, poll);
+      mbkin_python::runSweep<mbkin::SparseLUPolicy>(models, plan, s.d, poll, onDevice);
   }
   stop.rethrow();
   s.names = plan.names;
@@ -507,6 +534,11 @@ PYBIND11_MODULE(mbkin, mod) {
       "    poses = m.sweep({'bucket cylinder': np.linspace(1.1, 1.5, 10_000)})\n\n"
       "See docs/python.md.";
   mod.attr("__version__") = mbkin::kVersionString;
+#ifdef MBKIN_PYTHON_OPENCL
+  mod.attr("has_opencl") = true;  // Model.sweep(device="opencl") is built in
+#else
+  mod.attr("has_opencl") = false;
+#endif
 
   gError = PyErr_NewExceptionWithDoc("mbkin.Error", "The base of every error mbkin raises (mbkin::Error).",
                                      PyExc_RuntimeError, nullptr);
@@ -667,6 +699,7 @@ PYBIND11_MODULE(mbkin, mod) {
 
   py::class_<Sweep>(mod, "Sweep", "A batch of poses, one row each with its status (see docs/python.md).")
       .def_property_readonly("names", [](const Sweep& s) { return names(s.names); }, "What was swept, the columns of values.")
+      .def_property_readonly("device", [](const Sweep& s) { return s.device; }, "'cpu', or the OpenCL device's name (device='opencl').")
       .def_property_readonly("values", [](py::object self) { const Sweep& s = self.cast<const Sweep&>(); return framesOf(s.values, s.values.cols(), self); },
                              "The swept values of each pose, (N, len(names)), in the order the poses were solved.")
       .def_property_readonly("times", [](py::object self) {
@@ -775,9 +808,11 @@ PYBIND11_MODULE(mbkin, mod) {
            "Kinematic simulation over t0, t0 + dt, ..., t1, as `mbkin simulate` (policy: sparse, eigen, classical).")
       .def("sweep", &sweep, py::arg("values"), py::arg("grid") = false, py::arg("t") = py::none(),
            py::arg("threads") = 0, py::arg("max_bytes") = 4.0 * mbkin::kGiB, py::arg("policy") = "sparse",
+           py::arg("device") = "cpu",
            "The batch solver over poses: VALUES maps driver names, 't' or JSON pointers to numbers of the file\n"
            "(geometry variants: '/joints/1/si/0') to 1-D arrays, one pose per entry\n"
-           "(grid=True: every combination, walked serpentine), as `mbkin sweep` (policy: sparse, eigen, classical).");
+           "(grid=True: every combination, walked serpentine), as `mbkin sweep` (policy: sparse, eigen, classical;\n"
+           "device: cpu, or opencl: the OpenCL device batch, where the module is built with OpenCL).");
 
   py::class_<PyBuilder>(mod, "ModelBuilder",
                         "A model built with Python calls, in the words of the model-file format (docs/models.md):\n\n"

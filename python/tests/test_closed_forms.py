@@ -132,3 +132,31 @@ def test_four_bar_simulation_matches_the_closed_form():
     # the coupler's length stays b; the links stay in their plane
     assert np.max(np.abs(run.output("coupler length") - B)) < 1e-10
     assert np.max(np.abs(run.q[:, 2::6])) < 1e-10
+
+
+def test_sweep_on_the_opencl_device_gives_the_cpu_batchs_poses():
+    """device="opencl": the device batch of `mbkin sweep --device opencl` (PoCL on the CPU where
+    there is no GPU), against the CPU batch and the four-bar's closed form; skipped, saying why,
+    where the module has no OpenCL or the machine no OpenCL device."""
+    m = mbkin.load(model("fourbar.json"))
+    values = {"crank drive": np.linspace(0.0, 6.2, 40), "t": np.array([0.0, 0.4])}
+    with pytest.raises(ValueError, match="unknown device 'tpu': cpu or opencl"):
+        m.sweep(values, grid=True, device="tpu")
+    if not mbkin.has_opencl:
+        with pytest.raises(mbkin.Error, match="device='opencl': this mbkin module was built without OpenCL"):
+            m.sweep(values, grid=True, device="opencl")
+        pytest.skip("this module is built without OpenCL: its error is checked, the device batch is not")
+    cpu = m.sweep(values, grid=True)
+    try:
+        dev = m.sweep(values, grid=True, device="opencl")
+    except mbkin.Error as e:
+        if "no OpenCL" not in str(e):
+            raise
+        pytest.skip(f"no OpenCL device here: {e}")
+    assert cpu.device == "cpu" and dev.device != "cpu"
+    assert cpu.solved == len(cpu) == 80 and dev.solved == len(dev), dev.counts()
+    assert np.array_equal(dev.values, cpu.values)
+    for field in ("q", "qd", "qdd"):
+        assert np.max(np.abs(getattr(dev, field) - getattr(cpu, field))) < 1e-10, field
+    _, th4, _, _, _, _ = fourbar_closed_form(dev.values[:, 0], 0.0)
+    assert np.max(np.abs(wrapped(dev.body("rocker")[:, 5] - th4))) < 1e-9

@@ -6,13 +6,18 @@ target_link_libraries(mbkin_cli PRIVATE mbkin::model)
 # `mbkin simulate --html` reads three.js from here (top-level CMakeLists.txt)
 target_compile_definitions(mbkin_cli PRIVATE "MBKIN_THREE_JS_DIR=\"${MBKIN_THREE_JS_DIR}\"")
 # `mbkin sweep --device opencl`: the device batch, when mbkin::opencl is on
+# The unit is an object library of its own, position-independent, so that the Python module
+# (python/CMakeLists.txt, Model.sweep(device="opencl")) links the very same object: compiled once.
 if(TARGET mbkin::opencl)
-  target_sources(mbkin_cli PRIVATE sweep_opencl.cpp)
+  add_library(mbkin_sweep_opencl OBJECT sweep_opencl.cpp)
+  set_target_properties(mbkin_sweep_opencl PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(mbkin_sweep_opencl PRIVATE mbkin::opencl)
   # its host code only packs the poses and reads the results back (the device runs the kernel): -O1
   # in optimizing configurations, which compiles in less time than -O3 and runs as fast here
-  set_source_files_properties(sweep_opencl.cpp PROPERTIES
-    COMPILE_OPTIONS "$<$<CONFIG:Release,RelWithDebInfo,MinSizeRel>:-O1>")
-  target_link_libraries(mbkin_cli PRIVATE mbkin::opencl)
+  target_compile_options(mbkin_sweep_opencl PRIVATE
+    $<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-Wall -Wextra -Wpedantic>
+    "$<$<CONFIG:Release,RelWithDebInfo,MinSizeRel>:-O1>")
+  target_link_libraries(mbkin_cli PRIVATE mbkin_sweep_opencl mbkin::opencl)
   target_compile_definitions(mbkin_cli PRIVATE MBKIN_CLI_OPENCL)
 endif()
 target_compile_options(mbkin_cli PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-Wall -Wextra -Wpedantic>)
