@@ -18,6 +18,8 @@
 //            transfers
 //   near_one_piece (device) the near poses pinned, but uploaded, solved and downloaded in one piece
 //            (setChunk(0)): the baseline of the pipeline in chunks of 65,536 poses over three queues
+//   near_with_cpu (device) the near poses split between the device and the CPU cores beside it
+//            (opencl::MultiDeviceBatchSolver, shares by measured rates): against batch/device/near
 //   pin_variants the near poses, each on its own geometry variant (every pin and both links within
 //            +-1 mm: a Monte-Carlo tolerance set), BatchVariants
 //   schedule (CPU) the digging cycle (spline drivers) in 1 ms steps (back and forth), chained: each
@@ -46,6 +48,7 @@
 
 #ifdef MBKIN_BENCH_OPENCL
 #include <mbkin/opencl/batch.hpp>
+#include <mbkin/opencl/multi_batch.hpp>
 #endif
 
 namespace {
@@ -257,6 +260,37 @@ void deviceBatch(benchmark::State& st, Guess g, int mode = 0) {
   st.SetLabel(solver->runtime().info().name + " / " + solver->runtime().info().driverVersion);
 }
 
+// The near poses split between the device and the CPU cores beside it (opencl::MultiDeviceBatchSolver,
+// the CPU batch on all hardware threads but one): the shares follow the rates of the call before,
+// so two warm-up calls settle them. Baseline: batch/device/near in the same run.
+void deviceWithCpu(benchmark::State& st) {
+  const long N = st.range(0);
+  const BatchInputs& in = inputs(N, Guess::Near);
+  static std::unique_ptr<opencl::MultiDeviceBatchSolver<Sys>> solver;
+  try {
+    if (!solver)
+      solver = std::make_unique<opencl::MultiDeviceBatchSolver<Sys>>(
+          model(), std::vector<std::shared_ptr<opencl::Runtime>>{opencl::Runtime::shared(deviceSelector())},
+          BatchOptions{}, true);
+  } catch (const opencl::Error& e) {
+    st.SkipWithError(e.what());
+    return;
+  }
+  BatchResult res;
+  solver->solve(in, res);  // warm-up: the kernel build, the buffers, the first rates
+  solver->solve(in, res);  // the shares by those rates
+  for (auto _ : st) {
+    solver->solve(in, res);
+    benchmark::DoNotOptimize(res.qdd.data());
+  }
+  report(st, res, N);
+  const auto& parts = solver->parts();
+  st.counters["cpu_share"] = static_cast<double>(parts.back().count) / static_cast<double>(N);
+  st.counters["device_poses_per_s"] = solver->rates().front();
+  st.counters["cpu_poses_per_s"] = solver->rates().back();
+  st.SetLabel(solver->names().front() + " + " + solver->names().back());
+}
+
 // One buffer of st.range(0) MiB to or from the device, enqueue to finish.
 void bus(benchmark::State& st, bool write, bool pinned) {
   const std::size_t bytes = static_cast<std::size_t>(st.range(0)) << 20;
@@ -318,6 +352,9 @@ void registerAll() {
                                              [](benchmark::State& st) { deviceBatch(st, Guess::Near, 3); });
   whole->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
   for (long N : {100000L, 1000000L}) whole->Arg(N);
+  auto* mixed = benchmark::RegisterBenchmark("batch/device/near_with_cpu", deviceWithCpu);
+  mixed->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
+  for (long N : {100000L, 1000000L}) mixed->Arg(N);
   for (const bool write : {true, false})
     for (const bool pinned : {true, false}) {
       const std::string name = std::string("bus/device/") + (write ? "write" : "read") + (pinned ? "_pinned" : "_pageable");
