@@ -6,3 +6,4 @@
 
 #include "mbkin.hpp"
 #include "batch/batch_solver.hpp"
+#include "batch/samples.hpp"
