@@ -1,7 +1,10 @@
 // The CPU batch solver (mbkin/batch/batch_solver.hpp) on the backhoe: every pose against the pose
 // solved alone (the sparse policy and, independently, Eigen's dense LU), positions against the
 // planar closed-form assembly, velocities against central differences of it; failing poses fail
-// alone; N = 0 and N = 1; thread-count independence; the chained guess; malformed batches.
+// alone; N = 0 and N = 1; thread-count independence; the chained guess; malformed batches. Input
+// samples (mbkin/batch/samples.hpp): Philox4x32-10 against Random123's known answers, the uniform
+// and normal transforms against their moments, reproducibility from the seed.
+#include <mbkin/batch/samples.hpp>
 #include <mbkin/linalg/eigen_policy.hpp>
 #include "batch_support.hpp"
 
@@ -221,4 +224,87 @@ TEST_CASE("batch: a chained schedule of times is a simulation, carried forward b
     if (k > 0 && k != N / 2) iterations += res.iterations[static_cast<std::size_t>(k)];  // N/2 starts share 2
   }
   CHECK(iterations <= N);  // one Newton correction a step, as the simulation needs
+}
+
+TEST_CASE("input samples: Philox4x32-10 gives Random123's known answers", "[batch][samples]") {
+  // Random123 1.14, tests/kat_vectors, the three "philox4x32 10" lines: counter (4 words), key (2), result (4)
+  const std::uint32_t kat[3][10] = {
+      {0, 0, 0, 0, 0, 0, 0x6627e8d5, 0xe169c58d, 0xbc57ac4c, 0x9b00dbd8},
+      {0xffffffff, 0xffffffff, 0xffffffff, 0xffffffff, 0xffffffff, 0xffffffff, 0x408f276d, 0x41c83b0e, 0xa20bc7c6,
+       0x6d5451fd},
+      {0x243f6a88, 0x85a308d3, 0x13198a2e, 0x03707344, 0xa4093822, 0x299f31d0, 0xd16cfe09, 0x94fdcceb, 0x5001e420,
+       0x24126ea1}};
+  for (const auto& v : kat) {
+    std::uint32_t c[4] = {v[0], v[1], v[2], v[3]};
+    const std::uint32_t key[2] = {v[4], v[5]};
+    philox4x32_10(c, key);
+    for (int i = 0; i < 4; ++i) CHECK(c[i] == v[6 + i]);
+  }
+  // sample k of slot j is the uniform transform of Philox at counter (k, 0, j, 0), key the seed's words
+  InputSamples s{0x0123456789abcdefull, 5, {SampleDistribution::uniform(-2.0, 3.0)}};
+  std::uint32_t c[4] = {4, 0, 0, 0};
+  const std::uint32_t key[2] = {0x89abcdefu, 0x01234567u};
+  philox4x32_10(c, key);
+  const double x = static_cast<double>(((static_cast<std::uint64_t>(c[0]) << 32) | c[1]) >> 11) / 9007199254740992.0;
+  CHECK(sampleValue(s, 4, 0) == std::fma(5.0, x, -2.0));
+}
+
+TEST_CASE("input samples: uniform within bounds, moments of uniform and normal, reproducible from the seed",
+          "[batch][samples]") {
+  const int N = 200000;
+  InputSamples s{2026, N,
+                 {SampleDistribution::uniform(1.2, 1.9), SampleDistribution::normal(0.5, 0.01),
+                  SampleDistribution::uniform(-1.0, -1.0)}};
+  BatchInputs in;
+  fillInputs(s, in);
+  REQUIRE(in.inputs.rows() == 3);
+  REQUIRE(in.inputs.cols() == N);
+  CHECK(in.inputRates.size() == 0);
+  // 5 standard errors: a false alarm has probability below 1e-6 per check (and the seed is fixed)
+  const auto moments = [&](int j, double mean, double var, double var4) {
+    const Eigen::VectorXd v = in.inputs.row(j).transpose();
+    const double m = v.mean();
+    const double s2 = (v.array() - m).square().sum() / (N - 1);
+    CHECK(std::abs(m - mean) < 5.0 * std::sqrt(var / N));
+    CHECK(std::abs(s2 - var) < 5.0 * std::sqrt((var4 - var * var) / N));  // var4: the fourth central moment
+  };
+  const double w = 0.7;
+  CHECK(in.inputs.row(0).minCoeff() >= 1.2);
+  CHECK(in.inputs.row(0).maxCoeff() <= 1.9);
+  moments(0, 1.55, w * w / 12.0, std::pow(w, 4) / 80.0);
+  const double sd = 0.01;
+  moments(1, 0.5, sd * sd, 3.0 * std::pow(sd, 4));
+  // the normal's shape: P(|z| < 1) = 0.682689..., P(|z| < 2) = 0.954499...
+  const auto within = [&](double t) {
+    return (((in.inputs.row(1).array() - 0.5).abs() < t * sd).cast<double>().sum()) / N;
+  };
+  CHECK(std::abs(within(1.0) - 0.6826894921) < 5.0 * std::sqrt(0.6827 * 0.3173 / N));
+  CHECK(std::abs(within(2.0) - 0.9544997361) < 5.0 * std::sqrt(0.9545 * 0.0455 / N));
+  CHECK((in.inputs.row(2).array() == -1.0).all());  // a degenerate range is its end
+
+  // sample k of slot j depends on (seed, k, j) alone: another count, another slot list, the same values
+  InputSamples fewer{2026, 100, {SampleDistribution::uniform(1.2, 1.9)}};
+  BatchInputs a;
+  fillInputs(fewer, a);
+  CHECK(a.inputs == in.inputs.topLeftCorner(1, 100));
+  Eigen::VectorXd tail(3);
+  fillSamples(s, N - 1, 1, tail.data());
+  CHECK(tail == in.inputs.col(N - 1));
+  // another seed, other samples (none equal among 100)
+  fewer.seed = 2027;
+  BatchInputs b;
+  fillInputs(fewer, b);
+  CHECK((b.inputs.array() != a.inputs.array()).all());
+  // seeds differing in the high word alone differ too
+  fewer.seed = 2026 + (std::uint64_t(1) << 32);
+  BatchInputs c;
+  fillInputs(fewer, c);
+  CHECK((c.inputs.array() != a.inputs.array()).all());
+
+  // malformed descriptions, named
+  CHECK(checkSamples(InputSamples{1, 10, {SampleDistribution::uniform(2.0, 1.0)}}).find("a > b") != std::string::npos);
+  CHECK(checkSamples(InputSamples{1, 10, {SampleDistribution::normal(0.0, -1.0)}}).find("negative") !=
+        std::string::npos);
+  CHECK(checkSamples(InputSamples{1, -1, {}}).find("count") != std::string::npos);
+  CHECK_THROWS_AS(fillInputs(InputSamples{1, 10, {SampleDistribution::uniform(0.0, NAN)}}, b), ModelError);
 }
