@@ -1,7 +1,9 @@
 // The OpenCL batch path (mbkin/opencl/batch.hpp) on the CPU device (PoCL): the generated kernel's
 // poses against the CPU batch and the poses solved alone, to 1e-10 relative in q, qd and qdd; bad
 // poses answered by the host with the CPU's status and message; times through spline drivers; the
-// rotation driver (slider-crank); N = 0 and N = 1; pinned and pageable transfers alike.
+// rotation driver (slider-crank); N = 0 and N = 1; pinned and pageable transfers alike. Input
+// samples made on the device (mbkin/opencl/samples.hpp): bitwise the CPU's for uniform slots, within
+// kNormalSampleUlps for normal ones; a batch solved from them equal to the CPU batch from fillInputs().
 #include <mbkin/linalg/eigen_policy.hpp>
 #include "batch_support.hpp"
 
@@ -9,6 +11,10 @@
 
 #include <mbkin/opencl/batch.hpp>
 #include <mbkin/opencl/opencl.hpp>
+#include <mbkin/opencl/samples.hpp>
+
+#include <cstring>
+#include <limits>
 
 #include "../support/mechanisms.hpp"
 
@@ -181,6 +187,108 @@ TEST_CASE("OpenCL batch (PoCL): a batch pipelined in chunks over three queues gi
   CHECK(four.q == one.q);
   CHECK(four.qdd == one.qdd);
   CHECK(worstDeviceVsCpu(four, BatchSolver<InputBackhoe>(sys).solve(common)) < 1e-10);
+}
+
+TEST_CASE("OpenCL batch (PoCL): input samples made on the device are the CPU's, bitwise for uniform slots",
+          "[batch][opencl][samples]") {
+  const auto rt = cpuDevice();
+  const int N = 5000;
+  const InputSamples s{987654321987ull, N,
+                       {SampleDistribution::uniform(1.2, 1.9), SampleDistribution::normal(0.3, 0.05),
+                        SampleDistribution::uniform(-3.0, 7.0), SampleDistribution::normal(-2.0, 4.0)}};
+  const Eigen::MatrixXd dev = opencl::generateSamples(*rt, s);
+  BatchInputs cpu;
+  fillInputs(s, cpu);
+  REQUIRE(dev.rows() == 4);
+  REQUIRE(dev.cols() == N);
+  int differentBits = 0, normalBitwise = 0;
+  double worstNormal = 0.0;
+  const double eps = std::numeric_limits<double>::epsilon();
+  for (int k = 0; k < N; ++k)
+    for (int j = 0; j < 4; ++j) {
+      const double d = dev(j, k), c = cpu.inputs(j, k);
+      const bool same = std::memcmp(&d, &c, sizeof d) == 0;
+      if (s.slots[static_cast<std::size_t>(j)].kind == SampleDistribution::Kind::Uniform) {
+        differentBits += same ? 0 : 1;
+      } else {  // log and cos may differ by a few ulp between OpenCL C and glibc
+        normalBitwise += same ? 1 : 0;
+        const double a = s.slots[static_cast<std::size_t>(j)].a;
+        const double tol = kNormalSampleUlps * eps * std::abs(c - a) + eps * std::abs(c);
+        worstNormal = std::max(worstNormal, std::abs(d - c) / tol);
+      }
+    }
+  CHECK(differentBits == 0);
+  CHECK(worstNormal <= 1.0);
+  WARN("normal samples bitwise equal on this device: " << normalBitwise << " of " << 2 * N
+                                                          << "; worst difference " << worstNormal << " of the bound");
+}
+
+TEST_CASE("OpenCL batch (PoCL): a batch of input samples made on the device equals the CPU batch of the same samples",
+          "[batch][opencl][samples]") {
+  using namespace backhoe::geometry;
+  const auto sys = makeInputBackhoe();
+  const int N = 300;
+  // the boom's range reaches 3 cm past its stroke: those poses fail alone, answered by the host
+  const InputSamples s{42, N,
+                       {SampleDistribution::uniform(kBoomStroke.min + 0.02, kBoomStroke.max + 0.03),
+                        SampleDistribution::uniform(kArmStroke.min + 0.02, kArmStroke.max - 0.02),
+                        SampleDistribution::uniform(kBucketWorkingMin + 0.02, kBucketStroke.max - 0.02)}};
+  BatchInputs in;  // the CPU's samples: for the CPU batch, the poses solved alone and the guesses
+  fillInputs(s, in);
+  std::mt19937 rng(5u);
+  std::uniform_real_distribution<double> e(-3e-3, 3e-3);
+  in.guesses.resize(backhoe::kCoordinates, N);
+  int outOfStroke = 0;
+  for (int k = 0; k < N; ++k) {
+    outOfStroke += in.inputs(0, k) > kBoomStroke.max ? 1 : 0;
+    Eigen::VectorXd g = backhoe::initialGuess(std::min(in.inputs(0, k), kBoomStroke.max), in.inputs(1, k), in.inputs(2, k));
+    for (int i = 0; i < g.size(); ++i) g[i] += e(rng);
+    in.guesses.col(k) = g;
+  }
+  REQUIRE(outOfStroke > 0);
+  BatchInputs guesses;  // what the device batch gets: the guesses alone
+  guesses.guesses = in.guesses;
+  opencl::DeviceBatchSolver<InputBackhoe> dev(sys, cpuDevice());
+  const BatchResult d = dev.solve(s, guesses);
+  const BatchResult c = BatchSolver<InputBackhoe>(sys).solve(in);
+  INFO(d.error);
+  REQUIRE(d.error.empty());
+  CHECK(d.failed() == outOfStroke);
+  for (int k = 0; k < N; ++k)
+    if (in.inputs(0, k) > kBoomStroke.max) CHECK(d.status[static_cast<std::size_t>(k)] == Status::InvalidInput);
+  CHECK(dev.timing().hostPoses < outOfStroke + 10);  // the device solved the others itself
+  CHECK(worstDeviceVsCpu(d, c) < 1e-10);
+  CHECK(worstAgainstAlone<SparseLUPolicy>(sys, in, d) < 1e-10);  // each pose alone, from the CPU's samples
+
+  // in chunks of 64 over three queues: the poses of one piece, bit for bit
+  dev.setChunk(64);
+  const BatchResult piped = dev.solve(s, guesses);
+  CHECK(dev.timing().chunks == 5);
+  CHECK(piped.q == d.q);
+  CHECK(piped.qdd == d.qdd);
+  CHECK(piped.status == d.status);
+  CHECK(piped.messages == d.messages);
+  dev.setChunk(0);
+
+  // a common guess; the same spec after a batch of uploaded inputs
+  BatchInputs common;
+  common.guess = backhoe::initialGuess(1.65, 1.75, 1.30);
+  const BatchResult uploaded = dev.solve(in);
+  CHECK(worstDeviceVsCpu(uploaded, c) < 1e-10);
+  BatchInputs commonIn = in;
+  commonIn.guesses.resize(0, 0);
+  commonIn.guess = common.guess;
+  CHECK(worstDeviceVsCpu(dev.solve(s, common), BatchSolver<InputBackhoe>(sys).solve(commonIn)) < 1e-10);
+
+  // N = 0; malformed batches named
+  CHECK(dev.solve(InputSamples{1, 0, s.slots}, common).size() == 0);
+  const BatchResult two = dev.solve(InputSamples{1, 10, {s.slots[0], s.slots[1]}}, common);
+  CHECK_THAT(two.error, Catch::Matchers::Contains("reads input slot 2, the samples describe 2 slots"));
+  BatchInputs timed = common;
+  timed.times = Eigen::VectorXd::Zero(10);
+  CHECK_THAT(dev.solve(InputSamples{1, 10, s.slots}, timed).error, Catch::Matchers::Contains("no times"));
+  CHECK_THAT(dev.solve(InputSamples{1, 10, {s.slots[0], s.slots[1], SampleDistribution::uniform(2.0, 1.0)}}, common).error,
+             Catch::Matchers::Contains("a > b"));
 }
 
 #else
