@@ -20,6 +20,13 @@
 //            (setChunk(0)): the baseline of the pipeline in chunks of 65,536 poses over three queues
 //   pin_variants the near poses, each on its own geometry variant (every pin and both links within
 //            +-1 mm: a Monte-Carlo tolerance set), BatchVariants
+//   samples_made (device) Monte-Carlo cylinder lengths (uniform inside the strokes, zero rates) as an
+//            InputSamples description, the samples made on the device from (seed, pose) by Philox
+//            (mbkin/batch/samples.hpp): nothing per pose crosses the bus up with the common guess
+//   samples_uploaded (device) the very same samples made on the host by fillInputs() and solved as
+//            BatchInputs (driver values evaluated on the host and uploaded): the baseline of
+//            samples_made, in the same run; _near: both with per-pose guesses 3 mm off (uploaded in
+//            both), without: one common guess at mid-stroke
 //   schedule (CPU) the digging cycle (spline drivers) in 1 ms steps (back and forth), chained: each
 //            pose from the one before by q + h qd + h^2/2 qdd, as a simulation does
 // Counters: poses_per_s (the figure), newton_per_pose, host_poses (device poses the host redid),
@@ -31,6 +38,7 @@
 #include <benchmark/benchmark.h>
 
 #include <mbkin/batch/batch_solver.hpp>
+#include <mbkin/batch/samples.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -257,6 +265,90 @@ void deviceBatch(benchmark::State& st, Guess g, int mode = 0) {
   st.SetLabel(solver->runtime().info().name + " / " + solver->runtime().info().driverVersion);
 }
 
+// The cylinder lengths of N poses as a description (uniform inside the strokes, as makeInputs), and
+// the same samples made on the host with the guesses: per-pose 3 mm off (near) or one at mid-stroke.
+struct SampleBatch {
+  InputSamples spec;
+  BatchInputs guesses;  // the guesses alone: what the made batch takes beside the description
+  BatchInputs filled;   // the samples made on the host (fillInputs) with the same guesses
+};
+const SampleBatch& sampleBatch(long N, bool near) {
+  static std::map<std::pair<long, bool>, std::unique_ptr<SampleBatch>> cache;
+  auto& slot = cache[{N, near}];
+  if (!slot) {
+    using namespace backhoe::geometry;
+    slot = std::make_unique<SampleBatch>();
+    SampleBatch& b = *slot;
+    b.spec = InputSamples{20261222u, N,
+                          {SampleDistribution::uniform(kBoomStroke.min + 0.02, kBoomStroke.max - 0.02),
+                           SampleDistribution::uniform(kArmStroke.min + 0.02, kArmStroke.max - 0.02),
+                           SampleDistribution::uniform(kBucketWorkingMin + 0.02, kBucketStroke.max - 0.02)}};
+    fillInputs(b.spec, b.filled);
+    if (near) {
+      std::mt19937 rng(54321u);
+      std::uniform_real_distribution<double> e(-3e-3, 3e-3);
+      b.filled.guesses.resize(backhoe::kCoordinates, N);
+      for (long k = 0; k < N; ++k) {
+        b.filled.guesses.col(k) = backhoe::initialGuess(b.filled.inputs(0, k), b.filled.inputs(1, k), b.filled.inputs(2, k));
+        for (int i = 0; i < backhoe::kCoordinates; ++i) b.filled.guesses(i, k) += e(rng);
+      }
+      b.guesses.guesses = b.filled.guesses;
+    } else {
+      b.filled.guess = backhoe::initialGuess(0.5 * (kBoomStroke.min + kBoomStroke.max), 0.5 * (kArmStroke.min + kArmStroke.max),
+                                             0.5 * (kBucketWorkingMin + kBucketStroke.max));
+      b.guesses.guess = b.filled.guess;
+    }
+  }
+  return *slot;
+}
+
+// The batch of sampleBatch(N, near), its samples made on the device (made) or on the host and uploaded.
+void deviceSamples(benchmark::State& st, bool near, bool made) {
+  const long N = st.range(0);
+  const SampleBatch& b = sampleBatch(N, near);
+  static std::unique_ptr<opencl::DeviceBatchSolver<Sys>> solver;
+  try {
+    if (!solver) {
+      solver = std::make_unique<opencl::DeviceBatchSolver<Sys>>(model(), deviceSelector());
+      if (const char* l = std::getenv("MBKIN_BATCH_LOCAL")) solver->setLocalSize(std::atoi(l));
+    }
+  } catch (const opencl::Error& e) {
+    st.SkipWithError(e.what());
+    return;
+  }
+  BatchResult res;
+  const auto once = [&] {
+    if (made)
+      solver->solve(b.spec, b.guesses, res);
+    else
+      solver->solve(b.filled, res);
+  };
+  once();  // warm-up: the kernels' build, the buffers
+  if (!res.error.empty()) {
+    st.SkipWithError(res.error.c_str());
+    return;
+  }
+  double drv = 0, kern = 0, host = 0;
+  for (auto _ : st) {
+    once();
+    const opencl::BatchTiming& t = solver->timing();
+    drv += t.driverValues;
+    kern += t.kernel;
+    host += t.host;
+    benchmark::DoNotOptimize(res.qdd.data());
+  }
+  report(st, res, N);
+  const double n = static_cast<double>(st.iterations());
+  st.counters["host_poses"] = static_cast<double>(solver->timing().hostPoses);
+  st.counters["us_driver_values"] = 1e6 * drv / n;
+  st.counters["us_kernel"] = 1e6 * kern / n;
+  st.counters["us_host"] = 1e6 * host / n;
+  st.counters["chunks"] = static_cast<double>(solver->timing().chunks);
+  const double upBytes = 8.0 * ((made ? 0 : 3 * 3) + (near ? Sys::kCoordinates : 0));
+  st.counters["bytes_per_pose"] = upBytes + 8.0 * 3 * Sys::kCoordinates + 4 + 4 + 8;
+  st.SetLabel(solver->runtime().info().name + " / " + solver->runtime().info().driverVersion);
+}
+
 // One buffer of st.range(0) MiB to or from the device, enqueue to finish.
 void bus(benchmark::State& st, bool write, bool pinned) {
   const std::size_t bytes = static_cast<std::size_t>(st.range(0)) << 20;
@@ -318,6 +410,18 @@ void registerAll() {
                                              [](benchmark::State& st) { deviceBatch(st, Guess::Near, 3); });
   whole->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
   for (long N : {100000L, 1000000L}) whole->Arg(N);
+  // device-made samples against the same samples uploaded, registered in pairs to run side by side
+  for (const bool near : {false, true})
+    for (const long N : {10000L, 100000L, 1000000L}) {
+      if (near && N > 100000L) continue;  // per-pose guesses of a million poses: 0.5 GB twice
+      for (const bool made : {true, false}) {
+        const std::string name =
+            std::string("batch/device/samples_") + (made ? "made" : "uploaded") + (near ? "_near" : "");
+        auto* b = benchmark::RegisterBenchmark(name.c_str(),
+                                               [near, made](benchmark::State& st) { deviceSamples(st, near, made); });
+        b->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2)->Arg(N);
+      }
+    }
   for (const bool write : {true, false})
     for (const bool pinned : {true, false}) {
       const std::string name = std::string("bus/device/") + (write ? "write" : "read") + (pinned ? "_pinned" : "_pageable");
