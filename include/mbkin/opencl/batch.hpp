@@ -45,7 +45,7 @@ namespace mbkin::opencl {
 /// \brief Where the time of the last device batch went, in seconds (wall clock, host side).
 struct BatchTiming {
   double driverValues = 0.0;  ///< evaluating every pose's driver values on the host
-  double upload = 0.0;        ///< driver values and guesses to the device
+  double upload = 0.0;        ///< driver values and guesses to the device (with input samples: the sampling kernel)
   double kernel = 0.0;        ///< the kernel, enqueue to finish
   double download = 0.0;      ///< poses, statuses and residuals back
   double host = 0.0;          ///< poses solved again on the host
