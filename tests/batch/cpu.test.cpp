@@ -3,10 +3,14 @@
 // planar closed-form assembly, velocities against central differences of it; failing poses fail
 // alone; N = 0 and N = 1; thread-count independence; the chained guess; malformed batches. Input
 // samples (mbkin/batch/samples.hpp): Philox4x32-10 against Random123's known answers, the uniform
-// and normal transforms against their moments, reproducibility from the seed.
+// and normal transforms against their moments, the normal's own log and cos against the library's,
+// reproducibility from the seed.
 #include <mbkin/batch/samples.hpp>
 #include <mbkin/linalg/eigen_policy.hpp>
 #include "batch_support.hpp"
+
+#include <cstdint>
+#include <limits>
 
 using namespace mbkin_batch_test;
 
@@ -307,4 +311,39 @@ TEST_CASE("input samples: uniform within bounds, moments of uniform and normal, 
         std::string::npos);
   CHECK(checkSamples(InputSamples{1, -1, {}}).find("count") != std::string::npos);
   CHECK_THROWS_AS(fillInputs(InputSamples{1, 10, {SampleDistribution::uniform(0.0, NAN)}}, b), ModelError);
+}
+
+TEST_CASE("input samples: the normal transform's log and cos against the library's", "[batch][samples]") {
+  using namespace mbkin::detail::samples_code;
+  std::mt19937_64 rng(99u);
+  double worstLog = 0.0, worstCos = 0.0;
+  const double pi = 3.14159265358979323846;
+  for (int i = 0; i < 200000; ++i) {
+    const std::uint64_t n = rng() >> 11;          // 53 random bits, as the samples use them
+    const double u = 1.0 - static_cast<double>(n) * 0x1p-53;  // u1 in (0, 1]
+    if (u < 1.0) worstLog = std::max(worstLog, std::abs(mbkin_log(u) - std::log(u)) / std::abs(std::log(u)));
+    // cos(2 pi n 2^-53) in long double, pi to 64 bits: the argument's rounding in double (up to 4e-16) kept out
+    const long double x = 2.0L * 3.14159265358979323846264338327950288L * static_cast<long double>(n) * 0x1p-53L;
+    worstCos = std::max(worstCos, std::abs(mbkin_cos2pi(n) - static_cast<double>(std::cos(x))));
+  }
+  CHECK(worstLog < 4.0 * std::numeric_limits<double>::epsilon());  // a few ulp
+  CHECK(worstCos < 2e-16);
+  CHECK(mbkin_log(1.0) == 0.0);
+  CHECK(std::abs(mbkin_log(0x1p-53) + 53.0 * std::log(2.0)) < 1e-14);
+  CHECK(mbkin_cos2pi(0) == 1.0);
+  CHECK(mbkin_cos2pi(std::uint64_t(1) << 52) == -1.0);  // cos(pi)
+  CHECK(std::abs(mbkin_cos2pi(std::uint64_t(1) << 51)) < 1e-300);  // cos(pi / 2)
+  // a normal sample is mean + sd sqrt(-2 log u1) cos(2 pi u2) of the same uniforms (the library's, to 1e-14)
+  InputSamples s{7, 1000, {SampleDistribution::normal(1.5, 0.2)}};
+  double worst = 0.0;
+  for (Eigen::Index k = 0; k < s.count; ++k) {
+    std::uint32_t c[4] = {static_cast<std::uint32_t>(k), 0, 0, 0};
+    const std::uint32_t key[2] = {7, 0};
+    philox4x32_10(c, key);
+    const double u1 = 1.0 - static_cast<double>(((std::uint64_t(c[0]) << 32) | c[1]) >> 11) * 0x1p-53;
+    const double u2 = static_cast<double>(((std::uint64_t(c[2]) << 32) | c[3]) >> 11) * 0x1p-53;
+    const double z = std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * pi * u2);
+    worst = std::max(worst, std::abs(sampleValue(s, k, 0) - (1.5 + 0.2 * z)));
+  }
+  CHECK(worst < 1e-14);
 }

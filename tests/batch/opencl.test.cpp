@@ -2,8 +2,8 @@
 // poses against the CPU batch and the poses solved alone, to 1e-10 relative in q, qd and qdd; bad
 // poses answered by the host with the CPU's status and message; times through spline drivers; the
 // rotation driver (slider-crank); N = 0 and N = 1; pinned and pageable transfers alike. Input
-// samples made on the device (mbkin/opencl/samples.hpp): bitwise the CPU's for uniform slots, within
-// kNormalSampleUlps for normal ones; a batch solved from them equal to the CPU batch from fillInputs().
+// samples made on the device (mbkin/opencl/samples.hpp): bit for bit the CPU's, uniform and normal; a
+// batch solved from them equal to the CPU batch from fillInputs().
 #include <mbkin/linalg/eigen_policy.hpp>
 #include "batch_support.hpp"
 
@@ -13,8 +13,8 @@
 #include <mbkin/opencl/opencl.hpp>
 #include <mbkin/opencl/samples.hpp>
 
+#include <cmath>
 #include <cstring>
-#include <limits>
 
 #include "../support/mechanisms.hpp"
 
@@ -189,7 +189,7 @@ TEST_CASE("OpenCL batch (PoCL): a batch pipelined in chunks over three queues gi
   CHECK(worstDeviceVsCpu(four, BatchSolver<InputBackhoe>(sys).solve(common)) < 1e-10);
 }
 
-TEST_CASE("OpenCL batch (PoCL): input samples made on the device are the CPU's, bitwise for uniform slots",
+TEST_CASE("OpenCL batch (PoCL): input samples made on the device are the CPU's, bit for bit",
           "[batch][opencl][samples]") {
   const auto rt = cpuDevice();
   const int N = 5000;
@@ -201,26 +201,15 @@ TEST_CASE("OpenCL batch (PoCL): input samples made on the device are the CPU's, 
   fillInputs(s, cpu);
   REQUIRE(dev.rows() == 4);
   REQUIRE(dev.cols() == N);
-  int differentBits = 0, normalBitwise = 0;
-  double worstNormal = 0.0;
-  const double eps = std::numeric_limits<double>::epsilon();
+  int different = 0;  // uniform and normal alike: the same bits
   for (int k = 0; k < N; ++k)
     for (int j = 0; j < 4; ++j) {
       const double d = dev(j, k), c = cpu.inputs(j, k);
-      const bool same = std::memcmp(&d, &c, sizeof d) == 0;
-      if (s.slots[static_cast<std::size_t>(j)].kind == SampleDistribution::Kind::Uniform) {
-        differentBits += same ? 0 : 1;
-      } else {  // log and cos may differ by a few ulp between OpenCL C and glibc
-        normalBitwise += same ? 1 : 0;
-        const double a = s.slots[static_cast<std::size_t>(j)].a;
-        const double tol = kNormalSampleUlps * eps * std::abs(c - a) + eps * std::abs(c);
-        worstNormal = std::max(worstNormal, std::abs(d - c) / tol);
-      }
+      different += std::memcmp(&d, &c, sizeof d) == 0 ? 0 : 1;
     }
-  CHECK(differentBits == 0);
-  CHECK(worstNormal <= 1.0);
-  WARN("normal samples bitwise equal on this device: " << normalBitwise << " of " << 2 * N
-                                                          << "; worst difference " << worstNormal << " of the bound");
+  CHECK(different == 0);
+  // and they are samples: the normal slot's mean within 5 standard errors
+  CHECK(std::abs(dev.row(3).mean() + 2.0) < 5.0 * 4.0 / std::sqrt(double(N)));
 }
 
 TEST_CASE("OpenCL batch (PoCL): a batch of input samples made on the device equals the CPU batch of the same samples",

@@ -12,17 +12,20 @@
 ///
 /// One text for both: the generator and the transforms are written once, in the macro
 /// MBKIN_DETAIL_SAMPLES_CODE below, in the subset of C that is C++ and OpenCL C alike (fixed-width
-/// unsigned types by the names mbkin_u32 and mbkin_u64, C casts, fma/log/sqrt/cos unqualified). The
+/// unsigned types by the names mbkin_u32 and mbkin_u64, C casts, fma/frexp/sqrt unqualified). The
 /// C++ side expands the macro into inline functions; the OpenCL side takes its text, stringified
-/// (kSamplesOpenCLSource), after a prelude that defines the two type names. The two cannot drift.
+/// (samplesOpenCLSource()), after a prelude that defines the two type names. The two cannot drift.
 ///
-/// What is equal: Philox is integer arithmetic (32-bit words, a 64-bit product), identical
-/// everywhere. A uniform sample on [a, b] is fma(b - a, x, a) with x = (the top 53 of 64 random
-/// bits) * 2^-53, an exact conversion, and fma correctly rounded in C++ (std::fma) and OpenCL C:
-/// uniform samples are bitwise equal on the CPU and every device. A normal sample is Box-Muller's
-/// cosine branch, mean + sd * sqrt(-2 log u1) cos(2 pi u2): sqrt is correctly rounded in both, but
-/// log and cos are not (OpenCL allows 3 and 4 ulp in double, glibc is within 1 ulp), so normal
-/// samples agree to a few ulp of sd * |z| (kNormalSampleUlps), not bitwise.
+/// What is equal: everything, bit for bit. Philox is integer arithmetic (32-bit words, a 64-bit
+/// product), identical everywhere. A uniform sample on [a, b] is fma(b - a, x, a) with x = (the top
+/// 53 of 64 random bits) * 2^-53, an exact conversion. A normal sample is Box-Muller's cosine branch,
+/// mean + sd * sqrt(-2 log u1) cos(2 pi u2), with a log and a cos of the shared text (mbkin_log,
+/// mbkin_cos2pi: exact reductions, then polynomials of fma), not the libraries' (OpenCL allows its
+/// log and cos 3 and 4 ulp in double, so they differ from glibc's). Every operation is then an
+/// integer one, an exact one, or one that C++ and OpenCL C both round correctly (+, -, *, /, sqrt,
+/// fma), each multiply-add an explicit fma (and FP_CONTRACT OFF on the device): the same bits on
+/// the CPU and on every conforming device. The price is accuracy: mbkin_log is within a few ulp,
+/// mbkin_cos2pi within 2e-16 (tested against the libraries).
 
 #include <Eigen/Core>
 #include <cmath>
@@ -56,6 +59,67 @@
   inline double mbkin_unit53(mbkin_u32 hi, mbkin_u32 lo) {                                             \
     return (double)((((mbkin_u64)hi << 32) | (mbkin_u64)lo) >> 11) * 0x1p-53;                          \
   }                                                                                                    \
+  /* log(u) for u in (0, 1]: u = m 2^e by frexp (exact), m in [sqrt(1/2), sqrt(2)) by an exact */       \
+  /* doubling, log m = 2 atanh(s) with s = (m - 1) / (m + 1) by a polynomial in s^2 of fma, */          \
+  /* e ln 2 in two parts: within a few ulp, and the same bits wherever fma, / are correctly rounded */  \
+  inline double mbkin_log(double u) {                                                                   \
+    int e;                                                                                              \
+    double m = frexp(u, &e);                                                                            \
+    if (m < 0x1.6a09e667f3bcdp-1) {                                                                     \
+      m = m + m;                                                                                        \
+      e = e - 1;                                                                                        \
+    }                                                                                                   \
+    const double s = (m - 1.0) / (m + 1.0);                                                             \
+    const double z = s * s;                                                                             \
+    double p = 0x1.642c8590b2164p-5;                                                                    \
+    p = fma(p, z, 0x1.8618618618618p-5);                                                                \
+    p = fma(p, z, 0x1.af286bca1af28p-5);                                                                \
+    p = fma(p, z, 0x1.e1e1e1e1e1e1ep-5);                                                                \
+    p = fma(p, z, 0x1.1111111111111p-4);                                                                \
+    p = fma(p, z, 0x1.3b13b13b13b14p-4);                                                                \
+    p = fma(p, z, 0x1.745d1745d1746p-4);                                                                \
+    p = fma(p, z, 0x1.c71c71c71c71cp-4);                                                                \
+    p = fma(p, z, 0x1.2492492492492p-3);                                                                \
+    p = fma(p, z, 0x1.999999999999ap-3);                                                                \
+    p = fma(p, z, 0x1.5555555555555p-2);                                                                \
+    p = fma(p, z, 1.0);                                                                                 \
+    return fma((double)e, 0x1.62e42fee00000p-1, fma((double)e, 0x1.a39ef35793c76p-33, (s + s) * p));    \
+  }                                                                                                     \
+  /* cos(2 pi n 2^-53) for n < 2^53: the octant o from n's top 3 bits, the rest an exact fraction r, */ \
+  /* and +-cos or +-sin of pi/4 r (even octants) or pi/4 (1 - r) (odd ones) by Taylor polynomials */    \
+  /* of fma on [0, pi/4]: within 1e-16 absolute, the same bits wherever fma is correctly rounded */     \
+  inline double mbkin_cos2pi(mbkin_u64 n) {                                                             \
+    const int o = (int)(n >> 50);                                                                       \
+    const double r = (double)(n & ((((mbkin_u64)1) << 50) - 1)) * 0x1p-50;                              \
+    const double y = 0x1.921fb54442d18p-1 * ((o & 1) ? 1.0 - r : r);                                    \
+    const double z = y * y;                                                                             \
+    double v;                                                                                           \
+    if (o == 1 || o == 2 || o == 5 || o == 6) {                                                         \
+      double p = 0x1.952c77030ad4ap-49;                                                                 \
+      p = fma(p, z, -0x1.ae7f3e733b81fp-41);                                                            \
+      p = fma(p, z, 0x1.6124613a86d09p-33);                                                             \
+      p = fma(p, z, -0x1.ae64567f544e4p-26);                                                            \
+      p = fma(p, z, 0x1.71de3a556c734p-19);                                                             \
+      p = fma(p, z, -0x1.a01a01a01a01ap-13);                                                            \
+      p = fma(p, z, 0x1.1111111111111p-7);                                                              \
+      p = fma(p, z, -0x1.5555555555555p-3);                                                             \
+      p = fma(p, z, 1.0);                                                                               \
+      v = y * p;                                                                                        \
+    } else {                                                                                            \
+      double p = -0x1.6827863b97d97p-53;                                                                \
+      p = fma(p, z, 0x1.ae7f3e733b81fp-45);                                                             \
+      p = fma(p, z, -0x1.93974a8c07c9dp-37);                                                            \
+      p = fma(p, z, 0x1.1eed8eff8d898p-29);                                                             \
+      p = fma(p, z, -0x1.27e4fb7789f5cp-22);                                                            \
+      p = fma(p, z, 0x1.a01a01a01a01ap-16);                                                             \
+      p = fma(p, z, -0x1.6c16c16c16c17p-10);                                                            \
+      p = fma(p, z, 0x1.5555555555555p-5);                                                              \
+      p = fma(p, z, -0.5);                                                                              \
+      p = fma(p, z, 1.0);                                                                               \
+      v = p;                                                                                            \
+    }                                                                                                   \
+    return o >= 2 && o <= 5 ? -v : v;                                                                   \
+  }                                                                                                     \
   /* sample k of slot j for the seed (seedLo, seedHi): counter (k low, k high, j, 0), key the seed;  */ \
   /* kind 0 uniform on [a, b], 1 normal of mean a and standard deviation b (Box-Muller, cosine)     */ \
   inline double mbkin_sample(mbkin_u32 seedLo, mbkin_u32 seedHi, mbkin_u64 k, mbkin_u32 j, int kind,    \
@@ -68,8 +132,8 @@
     mbkin_philox4x32_10(c, seedLo, seedHi);                                                            \
     if (kind == 0) return fma(b - a, mbkin_unit53(c[0], c[1]), a);                                     \
     const double u1 = 1.0 - mbkin_unit53(c[0], c[1]);                                                  \
-    const double u2 = mbkin_unit53(c[2], c[3]);                                                        \
-    return fma(b, sqrt(-2.0 * log(u1)) * cos(6.283185307179586 * u2), a);                              \
+    const mbkin_u64 n2 = (((mbkin_u64)c[2] << 32) | (mbkin_u64)c[3]) >> 11;                            \
+    return fma(b, sqrt(-2.0 * mbkin_log(u1)) * mbkin_cos2pi(n2), a);                                   \
   }
 
 #define MBKIN_DETAIL_SAMPLES_STRING2(...) #__VA_ARGS__
@@ -81,9 +145,8 @@ namespace detail {
 namespace samples_code {
 using mbkin_u32 = std::uint32_t;
 using mbkin_u64 = std::uint64_t;
-using std::cos;
 using std::fma;
-using std::log;
+using std::frexp;
 using std::sqrt;
 MBKIN_DETAIL_SAMPLES_CODE
 }  // namespace samples_code
@@ -133,12 +196,6 @@ struct InputSamples {
   /// \brief The number of input slots m.
   int slotCount() const { return static_cast<int>(slots.size()); }
 };
-
-/// \brief Bound on the difference of a normal sample between two conforming implementations of
-///        log and cos (OpenCL C double: 3 and 4 ulp; glibc: under 1), in ulp of sd * |z|: the
-///        uniform numbers are bitwise equal, and the transform adds sqrt (correctly rounded), two
-///        products and the fma; 16 ulp covers the sum of the bounds with room.
-constexpr double kNormalSampleUlps = 16.0;
 
 /// \brief What is wrong with \p s ("" when it is usable): a negative count, a non-finite parameter,
 ///        a uniform with a > b, a normal with a negative standard deviation, more than 2^31 slots.

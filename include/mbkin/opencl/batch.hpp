@@ -310,7 +310,7 @@ class DeviceBatchSolver {
   ///        from (seed, k) beside the Newton kernel, so that only the description (and the guesses of
   ///        \p in) crosses the bus. \p in gives the guesses alone (one common guess or n x N), no
   ///        times and no inputs: every pose is at t = 0, with zero input rates. The poses equal those
-  ///        that BatchSolver solves from fillInputs(samples, in) (uniform samples bitwise the same, so
+  ///        that BatchSolver solves from fillInputs(samples, in) (the samples bit for bit the same,
   ///        the poses to round-off; docs/batch.md). Each driver whose time function is Input takes its
   ///        slot's sample (a cylinder's sample outside its stroke is answered by the host, with the
   ///        CPU's message); every other driver its value at t = 0. A RuntimeSystem's samples are made
