@@ -3,6 +3,10 @@
 // poses answered by the host with the CPU's status and message; times through spline drivers; the
 // rotation driver (slider-crank); N = 0 and N = 1; pinned and pageable transfers alike; one batch
 // split over two contexts and the CPU (mbkin/opencl/multi_batch.hpp).
+
+// rotation driver (slider-crank); N = 0 and N = 1; pinned and pageable transfers alike. Input
+// samples made on the device (mbkin/opencl/samples.hpp): bit for bit the CPU's, uniform and normal; a
+// batch solved from them equal to the CPU batch from fillInputs().
 #include <mbkin/linalg/eigen_policy.hpp>
 #include "batch_support.hpp"
 
@@ -11,6 +15,10 @@
 #include <mbkin/opencl/batch.hpp>
 #include <mbkin/opencl/multi_batch.hpp>
 #include <mbkin/opencl/opencl.hpp>
+#include <mbkin/opencl/samples.hpp>
+
+#include <cmath>
+#include <cstring>
 
 #include "../support/mechanisms.hpp"
 
@@ -245,6 +253,96 @@ TEST_CASE("OpenCL batch (PoCL): one batch split over two contexts and the CPU eq
   CHECK(gpus.names().back().rfind("CPU (", 0) == 0);
   WARN("split over " << multi.names()[0] << " twice and the CPU: rates " << multi.rates()[0] << ", "
                      << multi.rates()[1] << ", " << multi.rates()[2] << " poses/s");
+
+TEST_CASE("OpenCL batch (PoCL): input samples made on the device are the CPU's, bit for bit",
+          "[batch][opencl][samples]") {
+  const auto rt = cpuDevice();
+  const int N = 5000;
+  const InputSamples s{987654321987ull, N,
+                       {SampleDistribution::uniform(1.2, 1.9), SampleDistribution::normal(0.3, 0.05),
+                        SampleDistribution::uniform(-3.0, 7.0), SampleDistribution::normal(-2.0, 4.0)}};
+  const Eigen::MatrixXd dev = opencl::generateSamples(*rt, s);
+  BatchInputs cpu;
+  fillInputs(s, cpu);
+  REQUIRE(dev.rows() == 4);
+  REQUIRE(dev.cols() == N);
+  int different = 0;  // uniform and normal alike: the same bits
+  for (int k = 0; k < N; ++k)
+    for (int j = 0; j < 4; ++j) {
+      const double d = dev(j, k), c = cpu.inputs(j, k);
+      different += std::memcmp(&d, &c, sizeof d) == 0 ? 0 : 1;
+    }
+  CHECK(different == 0);
+  // and they are samples: the normal slot's mean within 5 standard errors
+  CHECK(std::abs(dev.row(3).mean() + 2.0) < 5.0 * 4.0 / std::sqrt(double(N)));
+}
+
+TEST_CASE("OpenCL batch (PoCL): a batch of input samples made on the device equals the CPU batch of the same samples",
+          "[batch][opencl][samples]") {
+  using namespace backhoe::geometry;
+  const auto sys = makeInputBackhoe();
+  const int N = 300;
+  // the boom's range reaches 3 cm past its stroke: those poses fail alone, answered by the host
+  const InputSamples s{42, N,
+                       {SampleDistribution::uniform(kBoomStroke.min + 0.02, kBoomStroke.max + 0.03),
+                        SampleDistribution::uniform(kArmStroke.min + 0.02, kArmStroke.max - 0.02),
+                        SampleDistribution::uniform(kBucketWorkingMin + 0.02, kBucketStroke.max - 0.02)}};
+  BatchInputs in;  // the CPU's samples: for the CPU batch, the poses solved alone and the guesses
+  fillInputs(s, in);
+  std::mt19937 rng(5u);
+  std::uniform_real_distribution<double> e(-3e-3, 3e-3);
+  in.guesses.resize(backhoe::kCoordinates, N);
+  int outOfStroke = 0;
+  for (int k = 0; k < N; ++k) {
+    outOfStroke += in.inputs(0, k) > kBoomStroke.max ? 1 : 0;
+    Eigen::VectorXd g = backhoe::initialGuess(std::min(in.inputs(0, k), kBoomStroke.max), in.inputs(1, k), in.inputs(2, k));
+    for (int i = 0; i < g.size(); ++i) g[i] += e(rng);
+    in.guesses.col(k) = g;
+  }
+  REQUIRE(outOfStroke > 0);
+  BatchInputs guesses;  // what the device batch gets: the guesses alone
+  guesses.guesses = in.guesses;
+  opencl::DeviceBatchSolver<InputBackhoe> dev(sys, cpuDevice());
+  const BatchResult d = dev.solve(s, guesses);
+  const BatchResult c = BatchSolver<InputBackhoe>(sys).solve(in);
+  INFO(d.error);
+  REQUIRE(d.error.empty());
+  CHECK(d.failed() == outOfStroke);
+  for (int k = 0; k < N; ++k)
+    if (in.inputs(0, k) > kBoomStroke.max) CHECK(d.status[static_cast<std::size_t>(k)] == Status::InvalidInput);
+  CHECK(dev.timing().hostPoses < outOfStroke + 10);  // the device solved the others itself
+  CHECK(worstDeviceVsCpu(d, c) < 1e-10);
+  CHECK(worstAgainstAlone<SparseLUPolicy>(sys, in, d) < 1e-10);  // each pose alone, from the CPU's samples
+
+  // in chunks of 64 over three queues: the poses of one piece, bit for bit
+  dev.setChunk(64);
+  const BatchResult piped = dev.solve(s, guesses);
+  CHECK(dev.timing().chunks == 5);
+  CHECK(piped.q == d.q);
+  CHECK(piped.qdd == d.qdd);
+  CHECK(piped.status == d.status);
+  CHECK(piped.messages == d.messages);
+  dev.setChunk(0);
+
+  // a common guess; the same spec after a batch of uploaded inputs
+  BatchInputs common;
+  common.guess = backhoe::initialGuess(1.65, 1.75, 1.30);
+  const BatchResult uploaded = dev.solve(in);
+  CHECK(worstDeviceVsCpu(uploaded, c) < 1e-10);
+  BatchInputs commonIn = in;
+  commonIn.guesses.resize(0, 0);
+  commonIn.guess = common.guess;
+  CHECK(worstDeviceVsCpu(dev.solve(s, common), BatchSolver<InputBackhoe>(sys).solve(commonIn)) < 1e-10);
+
+  // N = 0; malformed batches named
+  CHECK(dev.solve(InputSamples{1, 0, s.slots}, common).size() == 0);
+  const BatchResult two = dev.solve(InputSamples{1, 10, {s.slots[0], s.slots[1]}}, common);
+  CHECK_THAT(two.error, Catch::Matchers::Contains("reads input slot 2, the samples describe 2 slots"));
+  BatchInputs timed = common;
+  timed.times = Eigen::VectorXd::Zero(10);
+  CHECK_THAT(dev.solve(InputSamples{1, 10, s.slots}, timed).error, Catch::Matchers::Contains("no times"));
+  CHECK_THAT(dev.solve(InputSamples{1, 10, {s.slots[0], s.slots[1], SampleDistribution::uniform(2.0, 1.0)}}, common).error,
+             Catch::Matchers::Contains("a > b"));
 }
 
 #else
