@@ -268,19 +268,6 @@ void deviceBatch(benchmark::State& st, Guess g, int mode = 0) {
   st.SetLabel(solver->runtime().info().name + " / " + solver->runtime().info().driverVersion);
 }
 
-// The near poses split between the device and the CPU cores beside it (opencl::MultiDeviceBatchSolver,
-// the CPU batch on all hardware threads but one): the shares follow the rates of the call before,
-// so two warm-up calls settle them. Baseline: batch/device/near in the same run.
-void deviceWithCpu(benchmark::State& st) {
-  const long N = st.range(0);
-  const BatchInputs& in = inputs(N, Guess::Near);
-  static std::unique_ptr<opencl::MultiDeviceBatchSolver<Sys>> solver;
-  try {
-    if (!solver)
-      solver = std::make_unique<opencl::MultiDeviceBatchSolver<Sys>>(
-          model(), std::vector<std::shared_ptr<opencl::Runtime>>{opencl::Runtime::shared(deviceSelector())},
-          BatchOptions{}, true);
-
 // The cylinder lengths of N poses as a description (uniform inside the strokes, as makeInputs), and
 // the same samples made on the host with the guesses: per-pose 3 mm off (near) or one at mid-stroke.
 struct SampleBatch {
@@ -333,19 +320,6 @@ void deviceSamples(benchmark::State& st, bool near, bool made) {
     return;
   }
   BatchResult res;
-  solver->solve(in, res);  // warm-up: the kernel build, the buffers, the first rates
-  solver->solve(in, res);  // the shares by those rates
-  for (auto _ : st) {
-    solver->solve(in, res);
-    benchmark::DoNotOptimize(res.qdd.data());
-  }
-  report(st, res, N);
-  const auto& parts = solver->parts();
-  st.counters["cpu_share"] = static_cast<double>(parts.back().count) / static_cast<double>(N);
-  st.counters["device_poses_per_s"] = solver->rates().front();
-  st.counters["cpu_poses_per_s"] = solver->rates().back();
-  st.SetLabel(solver->names().front() + " + " + solver->names().back());
-
   const auto once = [&] {
     if (made)
       solver->solve(b.spec, b.guesses, res);
@@ -376,6 +350,37 @@ void deviceSamples(benchmark::State& st, bool near, bool made) {
   const double upBytes = 8.0 * ((made ? 0 : 3 * 3) + (near ? Sys::kCoordinates : 0));
   st.counters["bytes_per_pose"] = upBytes + 8.0 * 3 * Sys::kCoordinates + 4 + 4 + 8;
   st.SetLabel(solver->runtime().info().name + " / " + solver->runtime().info().driverVersion);
+}
+
+// The near poses split between the device and the CPU cores beside it (opencl::MultiDeviceBatchSolver,
+// the CPU batch on all hardware threads but one): the shares follow the rates of the call before,
+// so two warm-up calls settle them. Baseline: batch/device/near in the same run.
+void deviceWithCpu(benchmark::State& st) {
+  const long N = st.range(0);
+  const BatchInputs& in = inputs(N, Guess::Near);
+  static std::unique_ptr<opencl::MultiDeviceBatchSolver<Sys>> solver;
+  try {
+    if (!solver)
+      solver = std::make_unique<opencl::MultiDeviceBatchSolver<Sys>>(
+          model(), std::vector<std::shared_ptr<opencl::Runtime>>{opencl::Runtime::shared(deviceSelector())},
+          BatchOptions{}, true);
+  } catch (const opencl::Error& e) {
+    st.SkipWithError(e.what());
+    return;
+  }
+  BatchResult res;
+  solver->solve(in, res);  // warm-up: the kernel build, the buffers, the first rates
+  solver->solve(in, res);  // the shares by those rates
+  for (auto _ : st) {
+    solver->solve(in, res);
+    benchmark::DoNotOptimize(res.qdd.data());
+  }
+  report(st, res, N);
+  const auto& parts = solver->parts();
+  st.counters["cpu_share"] = static_cast<double>(parts.back().count) / static_cast<double>(N);
+  st.counters["device_poses_per_s"] = solver->rates().front();
+  st.counters["cpu_poses_per_s"] = solver->rates().back();
+  st.SetLabel(solver->names().front() + " + " + solver->names().back());
 }
 
 // One buffer of st.range(0) MiB to or from the device, enqueue to finish.
@@ -439,10 +444,6 @@ void registerAll() {
                                              [](benchmark::State& st) { deviceBatch(st, Guess::Near, 3); });
   whole->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
   for (long N : {100000L, 1000000L}) whole->Arg(N);
-  auto* mixed = benchmark::RegisterBenchmark("batch/device/near_with_cpu", deviceWithCpu);
-  mixed->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
-  for (long N : {100000L, 1000000L}) mixed->Arg(N);
-
   // device-made samples against the same samples uploaded, registered in pairs to run side by side
   for (const bool near : {false, true})
     for (const long N : {10000L, 100000L, 1000000L}) {
@@ -455,6 +456,9 @@ void registerAll() {
         b->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2)->Arg(N);
       }
     }
+  auto* mixed = benchmark::RegisterBenchmark("batch/device/near_with_cpu", deviceWithCpu);
+  mixed->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
+  for (long N : {100000L, 1000000L}) mixed->Arg(N);
   for (const bool write : {true, false})
     for (const bool pinned : {true, false}) {
       const std::string name = std::string("bus/device/") + (write ? "write" : "read") + (pinned ? "_pinned" : "_pageable");

@@ -253,6 +253,7 @@ TEST_CASE("OpenCL batch (PoCL): one batch split over two contexts and the CPU eq
   CHECK(gpus.names().back().rfind("CPU (", 0) == 0);
   WARN("split over " << multi.names()[0] << " twice and the CPU: rates " << multi.rates()[0] << ", "
                      << multi.rates()[1] << ", " << multi.rates()[2] << " poses/s");
+}
 
 TEST_CASE("OpenCL batch (PoCL): input samples made on the device are the CPU's, bit for bit",
           "[batch][opencl][samples]") {
