@@ -26,6 +26,7 @@
 #include <vector>
 
 #include <mbkin/analysis/outputs.hpp>
+#include <mbkin/batch/samples.hpp>
 #include <mbkin/linalg/classical_policy.hpp>
 #include <mbkin/linalg/eigen_policy.hpp>
 #include <mbkin/linalg/sparse_policy.hpp>
@@ -316,6 +317,70 @@ CheckReport check(const PyModel& pm) {
   if (!pm.laws.empty())
     inputs = {in.values.data(), in.rates.data(), in.accelerations.data(), static_cast<int>(in.values.size())};
   return mbkin::checkModel(pm.model, pm.path, inputs);
+}
+
+// ---- samples ----
+
+// Monte-Carlo values by mbkin's counter-based generator (mbkin/batch/samples.hpp): value k of entry
+// j depends on (seed, k, j) alone, the same bits as the C++ fillInputs() and the OpenCL device batch
+// make from the same description.
+py::dict samples(py::ssize_t count, const py::dict& distributions, std::uint64_t seed, double maxBytes) {
+  if (count < 0) throw py::value_error("samples: count must be 0 or more, got " + std::to_string(count));
+  if (distributions.size() == 0) throw py::value_error("samples needs at least one name and its distribution");
+  mbkin::InputSamples s;
+  s.seed = seed;
+  s.count = static_cast<Eigen::Index>(count);
+  std::vector<std::string> names;
+  for (const auto& item : distributions) {
+    if (!py::isinstance<py::str>(item.first))
+      throw py::type_error("samples' distributions are keyed by names (str), not " +
+                           std::string(py::str(py::type::of(item.first).attr("__name__"))));
+    const std::string name = item.first.cast<std::string>();
+    const std::string bad = "samples: '" + name + "': ";
+    if (!py::isinstance<py::tuple>(item.second) && !py::isinstance<py::list>(item.second))
+      throw py::type_error(bad + "give ('uniform', low, high) or ('normal', mean, sd)");
+    const py::sequence d = item.second.cast<py::sequence>();
+    if (d.size() != 3 || !py::isinstance<py::str>(d[0]))
+      throw py::value_error(bad + "give ('uniform', low, high) or ('normal', mean, sd)");
+    const std::string kind = d[0].cast<std::string>();
+    double a = 0, b = 0;
+    try {
+      a = d[1].cast<double>();
+      b = d[2].cast<double>();
+    } catch (const py::cast_error&) {
+      throw py::value_error(bad + "the distribution's parameters must be numbers");
+    }
+    if (!std::isfinite(a) || !std::isfinite(b)) throw py::value_error(bad + "the distribution's parameters must be finite");
+    if (kind == "uniform") {
+      if (!(a <= b)) throw py::value_error(bad + "a uniform distribution needs low <= high, got " + std::to_string(a) + " > " + std::to_string(b));
+      s.slots.push_back(mbkin::SampleDistribution::uniform(a, b));
+    } else if (kind == "normal") {
+      if (!(b >= 0)) throw py::value_error(bad + "a normal distribution needs sd >= 0, got " + std::to_string(b));
+      s.slots.push_back(mbkin::SampleDistribution::normal(a, b));
+    } else {
+      throw py::value_error(bad + "unknown distribution '" + kind + "': uniform or normal");
+    }
+    names.push_back(name);
+  }
+  const double bytes = 8.0 * static_cast<double>(count) * static_cast<double>(names.size());
+  if (maxBytes > 0 && bytes > maxBytes)
+    throw py::value_error("samples: " + std::to_string(count) + " values of " + std::to_string(names.size()) +
+                          " names would take " + std::to_string(bytes / mbkin::kGiB).substr(0, 5) +
+                          " GiB, above max_bytes: draw fewer, or raise max_bytes (0 is no limit)");
+  std::vector<py::array_t<double>> arrays;
+  std::vector<double*> out;
+  for (std::size_t j = 0; j < names.size(); ++j) {
+    arrays.emplace_back(count);
+    out.push_back(arrays.back().mutable_data());
+  }
+  {
+    py::gil_scoped_release free;  // integer arithmetic and a few flops per value
+    for (std::size_t j = 0; j < names.size(); ++j)
+      for (Eigen::Index k = 0; k < s.count; ++k) out[j][k] = mbkin::sampleValue(s, k, static_cast<int>(j));
+  }
+  py::dict result;
+  for (std::size_t j = 0; j < names.size(); ++j) result[py::str(names[j])] = arrays[j];
+  return result;
 }
 
 // ---- sweep ----
@@ -891,6 +956,12 @@ PYBIND11_MODULE(mbkin, mod) {
       py::arg("path"), py::arg("require_determined") = true,
       "Loads a model file (docs/models.md). Raises ModelFileError (a ValueError) with the file, line or JSON\n"
       "pointer and the fix. require_determined=False: a redundant or under-driven model loads too (for check()).");
+  mod.def("samples", &samples, py::arg("count"), py::arg("distributions"), py::arg("seed") = 0,
+          py::arg("max_bytes") = 4.0 * mbkin::kGiB,
+          "Monte-Carlo values for a sweep: DISTRIBUTIONS maps names (drivers, 't', JSON pointers) to\n"
+          "('uniform', low, high) or ('normal', mean, sd); returns a dict of COUNT values each, for\n"
+          "Model.sweep(values). Philox4x32-10 from SEED (docs/batch.md): value k of entry j depends on\n"
+          "(seed, k, j) alone, the very bits the C++ batch (mbkin::fillInputs) and the OpenCL device make.");
   mod.def(
       "parse",
       [](const std::string& text, const std::string& source, bool requireDetermined) {
