@@ -19,6 +19,8 @@
 #include <string>
 #include <vector>
 
+#include <mbkin/batch/samples.hpp>
+
 #include "../support/mechanisms.hpp"
 
 using namespace mbkin;
@@ -187,6 +189,39 @@ TEST_CASE("mbkin sweep: a samples table, comments and all", "[tools]") {
   CHECK(t.num(1, "crank drive") == 0.9);
   CAPTURE(err, log);
   CHECK(err < 1e-10);
+}
+
+TEST_CASE("mbkin sweep: Monte-Carlo poses from --random are the generator's values, each solved", "[tools]") {
+  // value k of each NAME is mbkin::sampleValue(spec, k, j) (Philox4x32-10 from the seed), written
+  // to the table to the last bit; each pose follows Freudenstein with its coupler length
+  InputSamples spec;
+  spec.seed = 11;
+  spec.count = 40;
+  spec.slots = {SampleDistribution::uniform(0.2, 1.0), SampleDistribution::normal(0.15, 0.002)};
+  const std::string args = "'" + kModels + "/fourbar.json' --random 'crank drive=uniform:0.2:1.0' "
+                           "--random '/joints/2/si/0=normal:0.15:0.002' --count 40 --seed 11";
+  std::string log;
+  const Table t = sweep(args, 0, log);
+  REQUIRE(t.rows.size() == 40);
+  double err = 0.0;
+  for (std::size_t k = 0; k < t.rows.size(); ++k) {
+    REQUIRE(t.text(k, "status") == "success");
+    CHECK(t.num(k, "crank drive") == sampleValue(spec, static_cast<Eigen::Index>(k), 0));
+    CHECK(t.num(k, "/joints/2/si/0") == sampleValue(spec, static_cast<Eigen::Index>(k), 1));
+    FourBarGeometry g;
+    g.b = t.num(k, "/joints/2/si/0");
+    err = std::max(err, std::abs(wrapAngle(t.num(k, "rocker angle") -
+                                           fourBarExact(g, TimeValue{t.num(k, "crank drive"), 0.0, 0.0}).th4)));
+  }
+  CAPTURE(err, log);
+  CHECK(err < 1e-10);
+  CHECK_THAT(log, Catch::Contains("40 poses, 40 solved, 0 failed"));
+  // the same seed, the same table; another seed, other values
+  std::string again;
+  CHECK(sweep(args, 0, again).rows == t.rows);
+  const Table other = sweep("'" + kModels + "/fourbar.json' --random 'crank drive=uniform:0.2:1.0' --count 40 --seed 12",
+                            0, again);
+  CHECK(other.num(0, "crank drive") != t.num(0, "crank drive"));
 }
 
 TEST_CASE("mbkin sweep: crank angles beyond a four-bar's toggle are failed rows, the others solved", "[tools]") {

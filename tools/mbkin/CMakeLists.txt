@@ -162,6 +162,13 @@ message(STATUS "${out}${err}")
                  sweep "${_fourbar}" --grid "/joints/0/type=0:1:2" --out "${_swept}")
   mbkin_cli_test(sweep_no_value 2 "the model file has no value at /joints/9/si/0"
                  sweep "${_fourbar}" --grid "/joints/9/si/0=0:1:2" --out "${_swept}")
+  mbkin_cli_test(sweep_random_backhoe 0 "swept backhoe: 30 poses, 30 solved, 0 failed"
+                 sweep "${_src}/models/backhoe.json" --random "boom cylinder=uniform:1.5:1.8"
+                 --random "arm cylinder=normal:1.75:0.02" --count 30 --seed 5 --out "${_swept}-random")
+  mbkin_cli_test(sweep_random_bad 2 "--random 'boom cylinder=beta:0:1': unknown distribution 'beta': uniform or normal"
+                 sweep "${_src}/models/backhoe.json" --random "boom cylinder=beta:0:1" --count 3 --out "${_swept}-bad")
+  mbkin_cli_test(sweep_random_no_count 2 "--random needs --count N"
+                 sweep "${_src}/models/backhoe.json" --random "boom cylinder=uniform:1.5:1.8" --out "${_swept}-bad")
   mbkin_cli_test(sweep_bad_grid 2 "expected NAME=MIN:MAX:COUNT with three finite numbers"
                  sweep "${_fourbar}" --grid "crank drive=0:1" --out "${_swept}")
   mbkin_cli_test(sweep_bad_count 2 "COUNT must be a whole number from 1 to 10,000,000"
@@ -178,9 +185,9 @@ message(STATUS "${out}${err}")
   set_tests_properties(tools.mbkin.sweep_dev_zero PROPERTIES TIMEOUT 10)
   mbkin_cli_test(sweep_twice 2 "'crank drive' is swept twice"
                  sweep "${_fourbar}" --grid "crank drive=0:1:2" --grid "crank drive=0:1:2" --out "${_swept}")
-  mbkin_cli_test(sweep_grid_and_samples 2 "give either --grid or --samples, not both"
+  mbkin_cli_test(sweep_grid_and_samples 2 "give one of --grid, --samples and --random, not several"
                  sweep "${_fourbar}" --grid "crank drive=0:1:2" --samples x.csv --out "${_swept}")
-  mbkin_cli_test(sweep_missing_arguments 2 "needs a model file, --grid or --samples, and --out"
+  mbkin_cli_test(sweep_missing_arguments 2 "needs a model file, --grid, --samples or --random, and --out"
                  sweep "${_fourbar}" --grid "crank drive=0:1:2")
   # the samples table's limits: 300 MiB (a sparse file) refused before it is read; the endless line
   # of /dev/zero after 1 MiB

@@ -23,6 +23,7 @@
 
 #include <mbkin/analysis/outputs.hpp>
 #include <mbkin/batch/batch_solver.hpp>
+#include <mbkin/batch/samples.hpp>
 #include <mbkin/io/output_set.hpp>
 #include <mbkin/linalg/classical_policy.hpp>
 #include <mbkin/linalg/eigen_policy.hpp>
@@ -39,7 +40,8 @@ namespace {
 using Json = nlohmann::json;
 
 const char* const kSweepUsage =
-    "usage: mbkin sweep MODEL.json (--grid NAME=MIN:MAX:COUNT ... | --samples FILE.csv) --out FILE.csv\n"
+    "usage: mbkin sweep MODEL.json (--grid NAME=MIN:MAX:COUNT ... | --samples FILE.csv |\n"
+    "                  --random NAME=uniform:LO:HI|normal:MEAN:SD ... --count N [--seed S]) --out FILE.csv\n"
     "                  [--t T] [--coordinates] [--threads N] [--policy NAME] [--device cpu|opencl]\n"
     "\n"
     "Solves MODEL.json at many independent poses with the batch solver (position, velocity and\n"
@@ -56,13 +58,15 @@ const char* const kSweepUsage =
     "                    COUNT evenly spaced values from MIN to MAX (COUNT >= 1); several --grid\n"
     "                    give every combination, walked so that neighbours are close\n"
     "  --samples FILE    a CSV table with a header row of NAMEs, one pose per row\n"
+    "  --random NAME=uniform:LO:HI, --random NAME=normal:MEAN:SD\n"
+    "                    Monte-Carlo values: --count N poses, value k of each NAME drawn by the\n"
+    "                    counter-based generator Philox4x32-10 from --seed S (default 0), the same\n"
+    "                    values on any machine (as mbkin::fillInputs and Python's mbkin.samples)\n"
     "  --out FILE        the result table (written under a temporary name beside it, then\n"
     "                    renamed over it: a reader finds the old table or the whole new one)\n"
     "  --t SECONDS       the time of every pose unless t varies (default: the file's t0)\n"
     "  --coordinates     add every coordinate of each pose to its row\n"
     "  --threads N       worker threads (default: one per core)\n"
-    "  --policy NAME     linear algebra of the CPU batch and its walks: sparse (default), eigen,\n"
-    "                    classical (as mbkin simulate)\n"
     "  --policy NAME     linear algebra of the CPU batch and the walks: sparse (default), eigen,\n"
     "                    classical (as mbkin simulate)\n"
     "  --device NAME     cpu (default), or opencl: the OpenCL device batch (a GPU if there is one,\n"
@@ -117,6 +121,30 @@ std::pair<std::string, Axis> parseGrid(const std::string& text) {
   a.count = static_cast<long>(count);
   if (a.count > 1 && !(a.hi != a.lo)) throw BadInput{"--grid '" + text + "': MIN and MAX are equal: give COUNT 1"};
   return {name, a};
+}
+
+// --random NAME=uniform:LO:HI or NAME=normal:MEAN:SD: a name and its distribution.
+std::pair<std::string, mbkin::SampleDistribution> parseRandom(const std::string& text) {
+  const std::size_t eq = text.rfind('=');
+  const std::string expected = "--random '" + text + "': expected NAME=uniform:LO:HI or NAME=normal:MEAN:SD";
+  if (eq == std::string::npos || eq == 0) throw BadInput{expected};
+  const std::string name = text.substr(0, eq), spec = text.substr(eq + 1);
+  std::vector<std::string> parts;
+  std::string part;
+  std::istringstream in(spec);
+  while (std::getline(in, part, ':')) parts.push_back(part);
+  double a = 0.0, b = 0.0;
+  if (parts.size() != 3 || !parseNumber(parts[1], a) || !parseNumber(parts[2], b))
+    throw BadInput{expected + " with two finite numbers"};
+  if (parts[0] == "uniform") {
+    if (!(a <= b)) throw BadInput{"--random '" + text + "': a uniform distribution needs LO <= HI"};
+    return {name, mbkin::SampleDistribution::uniform(a, b)};
+  }
+  if (parts[0] == "normal") {
+    if (!(b >= 0.0)) throw BadInput{"--random '" + text + "': a normal distribution needs SD >= 0"};
+    return {name, mbkin::SampleDistribution::normal(a, b)};
+  }
+  throw BadInput{"--random '" + text + "': unknown distribution '" + parts[0] + "': uniform or normal"};
 }
 
 // The rows of a samples table: a header of names, then numbers (limits against runaway files).
@@ -398,7 +426,8 @@ int sweep(const std::vector<std::string>& args) {
     return kOk;
   }
   std::string file, outFile, samples, device = "cpu", policy = "sparse";
-  std::vector<std::string> grids;
+  std::vector<std::string> grids, randoms;
+  double randomCount = -1.0, seed = 0.0;
   double t = 0.0;
   bool haveT = false, coordinates = false;
   int threads = 0;
@@ -419,6 +448,22 @@ int sweep(const std::vector<std::string>& args) {
     } else if (a == "--samples") {
       if (!(v = value("--samples"))) return kBadInput;
       samples = *v;
+    } else if (a == "--random") {
+      if (!(v = value("--random"))) return kBadInput;
+      randoms.push_back(*v);
+    } else if (a == "--count") {
+      if (!(v = value("--count"))) return kBadInput;
+      if (!parseNumber(*v, randomCount) || randomCount < 1.0 || randomCount > kMaxPoses ||
+          randomCount != std::floor(randomCount)) {
+        std::cerr << "mbkin sweep: --count '" << *v << "' is not a whole number from 1 to 10,000,000\n";
+        return kBadInput;
+      }
+    } else if (a == "--seed") {
+      if (!(v = value("--seed"))) return kBadInput;
+      if (!parseNumber(*v, seed) || seed < 0.0 || seed > 9007199254740992.0 || seed != std::floor(seed)) {
+        std::cerr << "mbkin sweep: --seed '" << *v << "' is not a whole number from 0 to 2^53\n";
+        return kBadInput;
+      }
     } else if (a == "--out") {
       if (!(v = value("--out"))) return kBadInput;
       outFile = *v;
@@ -469,12 +514,20 @@ int sweep(const std::vector<std::string>& args) {
       return kBadInput;
     }
   }
-  if (file.empty() || outFile.empty() || (grids.empty() && samples.empty())) {
-    std::cerr << "mbkin sweep: needs a model file, --grid or --samples, and --out\n" << kSweepUsage;
+  if (file.empty() || outFile.empty() || (grids.empty() && samples.empty() && randoms.empty())) {
+    std::cerr << "mbkin sweep: needs a model file, --grid, --samples or --random, and --out\n" << kSweepUsage;
     return kBadInput;
   }
-  if (!grids.empty() && !samples.empty()) {
-    std::cerr << "mbkin sweep: give either --grid or --samples, not both\n";
+  if (int(!grids.empty()) + int(!samples.empty()) + int(!randoms.empty()) > 1) {
+    std::cerr << "mbkin sweep: give one of --grid, --samples and --random, not several\n";
+    return kBadInput;
+  }
+  if (!randoms.empty() && randomCount < 0.0) {
+    std::cerr << "mbkin sweep: --random needs --count N, the number of poses\n";
+    return kBadInput;
+  }
+  if (randoms.empty() && randomCount >= 0.0) {
+    std::cerr << "mbkin sweep: --count is the number of --random poses; give --random too\n";
     return kBadInput;
   }
   Plan p;
@@ -494,6 +547,20 @@ int sweep(const std::vector<std::string>& args) {
     std::vector<std::string> names;
     if (!samples.empty()) {
       readSamples(samples, names, p.rows);
+    } else if (!randoms.empty()) {
+      mbkin::InputSamples spec;
+      spec.seed = static_cast<std::uint64_t>(seed);
+      spec.count = static_cast<Eigen::Index>(randomCount);
+      for (const std::string& r : randoms) {
+        auto [name, d] = parseRandom(r);
+        names.push_back(name);
+        spec.slots.push_back(d);
+      }
+      // a table of the samples, as --samples reads one (held whole: --max-memory counts it)
+      p.rows.assign(static_cast<std::size_t>(spec.count), std::vector<double>(names.size()));
+      for (Eigen::Index k = 0; k < spec.count; ++k)
+        for (int j = 0; j < spec.slotCount(); ++j)
+          p.rows[static_cast<std::size_t>(k)][static_cast<std::size_t>(j)] = mbkin::sampleValue(spec, k, j);
     } else {
       double count = 1.0;
       for (const std::string& g : grids) {
