@@ -18,6 +18,11 @@
 //            transfers
 //   near_one_piece (device) the near poses pinned, but uploaded, solved and downloaded in one piece
 //            (setChunk(0)): the baseline of the pipeline in chunks of 65,536 poses over three queues
+//   tip_only (device) the near poses, but only the bucket tip's position and velocity come back (6
+//            numbers a pose, computed on the device: DeviceBatchSolver::setOutputs) instead of q, qd
+//            and qdd: against batch/device/near in the same run
+//   tip_envelope (device) the near poses, only the extremes of those 6 columns over the batch come
+//            back (and each pose's status, iterations and residual), reduced on the device
 //   near_with_cpu (device) the near poses split between the device and the CPU cores beside it
 //            (opencl::MultiDeviceBatchSolver, shares by measured rates): against batch/device/near
 //   pin_variants the near poses, each on its own geometry variant (every pin and both links within
@@ -220,7 +225,19 @@ void cpuVariants(benchmark::State& st) {
 }
 
 #ifdef MBKIN_BENCH_OPENCL
-// mode 0: pinned, 1: pageable, 2: pin variants, 3: pinned in one piece (no pipeline)
+// The bucket tip's position and velocity: what tip_only and tip_envelope ask for.
+const Outputs& tipOutputs() {
+  static const Outputs o = [] {
+    Outputs t;
+    t.addPoint("tip", backhoe::bucket.kId, backhoe::inBody(backhoe::geometry::kTip));
+    return t;
+  }();
+  return o;
+}
+const std::vector<std::string> kTipColumns{"tip.x", "tip.y", "tip.z", "tip.vx", "tip.vy", "tip.vz"};
+
+// mode 0: pinned, 1: pageable, 2: pin variants, 3: pinned in one piece (no pipeline), 4: only the
+// tip's position and velocity back, 5: only their envelope back
 void deviceBatch(benchmark::State& st, Guess g, int mode = 0) {
   const long N = st.range(0);
   const BatchInputs& in = inputs(N, g);
@@ -237,6 +254,10 @@ void deviceBatch(benchmark::State& st, Guess g, int mode = 0) {
   }
   solver->setPinnedTransfers(mode != 1);
   solver->setChunk(mode == 3 ? 0 : opencl::DeviceBatchSolver<Sys>::kChunk);
+  if (mode >= 4)
+    solver->setOutputs(tipOutputs(), {kTipColumns, mode == 4, mode == 5});
+  else
+    solver->clearOutputs();
   const BatchVariants<Sys> variants = var ? BatchVariants<Sys>(*var) : BatchVariants<Sys>();
   BatchResult res;
   solver->solve(in, res, variants);  // warm-up: the kernel build, the buffers
@@ -263,7 +284,17 @@ void deviceBatch(benchmark::State& st, Guess g, int mode = 0) {
   // up: the driver values (3 a driver), the guess, the varied model numbers; down: q, qd, qdd, the
   // status, the iterations and the residual
   const double upBytes = 8.0 * (3 * 3 + (in.guesses.size() > 0 ? Sys::kCoordinates : 0) + solver->variantNumbers() * (var ? 1 : 0));
-  const double downBytes = 8.0 * 3 * Sys::kCoordinates + 4 + 4 + 8;
+  double downBytes = 8.0 * 3 * Sys::kCoordinates + 4 + 4 + 8;
+  if (mode >= 4) {  // the chosen columns, or each chunk's work-groups' extremes (4 numbers a column)
+    const double nc = static_cast<double>(kTipColumns.size());
+    double partials = 0.0;
+    const long chunk = static_cast<long>(opencl::DeviceBatchSolver<Sys>::kChunk);
+    for (long b = 0; b < N; b += chunk) {
+      const long len = std::min(chunk, N - b), L = opencl::DeviceBatchSolver<Sys>::kEnvelopeLocal;
+      partials += static_cast<double>(std::max(1L, std::min<long>(opencl::DeviceBatchSolver<Sys>::kEnvelopeGroups, (len + L - 1) / L)));
+    }
+    downBytes = 4 + 4 + 8 + (mode == 4 ? 8.0 * nc : 8.0 * 4 * nc * partials / static_cast<double>(N));
+  }
   st.counters["bytes_per_pose"] = upBytes + downBytes;
   st.SetLabel(solver->runtime().info().name + " / " + solver->runtime().info().driverVersion);
 }
@@ -456,6 +487,13 @@ void registerAll() {
         b->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2)->Arg(N);
       }
     }
+  // chosen outputs against batch/device/near (registered below), in the same run
+  for (const int mode : {4, 5}) {
+    auto* b = benchmark::RegisterBenchmark(mode == 4 ? "batch/device/tip_only" : "batch/device/tip_envelope",
+                                           [mode](benchmark::State& st) { deviceBatch(st, Guess::Near, mode); });
+    b->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
+    for (long N : {100000L, 1000000L}) b->Arg(N);
+  }
   auto* mixed = benchmark::RegisterBenchmark("batch/device/near_with_cpu", deviceWithCpu);
   mixed->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.2);
   for (long N : {100000L, 1000000L}) mixed->Arg(N);

@@ -346,6 +346,147 @@ TEST_CASE("OpenCL batch (PoCL): a batch of input samples made on the device equa
              Catch::Matchers::Contains("a > b"));
 }
 
+namespace {
+
+// The oracle of chosen outputs: Outputs::evaluate on the CPU batch's pose k (all columns).
+std::vector<double> cpuOutputs(const InputBackhoe& sys, const Outputs& o, const BatchResult& c, Eigen::Index k) {
+  std::vector<double> row(static_cast<std::size_t>(o.columns()));
+  o.evaluate(sys, Eigen::VectorXd(c.q.col(k)), Eigen::VectorXd(c.qd.col(k)), Eigen::VectorXd(c.qdd.col(k)), row.data());
+  return row;
+}
+
+// The worst relative difference of the device's outputs (every column) from the oracle's, block of
+// three by block of three (a position, a velocity, ..., or a distance with its rates), over the poses
+// the CPU solved; a failed pose's outputs must be NaN, its status and message the CPU's.
+double worstOutputs(const InputBackhoe& sys, const Outputs& o, const BatchResult& d, const BatchResult& c) {
+  REQUIRE(d.size() == c.size());
+  REQUIRE(d.outputs.rows() == o.columns());
+  REQUIRE(d.outputs.cols() == c.size());
+  CHECK(d.q.rows() == 0);
+  double worst = 0.0;
+  for (Eigen::Index k = 0; k < c.size(); ++k) {
+    const std::size_t kk = static_cast<std::size_t>(k);
+    INFO("pose " << k << ": " << d.messages[kk] << " / " << c.messages[kk]);
+    REQUIRE(d.status[kk] == c.status[kk]);
+    CHECK(d.messages[kk] == c.messages[kk]);
+    if (c.status[kk] != Status::Success) {
+      CHECK(d.outputs.col(k).array().isNaN().all());
+      continue;
+    }
+    const std::vector<double> row = cpuOutputs(sys, o, c, k);
+    for (int b = 0; b < o.columns(); b += 3) {
+      double diff = 0.0, scale = 1e-300;
+      for (int i = b; i < b + 3; ++i) {
+        diff = std::max(diff, std::abs(d.outputs(i, k) - row[static_cast<std::size_t>(i)]));
+        scale = std::max(scale, std::abs(row[static_cast<std::size_t>(i)]));
+      }
+      worst = std::max(worst, diff / scale);
+    }
+  }
+  return worst;
+}
+
+}  // namespace
+
+TEST_CASE("OpenCL batch (PoCL): chosen outputs and their envelope computed on the device equal the CPU's",
+          "[batch][opencl][outputs]") {
+  using namespace backhoe;
+  const auto sys = makeInputBackhoe();
+  Outputs o;  // the bucket tip, a point of the arm, the tip's reach from the boom's foot, a cylinder's slide
+  o.addPoint("tip", bucket.kId, inBody(geometry::kTip));
+  o.addPoint("arm", arm.kId, {0.5, 0.2, 0.1});
+  o.addDistance("reach", -1, inBody(geometry::kC), bucket.kId, inBody(geometry::kTip));
+  o.addSlide("boom rod", boomBarrel.kId, {0, 0, 0}, {1, 0, 0}, boomRod.kId, {0, 0, 0});
+  BatchInputs in = randomInputs(300, 71u, true);
+  in.inputs(0, 17) = 2.5;                                        // out of stroke: the host answers
+  in.inputs(1, 142) = std::numeric_limits<double>::quiet_NaN();  // NaN driver value
+  in.inputs(2, 277) = 1.03;                                      // below the linkage toggle: no assembly
+  in.guesses.col(277) = initialGuess(in.inputs(0, 277), in.inputs(1, 277), 1.10);
+  const BatchResult c = BatchSolver<InputBackhoe>(sys).solve(in);
+  REQUIRE(c.failed() == 3);
+
+  opencl::DeviceBatchSolver<InputBackhoe> dev(sys, cpuDevice());
+  dev.setOutputs(o);
+  CHECK(dev.outputColumns() == o.columnNames());
+  const BatchResult d = dev.solve(in);
+  CHECK(dev.timing().hostPoses >= 3);
+  CHECK(dev.timing().hostPoses < 10);
+  const double worst = worstOutputs(sys, o, d, c);
+  CHECK(worst < 1e-10);
+  CHECK(d.envelope.empty());
+  WARN("chosen outputs: worst relative difference device vs CPU " << worst);
+
+  // every pose on the host (the first eight out of stroke: no pose to fix the elimination at)
+  BatchInputs allHost = in;
+  for (int k = 0; k < 8; ++k) allHost.inputs(0, k) = 2.5;
+  const BatchResult cAll = BatchSolver<InputBackhoe>(sys).solve(allHost);
+  opencl::DeviceBatchSolver<InputBackhoe> fresh(sys, cpuDevice());
+  fresh.setOutputs(o);
+  const BatchResult dAll = fresh.solve(allHost);
+  CHECK(fresh.timing().hostPoses == 300);
+  CHECK(worstOutputs(sys, o, dAll, cAll) < 1e-10);
+
+  // chosen columns and their envelope, in one piece, in chunks of 64, and the envelope alone
+  const std::vector<std::string> cols{"tip.x", "tip.z", "tip.vx", "tip.az", "reach", "reach.rate", "boom rod.acceleration"};
+  const std::vector<std::string> names = o.columnNames();
+  dev.setOutputs(o, {cols, true, true});
+  dev.setChunk(0);
+  const BatchResult whole = dev.solve(in);
+  REQUIRE(whole.outputs.rows() == 7);
+  const OutputEnvelope& env = whole.envelope;
+  REQUIRE(env.columns == cols);
+  CHECK(env.poses == c.succeeded());
+  for (std::size_t j = 0; j < cols.size(); ++j) {
+    INFO("column " << cols[j]);
+    const std::size_t col = static_cast<std::size_t>(std::find(names.begin(), names.end(), cols[j]) - names.begin());
+    // the oracle: min and max over the CPU's poses, evaluated on the host
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    Eigen::Index at[2] = {-1, -1};
+    for (Eigen::Index k = 0; k < c.size(); ++k) {
+      if (c.status[static_cast<std::size_t>(k)] != Status::Success) continue;
+      const double v = cpuOutputs(sys, o, c, k)[col];
+      CHECK(whole.outputs(static_cast<Eigen::Index>(j), k) == d.outputs(static_cast<Eigen::Index>(col), k));
+      if (v < lo) lo = v, at[0] = k;
+      if (v > hi) hi = v, at[1] = k;
+    }
+    const Eigen::Index jj = static_cast<Eigen::Index>(j);
+    CHECK(env.argmin[j] == at[0]);
+    CHECK(env.argmax[j] == at[1]);
+    CHECK(std::abs(env.min[jj] - lo) <= 1e-10 * std::max(1.0, std::abs(lo)));
+    CHECK(std::abs(env.max[jj] - hi) <= 1e-10 * std::max(1.0, std::abs(hi)));
+    // and exactly the extremes of the device's own per-pose outputs
+    CHECK(env.min[jj] == whole.outputs(jj, env.argmin[j]));
+    CHECK(env.max[jj] == whole.outputs(jj, env.argmax[j]));
+  }
+  dev.setChunk(64);
+  const BatchResult piped = dev.solve(in);
+  CHECK(dev.timing().chunks == 5);
+  CHECK(piped.outputs.cwiseEqual(whole.outputs).count() + piped.outputs.array().isNaN().count() ==
+        whole.outputs.size());
+  CHECK(piped.envelope.min == env.min);
+  CHECK(piped.envelope.max == env.max);
+  CHECK(piped.envelope.argmin == env.argmin);
+  CHECK(piped.envelope.argmax == env.argmax);
+  dev.setOutputs(o, {cols, false, true});  // only the envelope comes back
+  const BatchResult alone = dev.solve(in);
+  CHECK(alone.outputs.size() == 0);
+  CHECK(alone.status == c.status);
+  CHECK(alone.envelope.min == env.min);
+  CHECK(alone.envelope.argmax == env.argmax);
+
+  // refused: an angle, a column it does not have, nothing to bring back; then q, qd and qdd again
+  Outputs angle = o;
+  angle.addAngle("bucket angle", arm.kId, {0, 0, 1}, {1, 0, 0}, bucket.kId, {1, 0, 0});
+  CHECK_THROWS_WITH(dev.setOutputs(angle), Catch::Contains("output 'bucket angle' is an angle"));
+  CHECK_THROWS_WITH(dev.setOutputs(o, {{"tip.x", "tip.w"}, true, false}), Catch::Contains("no column 'tip.w'"));
+  CHECK_THROWS_WITH(dev.setOutputs(o, {{}, false, false}), Catch::Contains("nothing would come back"));
+  dev.clearOutputs();
+  dev.setChunk(0);
+  const BatchResult full = dev.solve(in);
+  CHECK(full.outputs.size() == 0);
+  CHECK(worstDeviceVsCpu(full, c) < 1e-10);
+}
+
 #else
 
 TEST_CASE("OpenCL batch: not built (mbkin::opencl is off)", "[batch][opencl]") {

@@ -88,8 +88,29 @@ inline std::string checkOptions(const BatchOptions& o) {
   return "";
 }
 
+/// \brief The extremes of each chosen output column over the poses of a batch that succeeded: the
+///        envelope's extreme points (opencl::DeviceBatchSolver::setOutputs, reduced on the device).
+///
+/// A column's minimum is the smallest value of that column over the solved poses and argmin the pose
+/// where it is reached, the smallest pose index among equal values (so the result does not depend on
+/// the order or the grouping in which the poses were reduced); likewise the maximum. NaN values (the
+/// rate of a zero distance) are left out; a column without a value has NaN extremes and index -1.
+struct OutputEnvelope {
+  std::vector<std::string> columns;          ///< the columns' names (Outputs::columnNames(), those chosen)
+  Eigen::VectorXd min;                       ///< per column, the smallest value
+  Eigen::VectorXd max;                       ///< per column, the largest value
+  std::vector<Eigen::Index> argmin;          ///< per column, the pose of the smallest value (-1: none)
+  std::vector<Eigen::Index> argmax;          ///< per column, the pose of the largest value (-1: none)
+  Eigen::Index poses = 0;                    ///< the poses that succeeded, which the envelope is over
+  /// \brief True when no envelope was asked for.
+  bool empty() const { return columns.empty(); }
+};
+
 /// \brief The results of a batch: positions, velocities and accelerations (n x N, one column per
 ///        pose) and a status, iteration count, residual and message per pose.
+///
+/// A device batch told to return chosen outputs instead (opencl::DeviceBatchSolver::setOutputs) has
+/// q, qd and qdd of 0 rows, \p outputs (the chosen columns x N) and, when asked, \p envelope.
 ///
 /// A failed pose keeps its last iterate in \p q (and zero velocities and accelerations); its message
 /// says why, in the words of KinematicSolver. \p error is set, and N is 0, only when the batch as a
@@ -104,6 +125,10 @@ struct BatchResult {
   Eigen::VectorXd residual;         ///< max-norm of \f$\Phi\f$ at each pose's final iterate
   std::vector<std::string> messages;  ///< per pose: empty on success, else the cause in words
   std::string error;                ///< a malformed batch: what is wrong (then no pose was solved)
+  /// Chosen outputs, one column per pose (opencl::DeviceBatchSolver::setOutputs): a failed pose's are
+  /// NaN. Empty when the batch returns q, qd and qdd, or only the envelope.
+  Eigen::MatrixXd outputs;
+  OutputEnvelope envelope;          ///< the chosen outputs' extremes, when asked for (else empty)
 
   /// \brief Number of poses.
   Eigen::Index size() const { return static_cast<Eigen::Index>(status.size()); }
@@ -137,6 +162,8 @@ struct BatchResult {
     residual.resize(poses);
     messages.assign(static_cast<std::size_t>(poses), std::string());
     error.clear();
+    outputs.resize(0, 0);
+    envelope = OutputEnvelope{};
   }
 };
 

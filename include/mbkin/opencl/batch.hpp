@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <memory>
@@ -30,6 +31,7 @@
 #include <vector>
 
 #include "../batch/batch_solver.hpp"
+#include "../analysis/outputs.hpp"
 #include "../batch/samples.hpp"
 #include "../linalg/elimination.hpp"
 #include "../linalg/sparse_policy.hpp"
@@ -56,7 +58,39 @@ struct BatchTiming {
   int chunks = 1;
 };
 
+/// \brief What a device batch with chosen outputs brings back (DeviceBatchSolver::setOutputs).
+struct DeviceOutputOptions {
+  /// The columns to compute, by name (Outputs::columnNames(): "tip.x", ..., "tip.az", "L", "L.rate",
+  /// ...), in the order given; empty: every column of the outputs.
+  std::vector<std::string> columns;
+  bool perPose = true;    ///< every pose's chosen columns come back (BatchResult::outputs)
+  bool envelope = false;  ///< their extremes over the solved poses, reduced on the device (BatchResult::envelope)
+};
+
 namespace detail {
+
+/// \brief Whether (\p v, pose \p i) comes before (\p m, pose \p mi) as a minimum (or, with \p max, a
+///        maximum) of an OutputEnvelope: a smaller (larger) value, or the same value at a smaller
+///        pose; a NaN value or a pose below 0 never does, and anything does before mi < 0 (none yet).
+///        The rule of kernels/batch_outputs.cl.
+inline bool envelopeTakes(double v, Eigen::Index i, double m, Eigen::Index mi, bool max) {
+  if (i < 0 || std::isnan(v)) return false;
+  if (mi < 0) return true;
+  return (max ? v > m : v < m) || (v == m && i < mi);
+}
+
+/// \brief Merges value \p v of column \p c at pose \p i into \p e.
+inline void envelopeMerge(OutputEnvelope& e, Eigen::Index c, double v, Eigen::Index i) {
+  const std::size_t cc = static_cast<std::size_t>(c);
+  if (envelopeTakes(v, i, e.min[c], e.argmin[cc], false)) {
+    e.min[c] = v;
+    e.argmin[cc] = i;
+  }
+  if (envelopeTakes(v, i, e.max[c], e.argmax[cc], true)) {
+    e.max[c] = v;
+    e.argmax[cc] = i;
+  }
+}
 
 /// \brief The value, rate and second rate of driver \p c at \p t for the pose's input values \p inputs
 ///        (null: none) into \p out (its shape's drive(), which also checks a cylinder's stroke); false
@@ -364,7 +398,9 @@ class DeviceBatchSolver {
       return;
     }
     const Eigen::Index N = mbkin::detail::batchSize(in, nv);
-    out.resize(n_, N);
+    const bool chosen = hasOutputs();  // chosen outputs instead of q, qd and qdd
+    out.resize(chosen ? 0 : n_, N);
+    if (chosen) beginOutputs(out, N);
     if (N == 0) return;
     const BatchVariants<Sys>* var = variants.given() ? &variants : nullptr;
     if (!prepared_) {
@@ -390,7 +426,9 @@ class DeviceBatchSolver {
       if (!prepared_) {  // nothing to fix the elimination at: the host solves everything
         std::vector<Eigen::Index> all(static_cast<std::size_t>(N));
         for (Eigen::Index k = 0; k < N; ++k) all[static_cast<std::size_t>(k)] = k;
-        if (spec)
+        if (chosen)
+          hostOutputs(in, all, out, variants, spec);
+        else if (spec)
           hostSamples(*spec, in, all, out);
         else
           host_.solveSubset(in, all, out, variants);
@@ -447,6 +485,20 @@ class DeviceBatchSolver {
       return l == 0 ? rt_->queue() : lanes_[l - 1];
     };
     timing_.chunks = static_cast<int>(chunks);
+    const std::size_t nc = outCols_.size();  // chosen columns (0: q, qd and qdd)
+    if (chosen) {
+      ensureOutputBuffers(n, chunks);
+      int oa = 1;  // argument 0, the end of the chunk's poses, is set for each chunk
+      cl_int oe = CL_SUCCESS;
+      for (const cl::Buffer* b : {&bQ_, &bQd_, &bQdd_, &bDrv_, &bStatus_, &bOut_})
+        if (oe == CL_SUCCESS) oe = outKernel_.setArg(oa++, *b);
+      if (outOpt_.envelope) {  // arguments 0, 1 and 5, the chunk's poses and its slot, for each chunk
+        if (oe == CL_SUCCESS) oe = envKernel_.setArg(2, bOut_);
+        if (oe == CL_SUCCESS) oe = envKernel_.setArg(3, bStatus_);
+        if (oe == CL_SUCCESS) oe = envKernel_.setArg(4, bPartial_);
+      }
+      check(oe, "outputs kernel arguments");
+    }
     const double* guessSrc = perPose ? in.guesses.data() : in.guess.data();
     if (pinned_ && perPose) {  // through pinned memory, copied on every core
       if (!stGuess_) stGuess_ = std::make_unique<detail::PinnedStaging>(*rt_);
@@ -486,7 +538,8 @@ class DeviceBatchSolver {
     double* staged = nullptr;  // q, qd and qdd in pinned memory, one block after the other
     if (pinned_) {
       if (!stOut_) stOut_ = std::make_unique<detail::PinnedStaging>(*rt_);
-      staged = stOut_->ensure(3 * sizeof(double) * n * nq);
+      staged = stOut_->ensure(chosen ? sizeof(double) * std::max<std::size_t>(1, outOpt_.perPose ? n * nc : 1)
+                                     : 3 * sizeof(double) * n * nq);
     }
     double* const to[3] = {out.q.data(), out.qd.data(), out.qdd.data()};  // n_ x N, column by column
     const cl::Buffer* const from[3] = {&bQ_, &bQd_, &bQdd_};
@@ -519,15 +572,45 @@ class DeviceBatchSolver {
                                  cl::NDRange(local));
       if (e != CL_SUCCESS)
         throw Error(ErrorKind::LaunchFailed, "cannot launch mbkin_batch_solve for " + std::to_string(len) + " poses", e);
+      if (chosen) {  // the chunk's outputs from its poses in device memory, then their extremes
+        check(outKernel_.setArg(0, static_cast<cl_int>(b + len)), "outputs kernel arguments");
+        e = q.enqueueNDRangeKernel(outKernel_, cl::NDRange(b), cl::NDRange((len + local - 1) / local * local),
+                                   cl::NDRange(local));
+        if (e != CL_SUCCESS)
+          throw Error(ErrorKind::LaunchFailed, "cannot launch mbkin_batch_outputs for " + std::to_string(len) + " poses", e);
+        if (outOpt_.envelope) {
+          const std::size_t groups = envelopeGroups(len), L = static_cast<std::size_t>(kEnvelopeLocal);
+          e = envKernel_.setArg(0, static_cast<cl_int>(b));
+          if (e == CL_SUCCESS) e = envKernel_.setArg(1, static_cast<cl_int>(b + len));
+          if (e == CL_SUCCESS) e = envKernel_.setArg(5, static_cast<cl_int>(c * kEnvelopeGroups));
+          check(e, "envelope kernel arguments");
+          e = q.enqueueNDRangeKernel(envKernel_, cl::NullRange, cl::NDRange(groups * L), cl::NDRange(L));
+          if (e != CL_SUCCESS)
+            throw Error(ErrorKind::LaunchFailed, "cannot launch mbkin_batch_envelope for " + std::to_string(len) + " poses", e);
+        }
+      }
       if (!overlap) {
         rt_->finish();
         lap(timing_.kernel);
       }
-      const std::size_t bytes = sizeof(double) * len * nq, at = sizeof(double) * b * nq;
-      for (std::size_t i = 0; i < 3; ++i)
-        check(q.enqueueReadBuffer(*from[i], CL_FALSE, at, bytes, staged ? staged + i * n * nq + b * nq : to[i] + b * nq,
-                                  nullptr, &arrived[c][i]),
-              "poses");
+      if (chosen) {  // only the chosen outputs and the groups' extremes come back
+        if (outOpt_.perPose)
+          check(q.enqueueReadBuffer(bOut_, CL_FALSE, sizeof(double) * b * nc, sizeof(double) * len * nc,
+                                    (staged ? staged : out.outputs.data()) + b * nc, nullptr, &arrived[c][0]),
+                "outputs");
+        if (outOpt_.envelope) {
+          const std::size_t at = c * static_cast<std::size_t>(kEnvelopeGroups) * nc * 4;
+          check(q.enqueueReadBuffer(bPartial_, CL_FALSE, sizeof(double) * at, sizeof(double) * envelopeGroups(len) * nc * 4,
+                                    envPartial_.data() + at),
+                "the envelope");
+        }
+      } else {
+        const std::size_t bytes = sizeof(double) * len * nq, at = sizeof(double) * b * nq;
+        for (std::size_t i = 0; i < 3; ++i)
+          check(q.enqueueReadBuffer(*from[i], CL_FALSE, at, bytes,
+                                    staged ? staged + i * n * nq + b * nq : to[i] + b * nq, nullptr, &arrived[c][i]),
+                "poses");
+      }
       check(q.enqueueReadBuffer(bStatus_, CL_FALSE, sizeof(cl_int) * b, sizeof(cl_int) * len, status_.data() + b),
             "statuses");
       check(q.enqueueReadBuffer(bIter_, CL_FALSE, sizeof(cl_int) * b, sizeof(cl_int) * len, out.iterations.data() + b),
@@ -539,6 +622,14 @@ class DeviceBatchSolver {
     // in order, each block copied out of pinned memory on every core while the next ones travel
     for (std::size_t c = 0; c < chunks; ++c) {
       const std::size_t b = c * chunk, len = std::min(chunk, n - b);
+      if (chosen) {
+        if (outOpt_.perPose) {
+          check(arrived[c][0].wait(), "outputs");
+          if (staged)
+            detail::parallelCopy(out.outputs.data() + b * nc, staged + b * nc, sizeof(double) * len * nc, copyThreads());
+        }
+        continue;
+      }
       for (std::size_t i = 0; i < 3; ++i) {
         check(arrived[c][i].wait(), "poses");
         if (staged)
@@ -551,7 +642,20 @@ class DeviceBatchSolver {
     std::vector<Eigen::Index> again;
     for (std::size_t k = 0; k < n; ++k)
       if (status_[k] != 0 || hostOnly_[k]) again.push_back(static_cast<Eigen::Index>(k));
-    if (!again.empty()) {
+    if (chosen) {
+      if (outOpt_.envelope)  // every group's extremes, merged by the kernel's rule
+        for (std::size_t c = 0; c < chunks; ++c) {
+          const std::size_t b = c * chunk, len = std::min(chunk, n - b);
+          for (std::size_t g = 0; g < envelopeGroups(len); ++g)
+            for (std::size_t j = 0; j < nc; ++j) {
+              const double* x = envPartial_.data() + ((c * kEnvelopeGroups + g) * nc + j) * 4;
+              const Eigen::Index col = static_cast<Eigen::Index>(j);
+              if (x[1] >= 0.0) detail::envelopeMerge(out.envelope, col, x[0], static_cast<Eigen::Index>(x[1]));
+              if (x[3] >= 0.0) detail::envelopeMerge(out.envelope, col, x[2], static_cast<Eigen::Index>(x[3]));
+            }
+        }
+      hostOutputs(in, again, out, variants, spec);
+    } else if (!again.empty()) {
       if (spec)
         hostSamples(*spec, in, again, out);
       else
@@ -696,6 +800,81 @@ class DeviceBatchSolver {
   ///        100 MB of poses down a chunk).
   static constexpr std::size_t kChunk = 65536;
 
+  /// \brief From now on every batch returns the chosen columns of \p outputs instead of q, qd and qdd
+  ///        (BatchResult::outputs, one column per pose, with options.perPose) and/or their extremes
+  ///        over the solved poses (BatchResult::envelope, with options.envelope), computed on the
+  ///        device from each pose where it was solved; only those, the statuses, iterations and
+  ///        residuals cross the bus (docs/batch.md, "Ask only for what you need"). q, qd and qdd of
+  ///        the result have 0 rows. A pose the host solves again gets its outputs from the host's
+  ///        solution by Outputs::evaluate; a failed pose's are NaN and it is left out of the envelope.
+  ///        The device computes points, distances and slides, exactly as Outputs::evaluate does.
+  /// \throws Error(ErrorKind::InvalidArgument) naming the output or column: an angle output (the
+  ///         device does not compute those), a body the system does not have, a column name that
+  ///         outputs.columnNames() does not have, no outputs, or neither perPose nor envelope
+  void setOutputs(const Outputs& outputs, DeviceOutputOptions options = {}) {
+    const auto refuse = [](const std::string& why) {
+      throw Error(ErrorKind::InvalidArgument, "mbkin::opencl::DeviceBatchSolver::setOutputs: " + why);
+    };
+    if (outputs.empty()) refuse("no outputs (clearOutputs() returns q, qd and qdd again)");
+    if (!options.perPose && !options.envelope)
+      refuse("neither perPose nor envelope: nothing would come back");
+    const int nb = mbkin::detail::SystemFacts<Sys>::bodies(sys_);
+    for (const OutputQuantity& q : outputs.quantities()) {
+      const std::string why = deviceOutputRefusal(q);
+      if (!why.empty()) refuse(why);
+      if (q.bodyI >= nb || q.bodyJ >= nb)
+        refuse("output '" + q.name + "' names body " + std::to_string(std::max(q.bodyI, q.bodyJ)) +
+               ", and the system has " + std::to_string(nb));
+    }
+    const std::vector<std::string> names = outputs.columnNames();
+    std::vector<int> cols;
+    std::vector<std::string> chosen;
+    if (options.columns.empty()) {
+      for (int c = 0; c < static_cast<int>(names.size()); ++c) cols.push_back(c);
+      chosen = names;
+    } else {
+      for (const std::string& n : options.columns) {
+        const auto it = std::find(names.begin(), names.end(), n);
+        if (it == names.end())
+          refuse("the outputs have no column '" + n + "' (their columns are " + names.front() + ", ..., " +
+                 names.back() + ": Outputs::columnNames())");
+        cols.push_back(static_cast<int>(it - names.begin()));
+        chosen.push_back(n);
+      }
+    }
+    const char* common = kernels::find("batch_common");
+    const char* reduce = kernels::find("batch_outputs");
+    if (!common || !reduce) throw Error(ErrorKind::Runtime, "kernels/batch_common.cl or batch_outputs.cl is not embedded");
+    std::string src = std::string(common) + "\n" + batchOutputsSource(sys_, outputs, cols) + "\n" + reduce;
+    cl::Program prog = rt_->program("mbkin_batch_outputs", src, "-cl-std=CL1.2");
+    cl_int err = CL_SUCCESS;
+    cl::Kernel outK(prog, "mbkin_batch_outputs", &err);
+    if (err == CL_SUCCESS) envKernel_ = cl::Kernel(prog, "mbkin_batch_envelope", &err);
+    if (err != CL_SUCCESS) throw Error(ErrorKind::BuildFailed, "the outputs program has no kernel", err);
+    outKernel_ = outK;
+    outputs_ = outputs;
+    outOpt_ = std::move(options);
+    outCols_ = std::move(cols);
+    outNames_ = std::move(chosen);
+    outSource_ = std::move(src);
+  }
+  /// \brief Batches return q, qd and qdd again (the default).
+  void clearOutputs() {
+    outCols_.clear();
+    outNames_.clear();
+    outputs_ = Outputs{};
+  }
+  /// \brief Whether batches return chosen outputs (setOutputs()).
+  bool hasOutputs() const { return !outCols_.empty(); }
+  /// \brief The names of the chosen columns, in the order of BatchResult::outputs' rows.
+  const std::vector<std::string>& outputColumns() const { return outNames_; }
+  /// \brief The program text of the outputs kernel and the envelope's reduction (after setOutputs()).
+  const std::string& outputsSource() const { return outSource_; }
+  /// \brief Work-groups of the envelope's reduction per chunk (each brings back 4 numbers a column).
+  static constexpr int kEnvelopeGroups = 128;
+  /// \brief Work-items per work-group of the envelope's reduction (MBKIN_RL of kernels/batch_outputs.cl).
+  static constexpr int kEnvelopeLocal = 64;
+
  private:
   // The fixed pivots are trusted further than SparseLUPolicy trusts its own (it re-analyses above a
   // growth of 1e3): the device checks the position by Phi itself and the velocity and acceleration by
@@ -755,6 +934,9 @@ class DeviceBatchSolver {
     const std::size_t P = nominalGeo_.size();
     if (var && geoSlots_.empty()) geoSlots_.assign(P, -1);
     const int threads = std::max(1, host_.threadsFor(N / 64));
+    // harmless driver values for a pose the host solves; with chosen outputs NaN, so that the device
+    // reports the pose as non-finite and the envelope's reduction leaves it out
+    const double hostValue = hasOutputs() ? std::numeric_limits<double>::quiet_NaN() : 1.0;
     for (int pass = 0;; ++pass) {
       if (var) geo_.resize(std::max<std::size_t>(1, static_cast<std::size_t>(N) * geoCount_));
       std::vector<std::vector<char>> clash(static_cast<std::size_t>(threads));
@@ -807,7 +989,7 @@ class DeviceBatchSolver {
           }
           hostOnly_[kk] = ok ? 0 : 1;
           if (!ok)
-            for (int i = 0; i < nd_; ++i) out[i] = 1.0;  // harmless values; the host solves this pose
+            for (int i = 0; i < nd_; ++i) out[i] = hostValue;  // the host solves this pose
         }
       };
       std::vector<std::thread> pool;
@@ -835,6 +1017,108 @@ class DeviceBatchSolver {
     }
   }
 
+  // The device's outputs of a batch of n poses in chunks and the groups' extremes of each chunk.
+  void ensureOutputBuffers(std::size_t n, std::size_t chunks) {
+    const std::size_t nc = outCols_.size();
+    if (n * nc > outCapacity_) {
+      const std::size_t c = std::max(n * nc, outCapacity_ + outCapacity_ / 2);
+      bOut_ = rt_->allocate(sizeof(double) * c, CL_MEM_READ_WRITE);
+      outCapacity_ = c;
+    }
+    const std::size_t partials = outOpt_.envelope ? chunks * static_cast<std::size_t>(kEnvelopeGroups) * nc * 4 : 0;
+    if (partials > partialCapacity_) {
+      bPartial_ = rt_->allocate(sizeof(double) * partials, CL_MEM_READ_WRITE);
+      partialCapacity_ = partials;
+    }
+    envPartial_.assign(std::max<std::size_t>(1, partials), 0.0);
+  }
+  static std::size_t envelopeGroups(std::size_t poses) {
+    const std::size_t L = static_cast<std::size_t>(kEnvelopeLocal);
+    return std::max<std::size_t>(1, std::min<std::size_t>(static_cast<std::size_t>(kEnvelopeGroups), (poses + L - 1) / L));
+  }
+
+  // Sizes the chosen outputs of a batch of N poses: NaN until a pose gets its own; the envelope empty.
+  void beginOutputs(BatchResult& out, Eigen::Index N) const {
+    const Eigen::Index nc = static_cast<Eigen::Index>(outCols_.size());
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    if (outOpt_.perPose) out.outputs.resize(nc, N);
+    if (outOpt_.envelope) {
+      out.envelope.columns = outNames_;
+      out.envelope.min = Eigen::VectorXd::Constant(nc, nan);
+      out.envelope.max = Eigen::VectorXd::Constant(nc, nan);
+      out.envelope.argmin.assign(static_cast<std::size_t>(nc), -1);
+      out.envelope.argmax.assign(static_cast<std::size_t>(nc), -1);
+    }
+  }
+
+  // The poses \p which of the batch solved again on the host (all of them when nothing could be
+  // prepared), with chosen outputs: their statuses, messages and outputs from the host's solution
+  // (Outputs::evaluate), NaN where it fails; their values join the envelope, whose pose count is
+  // set. The host solves them as a batch of their own, or, with geometry variants, in their own
+  // columns of a result of the batch's size, so that a variant that cannot be made is named by its pose.
+  void hostOutputs(const BatchInputs& in, const std::vector<Eigen::Index>& which, BatchResult& out,
+                   const BatchVariants<Sys>& variants, const InputSamples* spec) {
+    const Eigen::Index M = static_cast<Eigen::Index>(which.size());
+    if (M > 0) {
+      BatchResult r;
+      if (variants.given()) {
+        r.resize(n_, out.size());
+        host_.solveSubset(in, which, r, variants);
+      } else {
+        r = host_.solve(subsetOf(in, which, spec));
+      }
+      const Eigen::Index nc = static_cast<Eigen::Index>(outCols_.size());
+      std::vector<double> row(static_cast<std::size_t>(std::max(1, outputs_.columns())));
+      Eigen::VectorXd mine(nc);
+      for (Eigen::Index i = 0; i < M && r.error.empty(); ++i) {
+        const Eigen::Index k = which[static_cast<std::size_t>(i)], j = variants.given() ? k : i;
+        const std::size_t kk = static_cast<std::size_t>(k), jj = static_cast<std::size_t>(j);
+        out.times[k] = r.times[j];
+        out.status[kk] = r.status[jj];
+        out.iterations[kk] = r.iterations[jj];
+        out.residual[k] = r.residual[j];
+        out.messages[kk] = r.messages[jj];
+        mine.setConstant(std::numeric_limits<double>::quiet_NaN());
+        if (r.status[jj] == Status::Success) {
+          outputs_.evaluate(sys_, Eigen::VectorXd(r.q.col(j)), Eigen::VectorXd(r.qd.col(j)),
+                            Eigen::VectorXd(r.qdd.col(j)), row.data());
+          for (Eigen::Index c = 0; c < nc; ++c) mine[c] = row[static_cast<std::size_t>(outCols_[static_cast<std::size_t>(c)])];
+          if (outOpt_.envelope)
+            for (Eigen::Index c = 0; c < nc; ++c) detail::envelopeMerge(out.envelope, c, mine[c], k);
+        }
+        if (outOpt_.perPose) out.outputs.col(k) = mine;
+      }
+    }
+    if (outOpt_.envelope) out.envelope.poses = out.succeeded();
+  }
+
+  // The poses \p which of \p in (their samples from \p spec, when given) as a batch of their own.
+  static BatchInputs subsetOf(const BatchInputs& in, const std::vector<Eigen::Index>& which, const InputSamples* spec) {
+    const Eigen::Index M = static_cast<Eigen::Index>(which.size());
+    const auto col = [&](Eigen::Index i) { return which[static_cast<std::size_t>(i)]; };
+    const auto columns = [&](const Eigen::MatrixXd& from, Eigen::MatrixXd& to) {
+      if (from.size() == 0) return;
+      to.resize(from.rows(), M);
+      for (Eigen::Index i = 0; i < M; ++i) to.col(i) = from.col(col(i));
+    };
+    BatchInputs sub;
+    if (spec) {
+      sub.inputs.resize(spec->slotCount(), M);
+      for (Eigen::Index i = 0; i < M; ++i) fillSamples(*spec, col(i), 1, sub.inputs.col(i).data());
+    } else {
+      if (in.times.size() > 0) {
+        sub.times.resize(M);
+        for (Eigen::Index i = 0; i < M; ++i) sub.times[i] = in.times[col(i)];
+      }
+      columns(in.inputs, sub.inputs);
+      columns(in.inputRates, sub.inputRates);
+      columns(in.inputAccelerations, sub.inputAccelerations);
+    }
+    columns(in.guesses, sub.guesses);
+    if (in.guesses.size() == 0) sub.guess = in.guess;
+    return sub;
+  }
+
   void ensureBuffers(std::size_t n, std::size_t guessCount, std::size_t geoCount) {
     if (geoCount > geoCapacity_) {
       const std::size_t c = std::max(geoCount, geoCapacity_ + geoCapacity_ / 2);
@@ -844,10 +1128,11 @@ class DeviceBatchSolver {
     if (n > capacity_) {
       const std::size_t c = std::max(n, capacity_ + capacity_ / 2);
       bDrv_ = rt_->allocate(sizeof(double) * c * static_cast<std::size_t>(std::max(1, nd_)), CL_MEM_READ_ONLY);
-      bQ_ = rt_->allocate(sizeof(double) * c * static_cast<std::size_t>(n_), CL_MEM_WRITE_ONLY);
-      bQd_ = rt_->allocate(sizeof(double) * c * static_cast<std::size_t>(n_), CL_MEM_WRITE_ONLY);
-      bQdd_ = rt_->allocate(sizeof(double) * c * static_cast<std::size_t>(n_), CL_MEM_WRITE_ONLY);
-      bStatus_ = rt_->allocate(sizeof(cl_int) * c, CL_MEM_WRITE_ONLY);
+      // read and write: the outputs kernel reads the poses and statuses where they were solved
+      bQ_ = rt_->allocate(sizeof(double) * c * static_cast<std::size_t>(n_), CL_MEM_READ_WRITE);
+      bQd_ = rt_->allocate(sizeof(double) * c * static_cast<std::size_t>(n_), CL_MEM_READ_WRITE);
+      bQdd_ = rt_->allocate(sizeof(double) * c * static_cast<std::size_t>(n_), CL_MEM_READ_WRITE);
+      bStatus_ = rt_->allocate(sizeof(cl_int) * c, CL_MEM_READ_WRITE);
       bIter_ = rt_->allocate(sizeof(cl_int) * c, CL_MEM_WRITE_ONLY);
       bRes_ = rt_->allocate(sizeof(double) * c, CL_MEM_WRITE_ONLY);
       capacity_ = c;
@@ -887,6 +1172,16 @@ class DeviceBatchSolver {
   cl::Kernel sampleKernel_;                             // mbkin_batch_samples, for batches of input samples
   cl::Buffer bSParams_, bSSlot_, bSFixed_, bSBounds_;  // its description: distributions, drivers' slots
   std::size_t capacity_ = 0, guessCapacity_ = 0;
+  // chosen outputs (setOutputs): what to compute, the kernels, their buffers
+  Outputs outputs_;
+  DeviceOutputOptions outOpt_;
+  std::vector<int> outCols_;  // the chosen columns' indices in outputs_.columnNames(); empty: q, qd, qdd
+  std::vector<std::string> outNames_;
+  std::string outSource_;
+  cl::Kernel outKernel_, envKernel_;  // mbkin_batch_outputs, mbkin_batch_envelope
+  cl::Buffer bOut_, bPartial_;
+  std::vector<double> envPartial_;  // the groups' extremes, kEnvelopeGroups a chunk, 4 numbers a column
+  std::size_t outCapacity_ = 0, partialCapacity_ = 0;
 };
 
 }  // namespace mbkin::opencl
