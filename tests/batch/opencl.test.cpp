@@ -467,6 +467,13 @@ TEST_CASE("OpenCL batch (PoCL): chosen outputs and their envelope computed on th
   CHECK(piped.envelope.max == env.max);
   CHECK(piped.envelope.argmin == env.argmin);
   CHECK(piped.envelope.argmax == env.argmax);
+  dev.setPinnedTransfers(false);  // the outputs read straight into the result, chunk by chunk
+  const BatchResult pageable = dev.solve(in);
+  CHECK(pageable.outputs.cwiseEqual(whole.outputs).count() + pageable.outputs.array().isNaN().count() ==
+        whole.outputs.size());
+  CHECK(pageable.envelope.min == env.min);
+  CHECK(pageable.envelope.argmin == env.argmin);
+  dev.setPinnedTransfers(true);
   dev.setOutputs(o, {cols, false, true});  // only the envelope comes back
   const BatchResult alone = dev.solve(in);
   CHECK(alone.outputs.size() == 0);

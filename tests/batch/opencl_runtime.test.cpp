@@ -147,6 +147,30 @@ TEST_CASE("OpenCL batch on a RuntimeSystem (PoCL): the backhoe's kernel and pose
   CHECK(worstDeviceVsCpu(d, f) < 1e-12);  // statuses and messages of the compile-time path too
   WARN("backhoe, " << N << " poses: run-time vs compile-time device " << vsFixed << ", vs the CPU " << vsCpu << "; "
                    << dev.timing().hostPoses << " poses solved again on the host");
+
+  // chosen outputs (setOutputs): the compile-time path's program text, and Outputs::evaluate's numbers
+  Outputs o;
+  const Vec3 tip = backhoe::inBody(backhoe::geometry::kTip);
+  o.addPoint("tip", backhoe::bucket.kId, tip);
+  o.addDistance("reach", -1, backhoe::inBody(backhoe::geometry::kC), backhoe::bucket.kId, tip);
+  dev.setOutputs(o, {{}, true, true});
+  fixed.setOutputs(o, {{}, true, true});
+  CHECK(dev.outputsSource() == fixed.outputsSource());
+  const BatchResult dOut = dev.solve(in), fOut = fixed.solve(in);
+  REQUIRE(dOut.outputs.rows() == 12);
+  CHECK(dOut.status == f.status);
+  CHECK(dOut.envelope.argmin == fOut.envelope.argmin);
+  CHECK(dOut.envelope.argmax == fOut.envelope.argmax);
+  std::vector<double> row(12);
+  double worst = 0.0;
+  for (Eigen::Index k = 0; k < N; ++k) {
+    if (c.status[static_cast<std::size_t>(k)] != Status::Success) continue;
+    o.evaluate(rsys, Eigen::VectorXd(c.q.col(k)), Eigen::VectorXd(c.qd.col(k)), Eigen::VectorXd(c.qdd.col(k)), row.data());
+    for (Eigen::Index i = 0; i < 12; ++i)
+      worst = std::max(worst, std::abs(dOut.outputs(i, k) - row[static_cast<std::size_t>(i)]) /
+                                  std::max(1.0, std::abs(row[static_cast<std::size_t>(i)])));
+  }
+  CHECK(worst < 1e-10);
 }
 
 TEST_CASE("OpenCL batch on a RuntimeSystem (PoCL): poses beyond reach are answered by the host as on the "
