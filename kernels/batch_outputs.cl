@@ -52,3 +52,39 @@ kernel void mbkin_batch_envelope(const int first, const int end, global const do
       barrier(CLK_LOCAL_MEM_FENCE);
     }
 }
+
+// Histograms of chosen columns over the poses the device solved: histogram h counts column column[h]
+// over the bins of edges[edgeAt[h] .. edgeAt[h + 1]) (m edges: bin i is [e_i, e_i+1), the last closed)
+// into counts[countAt[h] + 0] (below e_0), counts[countAt[h] + 1 + i] (bin i) and
+// counts[countAt[h] + m] (above e_m-1). Integer counts: the same whatever the order of the increments.
+// One work-item a pose, p from the global offset below end.
+kernel void mbkin_batch_histogram(const int end, global const double* out, global const int* status,
+                                  const int histograms, global const int* column, global const int* edgeAt,
+                                  global const double* edges, global const int* countAt,
+                                  global uint* counts) {
+  const int p = get_global_id(0);
+  if (p >= end || status[p] != 0) return;
+  for (int h = 0; h < histograms; ++h) {
+    const double v = out[(size_t)p * MBKIN_NOUT + column[h]];
+    if (isnan(v)) continue;
+    global const double* e = edges + edgeAt[h];
+    const int m = edgeAt[h + 1] - edgeAt[h];
+    int slot;
+    if (v < e[0]) {
+      slot = 0;
+    } else if (v > e[m - 1]) {
+      slot = m;
+    } else {
+      int lo = 0, hi = m - 1;  // e[lo] <= v <= e[hi]
+      while (hi - lo > 1) {
+        const int mid = (lo + hi) / 2;
+        if (v < e[mid])
+          hi = mid;
+        else
+          lo = mid;
+      }
+      slot = 1 + lo;
+    }
+    atomic_inc(counts + countAt[h] + slot);
+  }
+}

@@ -429,13 +429,42 @@ TEST_CASE("OpenCL batch (PoCL): chosen outputs and their envelope computed on th
   // chosen columns and their envelope, in one piece, in chunks of 64, and the envelope alone
   const std::vector<std::string> cols{"tip.x", "tip.z", "tip.vx", "tip.az", "reach", "reach.rate", "boom rod.acceleration"};
   const std::vector<std::string> names = o.columnNames();
-  dev.setOutputs(o, {cols, true, true});
+  // with histograms of two of them, bins inside their ranges: counted here on the CPU's outputs
+  std::vector<opencl::DeviceOutputOptions::Histogram> hist;
+  std::vector<std::vector<Eigen::Index>> expect;  // below, each bin, above
+  for (const char* name : {"tip.z", "reach.rate"}) {
+    const std::size_t col = static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
+    std::vector<double> v;
+    for (Eigen::Index k = 0; k < c.size(); ++k)
+      if (c.status[static_cast<std::size_t>(k)] == Status::Success) v.push_back(cpuOutputs(sys, o, c, k)[col]);
+    const double lo = *std::min_element(v.begin(), v.end()), w = *std::max_element(v.begin(), v.end()) - lo;
+    const std::vector<double> edges{lo + 0.1 * w, lo + 0.35 * w, lo + 0.5 * w, lo + 0.8 * w};
+    std::vector<Eigen::Index> n(edges.size() + 1, 0);
+    for (const double x : v) {
+      const long i = std::upper_bound(edges.begin(), edges.end(), x) - edges.begin();  // edges[i - 1] <= x
+      n[static_cast<std::size_t>(x > edges.back() ? 4 : std::max(0L, std::min(i, 3L)))]++;
+    }
+    hist.push_back({name, edges});
+    expect.push_back(n);
+  }
+  const auto sameHistograms = [&](const OutputEnvelope& e) {
+    REQUIRE(e.histograms.size() == 2);
+    for (std::size_t h = 0; h < 2; ++h) {
+      const OutputHistogram& g = e.histograms[h];
+      CHECK(g.column == hist[h].column);
+      CHECK(g.below == expect[h][0]);
+      CHECK(g.counts == std::vector<Eigen::Index>(expect[h].begin() + 1, expect[h].end() - 1));
+      CHECK(g.above == expect[h][4]);
+    }
+  };
+  dev.setOutputs(o, {cols, true, true, hist});
   dev.setChunk(0);
   const BatchResult whole = dev.solve(in);
   REQUIRE(whole.outputs.rows() == 7);
   const OutputEnvelope& env = whole.envelope;
   REQUIRE(env.columns == cols);
   CHECK(env.poses == c.succeeded());
+  sameHistograms(env);
   for (std::size_t j = 0; j < cols.size(); ++j) {
     INFO("column " << cols[j]);
     const std::size_t col = static_cast<std::size_t>(std::find(names.begin(), names.end(), cols[j]) - names.begin());
@@ -467,6 +496,7 @@ TEST_CASE("OpenCL batch (PoCL): chosen outputs and their envelope computed on th
   CHECK(piped.envelope.max == env.max);
   CHECK(piped.envelope.argmin == env.argmin);
   CHECK(piped.envelope.argmax == env.argmax);
+  sameHistograms(piped.envelope);
   dev.setPinnedTransfers(false);  // the outputs read straight into the result, chunk by chunk
   const BatchResult pageable = dev.solve(in);
   CHECK(pageable.outputs.cwiseEqual(whole.outputs).count() + pageable.outputs.array().isNaN().count() ==
@@ -474,12 +504,13 @@ TEST_CASE("OpenCL batch (PoCL): chosen outputs and their envelope computed on th
   CHECK(pageable.envelope.min == env.min);
   CHECK(pageable.envelope.argmin == env.argmin);
   dev.setPinnedTransfers(true);
-  dev.setOutputs(o, {cols, false, true});  // only the envelope comes back
+  dev.setOutputs(o, {cols, false, true, hist});  // only the envelope comes back
   const BatchResult alone = dev.solve(in);
   CHECK(alone.outputs.size() == 0);
   CHECK(alone.status == c.status);
   CHECK(alone.envelope.min == env.min);
   CHECK(alone.envelope.argmax == env.argmax);
+  sameHistograms(alone.envelope);
 
   // refused: an angle, a column it does not have, nothing to bring back; then q, qd and qdd again
   Outputs angle = o;
@@ -487,6 +518,8 @@ TEST_CASE("OpenCL batch (PoCL): chosen outputs and their envelope computed on th
   CHECK_THROWS_WITH(dev.setOutputs(angle), Catch::Contains("output 'bucket angle' is an angle"));
   CHECK_THROWS_WITH(dev.setOutputs(o, {{"tip.x", "tip.w"}, true, false}), Catch::Contains("no column 'tip.w'"));
   CHECK_THROWS_WITH(dev.setOutputs(o, {{}, false, false}), Catch::Contains("nothing would come back"));
+  CHECK_THROWS_WITH(dev.setOutputs(o, {cols, true, true, {{"tip.y", {0.0, 1.0}}}}),
+                    Catch::Contains("column 'tip.y' is not among the chosen columns"));
   dev.clearOutputs();
   dev.setChunk(0);
   const BatchResult full = dev.solve(in);

@@ -88,6 +88,16 @@ inline std::string checkOptions(const BatchOptions& o) {
   return "";
 }
 
+/// \brief A histogram of one chosen output column over the poses of a batch that succeeded (NaN
+///        values are not counted): integer counts, the same whatever the order or grouping of the poses.
+struct OutputHistogram {
+  std::string column;                ///< the column it counts
+  std::vector<double> edges;         ///< the bins' edges, increasing: bin i is [edges[i], edges[i + 1]), the last closed
+  std::vector<Eigen::Index> counts;  ///< the solved poses in each bin (edges.size() - 1 of them)
+  Eigen::Index below = 0;            ///< the solved poses below edges.front()
+  Eigen::Index above = 0;            ///< the solved poses above edges.back()
+};
+
 /// \brief The extremes of each chosen output column over the poses of a batch that succeeded: the
 ///        envelope's extreme points (opencl::DeviceBatchSolver::setOutputs, reduced on the device).
 ///
@@ -102,6 +112,7 @@ struct OutputEnvelope {
   std::vector<Eigen::Index> argmin;          ///< per column, the pose of the smallest value (-1: none)
   std::vector<Eigen::Index> argmax;          ///< per column, the pose of the largest value (-1: none)
   Eigen::Index poses = 0;                    ///< the poses that succeeded, which the envelope is over
+  std::vector<OutputHistogram> histograms;   ///< the histograms asked for (DeviceOutputOptions::histograms)
   /// \brief True when no envelope was asked for.
   bool empty() const { return columns.empty(); }
 };

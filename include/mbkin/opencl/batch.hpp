@@ -65,6 +65,13 @@ struct DeviceOutputOptions {
   std::vector<std::string> columns;
   bool perPose = true;    ///< every pose's chosen columns come back (BatchResult::outputs)
   bool envelope = false;  ///< their extremes over the solved poses, reduced on the device (BatchResult::envelope)
+  /// \brief A histogram of a chosen column: bin i is [edges[i], edges[i + 1]), the last closed.
+  struct Histogram {
+    std::string column;         ///< one of the chosen columns
+    std::vector<double> edges;  ///< 2 or more, finite, increasing
+  };
+  /// Histograms counted on the device with the envelope (OutputEnvelope::histograms; needs envelope).
+  std::vector<Histogram> histograms = {};
 };
 
 namespace detail {
@@ -77,6 +84,35 @@ inline bool envelopeTakes(double v, Eigen::Index i, double m, Eigen::Index mi, b
   if (i < 0 || std::isnan(v)) return false;
   if (mi < 0) return true;
   return (max ? v > m : v < m) || (v == m && i < mi);
+}
+
+/// \brief The slot of value \p v in a histogram of edges \p e (as kernels/batch_outputs.cl counts it):
+///        0 below e[0], 1 + i in bin i, e.size() above the last edge; -1 for NaN (not counted).
+inline int histogramSlot(const std::vector<double>& e, double v) {
+  const int m = static_cast<int>(e.size());
+  if (std::isnan(v)) return -1;
+  if (v < e[0]) return 0;
+  if (v > e[static_cast<std::size_t>(m - 1)]) return m;
+  int lo = 0, hi = m - 1;
+  while (hi - lo > 1) {
+    const int mid = (lo + hi) / 2;
+    if (v < e[static_cast<std::size_t>(mid)])
+      hi = mid;
+    else
+      lo = mid;
+  }
+  return 1 + lo;
+}
+
+/// \brief Adds \p n to slot \p slot (histogramSlot()) of \p h.
+inline void histogramAdd(OutputHistogram& h, int slot, Eigen::Index n) {
+  if (slot < 0) return;
+  if (slot == 0)
+    h.below += n;
+  else if (slot > static_cast<int>(h.counts.size()))
+    h.above += n;
+  else
+    h.counts[static_cast<std::size_t>(slot - 1)] += n;
 }
 
 /// \brief Merges value \p v of column \p c at pose \p i into \p e.
@@ -497,6 +533,14 @@ class DeviceBatchSolver {
         if (oe == CL_SUCCESS) oe = envKernel_.setArg(3, bStatus_);
         if (oe == CL_SUCCESS) oe = envKernel_.setArg(4, bPartial_);
       }
+      if (histCounts_ > 0) {  // the counts from zero, before any chunk's kernels on any queue
+        if (oe == CL_SUCCESS) oe = histKernel_.setArg(1, bOut_);
+        if (oe == CL_SUCCESS) oe = histKernel_.setArg(2, bStatus_);
+        if (oe == CL_SUCCESS) oe = histKernel_.setArg(8, bHCounts_);
+        const std::vector<cl_uint> zeros(histCounts_, 0u);
+        if (oe == CL_SUCCESS)
+          oe = rt_->queue().enqueueWriteBuffer(bHCounts_, CL_TRUE, 0, sizeof(cl_uint) * histCounts_, zeros.data());
+      }
       check(oe, "outputs kernel arguments");
     }
     const double* guessSrc = perPose ? in.guesses.data() : in.guess.data();
@@ -588,6 +632,13 @@ class DeviceBatchSolver {
           if (e != CL_SUCCESS)
             throw Error(ErrorKind::LaunchFailed, "cannot launch mbkin_batch_envelope for " + std::to_string(len) + " poses", e);
         }
+        if (histCounts_ > 0) {
+          check(histKernel_.setArg(0, static_cast<cl_int>(b + len)), "histogram kernel arguments");
+          e = q.enqueueNDRangeKernel(histKernel_, cl::NDRange(b), cl::NDRange((len + local - 1) / local * local),
+                                     cl::NDRange(local));
+          if (e != CL_SUCCESS)
+            throw Error(ErrorKind::LaunchFailed, "cannot launch mbkin_batch_histogram for " + std::to_string(len) + " poses", e);
+        }
       }
       if (!overlap) {
         rt_->finish();
@@ -654,6 +705,17 @@ class DeviceBatchSolver {
               if (x[3] >= 0.0) detail::envelopeMerge(out.envelope, col, x[2], static_cast<Eigen::Index>(x[3]));
             }
         }
+      if (histCounts_ > 0) {  // every lane has finished: the counts of all chunks
+        std::vector<cl_uint> counts(histCounts_);
+        check(rt_->queue().enqueueReadBuffer(bHCounts_, CL_TRUE, 0, sizeof(cl_uint) * histCounts_, counts.data()),
+              "the histograms");
+        std::size_t at = 0;
+        for (OutputHistogram& h : out.envelope.histograms) {
+          for (int slot = 0; slot <= static_cast<int>(h.edges.size()); ++slot)
+            detail::histogramAdd(h, slot, static_cast<Eigen::Index>(counts[at + static_cast<std::size_t>(slot)]));
+          at += h.edges.size() + 1;
+        }
+      }
       hostOutputs(in, again, out, variants, spec);
     } else if (!again.empty()) {
       if (spec)
@@ -842,6 +904,21 @@ class DeviceBatchSolver {
         chosen.push_back(n);
       }
     }
+    std::vector<cl_int> hCol, hEdgeAt{0}, hCountAt{0};
+    std::vector<double> hEdges;
+    for (const DeviceOutputOptions::Histogram& h : options.histograms) {
+      if (!options.envelope) refuse("a histogram comes with the envelope: set envelope");
+      const auto it = std::find(chosen.begin(), chosen.end(), h.column);
+      if (it == chosen.end()) refuse("the histogram's column '" + h.column + "' is not among the chosen columns");
+      bool ok = h.edges.size() >= 2;
+      for (std::size_t i = 0; ok && i < h.edges.size(); ++i)
+        ok = std::isfinite(h.edges[i]) && (i == 0 || h.edges[i] > h.edges[i - 1]);
+      if (!ok) refuse("the histogram of '" + h.column + "' needs 2 or more finite, increasing edges");
+      hCol.push_back(static_cast<cl_int>(it - chosen.begin()));
+      hEdges.insert(hEdges.end(), h.edges.begin(), h.edges.end());
+      hEdgeAt.push_back(static_cast<cl_int>(hEdges.size()));
+      hCountAt.push_back(hCountAt.back() + static_cast<cl_int>(h.edges.size()) + 1);
+    }
     const char* common = kernels::find("batch_common");
     const char* reduce = kernels::find("batch_outputs");
     if (!common || !reduce) throw Error(ErrorKind::Runtime, "kernels/batch_common.cl or batch_outputs.cl is not embedded");
@@ -850,7 +927,25 @@ class DeviceBatchSolver {
     cl_int err = CL_SUCCESS;
     cl::Kernel outK(prog, "mbkin_batch_outputs", &err);
     if (err == CL_SUCCESS) envKernel_ = cl::Kernel(prog, "mbkin_batch_envelope", &err);
+    if (err == CL_SUCCESS) histKernel_ = cl::Kernel(prog, "mbkin_batch_histogram", &err);
     if (err != CL_SUCCESS) throw Error(ErrorKind::BuildFailed, "the outputs program has no kernel", err);
+    histCounts_ = static_cast<std::size_t>(hCountAt.back());
+    if (!options.histograms.empty()) {  // the bins, uploaded once; arguments 3 to 7 fixed
+      const auto upload = [&](cl::Buffer& buf, const void* src, std::size_t bytes) {
+        buf = rt_->allocate(bytes, CL_MEM_READ_ONLY);
+        check(rt_->queue().enqueueWriteBuffer(buf, CL_TRUE, 0, bytes, src), "the histograms' bins");
+      };
+      upload(bHCol_, hCol.data(), sizeof(cl_int) * hCol.size());
+      upload(bHEdgeAt_, hEdgeAt.data(), sizeof(cl_int) * hEdgeAt.size());
+      upload(bHEdges_, hEdges.data(), sizeof(double) * hEdges.size());
+      upload(bHCountAt_, hCountAt.data(), sizeof(cl_int) * hCountAt.size());
+      cl_int e = histKernel_.setArg(3, static_cast<cl_int>(hCol.size()));
+      if (e == CL_SUCCESS) e = histKernel_.setArg(4, bHCol_);
+      if (e == CL_SUCCESS) e = histKernel_.setArg(5, bHEdgeAt_);
+      if (e == CL_SUCCESS) e = histKernel_.setArg(6, bHEdges_);
+      if (e == CL_SUCCESS) e = histKernel_.setArg(7, bHCountAt_);
+      check(e, "histogram kernel arguments");
+    }
     outKernel_ = outK;
     outputs_ = outputs;
     outOpt_ = std::move(options);
@@ -1031,6 +1126,15 @@ class DeviceBatchSolver {
       partialCapacity_ = partials;
     }
     envPartial_.assign(std::max<std::size_t>(1, partials), 0.0);
+    if (histCounts_ > histCapacity_) {
+      bHCounts_ = rt_->allocate(sizeof(cl_uint) * histCounts_, CL_MEM_READ_WRITE);
+      histCapacity_ = histCounts_;
+    }
+  }
+  // The index among the chosen columns of histogram h's column.
+  Eigen::Index histColumn(std::size_t h) const {
+    const auto it = std::find(outNames_.begin(), outNames_.end(), outOpt_.histograms[h].column);
+    return static_cast<Eigen::Index>(it - outNames_.begin());
   }
   static std::size_t envelopeGroups(std::size_t poses) {
     const std::size_t L = static_cast<std::size_t>(kEnvelopeLocal);
@@ -1048,6 +1152,9 @@ class DeviceBatchSolver {
       out.envelope.max = Eigen::VectorXd::Constant(nc, nan);
       out.envelope.argmin.assign(static_cast<std::size_t>(nc), -1);
       out.envelope.argmax.assign(static_cast<std::size_t>(nc), -1);
+      for (const DeviceOutputOptions::Histogram& h : outOpt_.histograms)
+        out.envelope.histograms.push_back(
+            OutputHistogram{h.column, h.edges, std::vector<Eigen::Index>(h.edges.size() - 1, 0), 0, 0});
     }
   }
 
@@ -1085,6 +1192,9 @@ class DeviceBatchSolver {
           for (Eigen::Index c = 0; c < nc; ++c) mine[c] = row[static_cast<std::size_t>(outCols_[static_cast<std::size_t>(c)])];
           if (outOpt_.envelope)
             for (Eigen::Index c = 0; c < nc; ++c) detail::envelopeMerge(out.envelope, c, mine[c], k);
+          for (std::size_t h = 0; h < outOpt_.histograms.size(); ++h)
+            detail::histogramAdd(out.envelope.histograms[h],
+                                 detail::histogramSlot(outOpt_.histograms[h].edges, mine[histColumn(h)]), 1);
         }
         if (outOpt_.perPose) out.outputs.col(k) = mine;
       }
@@ -1182,6 +1292,9 @@ class DeviceBatchSolver {
   cl::Buffer bOut_, bPartial_;
   std::vector<double> envPartial_;  // the groups' extremes, kEnvelopeGroups a chunk, 4 numbers a column
   std::size_t outCapacity_ = 0, partialCapacity_ = 0;
+  cl::Kernel histKernel_;                                    // mbkin_batch_histogram
+  cl::Buffer bHCol_, bHEdgeAt_, bHEdges_, bHCountAt_, bHCounts_;  // the histograms' bins and counts
+  std::size_t histCounts_ = 0, histCapacity_ = 0;          // counts of all histograms (bins and the two outside)
 };
 
 }  // namespace mbkin::opencl
