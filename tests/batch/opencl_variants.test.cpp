@@ -117,6 +117,32 @@ TEST_CASE("OpenCL batch variants (PoCL): failing variants fail alone, with the C
   }
   CHECK(worst < 1e-10);
 
+  // chosen outputs on the variants (the host's re-solves in their own columns): the bucket tip of each
+  // pose's own variant, Outputs::evaluate on the CPU batch's poses, NaN where a pose fails
+  Outputs tip;
+  tip.addPoint("tip", backhoe::bucket.kId, backhoe::inBody(backhoe::geometry::kTip));
+  dev.setOutputs(tip, {{}, true, true});
+  const BatchResult o = dev.solve(in, make);
+  REQUIRE(o.outputs.rows() == 9);
+  CHECK(o.status == c.status);
+  CHECK_THAT(o.messages[11], Catch::Contains("no such drawing revision"));
+  CHECK(o.envelope.poses == c.succeeded());
+  std::vector<double> row(9);
+  double worstTip = 0.0;
+  for (Eigen::Index k = 0; k < N; ++k) {
+    if (c.status[static_cast<std::size_t>(k)] != Status::Success) {
+      CHECK(o.outputs.col(k).array().isNaN().all());
+      continue;
+    }
+    tip.evaluate(nominal, Eigen::VectorXd(c.q.col(k)), Eigen::VectorXd(c.qd.col(k)), Eigen::VectorXd(c.qdd.col(k)),
+                 row.data());
+    for (Eigen::Index i = 0; i < 9; ++i)
+      worstTip = std::max(worstTip, std::abs(o.outputs(i, k) - row[static_cast<std::size_t>(i)]) /
+                                        std::max(1.0, std::abs(row[static_cast<std::size_t>(i)])));
+  }
+  CHECK(worstTip < 1e-10);
+  dev.clearOutputs();
+
   const BatchInputs more = randomInputs(N + 1, 53u, true);
   const BatchResult bad = dev.solve(more, make);
   CHECK(bad.size() == 0);
