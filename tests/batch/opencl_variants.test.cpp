@@ -141,6 +141,7 @@ TEST_CASE("OpenCL batch variants (PoCL): failing variants fail alone, with the C
                                         std::max(1.0, std::abs(row[static_cast<std::size_t>(i)])));
   }
   CHECK(worstTip < 1e-10);
+  WARN("chosen outputs on variants: " << dev.timing().hostPoses << " poses solved again on the host; worst " << worstTip);
   dev.clearOutputs();
 
   const BatchInputs more = randomInputs(N + 1, 53u, true);
