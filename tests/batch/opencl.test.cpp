@@ -357,12 +357,19 @@ std::vector<double> cpuOutputs(const InputBackhoe& sys, const Outputs& o, const 
 
 // The worst relative difference of the device's outputs (every column) from the oracle's, block of
 // three by block of three (a position, a velocity, ..., or a distance with its rates), over the poses
-// the CPU solved; a failed pose's outputs must be NaN, its status and message the CPU's.
+// the CPU solved, an angle's difference taken modulo 2 pi (atan2's cut at pi); a failed pose's outputs
+// must be NaN, its status and message the CPU's.
 double worstOutputs(const InputBackhoe& sys, const Outputs& o, const BatchResult& d, const BatchResult& c) {
   REQUIRE(d.size() == c.size());
   REQUIRE(d.outputs.rows() == o.columns());
   REQUIRE(d.outputs.cols() == c.size());
   CHECK(d.q.rows() == 0);
+  std::vector<char> angle(static_cast<std::size_t>(o.columns()), 0);
+  int at = 0;
+  for (const OutputQuantity& q : o.quantities()) {
+    if (q.type == OutputQuantity::Type::Angle) angle[static_cast<std::size_t>(at)] = 1;
+    at += Outputs::columnsOf(q);
+  }
   double worst = 0.0;
   for (Eigen::Index k = 0; k < c.size(); ++k) {
     const std::size_t kk = static_cast<std::size_t>(k);
@@ -377,7 +384,8 @@ double worstOutputs(const InputBackhoe& sys, const Outputs& o, const BatchResult
     for (int b = 0; b < o.columns(); b += 3) {
       double diff = 0.0, scale = 1e-300;
       for (int i = b; i < b + 3; ++i) {
-        diff = std::max(diff, std::abs(d.outputs(i, k) - row[static_cast<std::size_t>(i)]));
+        const double x = d.outputs(i, k) - row[static_cast<std::size_t>(i)];
+        diff = std::max(diff, std::abs(angle[static_cast<std::size_t>(i)] ? std::remainder(x, 6.283185307179586) : x));
         scale = std::max(scale, std::abs(row[static_cast<std::size_t>(i)]));
       }
       worst = std::max(worst, diff / scale);
@@ -397,6 +405,7 @@ TEST_CASE("OpenCL batch (PoCL): chosen outputs and their envelope computed on th
   o.addPoint("arm", arm.kId, {0.5, 0.2, 0.1});
   o.addDistance("reach", -1, inBody(geometry::kC), bucket.kId, inBody(geometry::kTip));
   o.addSlide("boom rod", boomBarrel.kId, {0, 0, 0}, {1, 0, 0}, boomRod.kId, {0, 0, 0});
+  o.addAngle("bucket angle", arm.kId, {0, 0, 1}, {1, 0, 0}, bucket.kId, {1, 0, 0});  // about the pin's axis
   BatchInputs in = randomInputs(300, 71u, true);
   in.inputs(0, 17) = 2.5;                                        // out of stroke: the host answers
   in.inputs(1, 142) = std::numeric_limits<double>::quiet_NaN();  // NaN driver value
@@ -512,10 +521,11 @@ TEST_CASE("OpenCL batch (PoCL): chosen outputs and their envelope computed on th
   CHECK(alone.envelope.argmax == env.argmax);
   sameHistograms(alone.envelope);
 
-  // refused: an angle, a column it does not have, nothing to bring back; then q, qd and qdd again
-  Outputs angle = o;
-  angle.addAngle("bucket angle", arm.kId, {0, 0, 1}, {1, 0, 0}, bucket.kId, {1, 0, 0});
-  CHECK_THROWS_WITH(dev.setOutputs(angle), Catch::Contains("output 'bucket angle' is an angle"));
+  // refused: a body the system does not have, a column it does not have, nothing to bring back; then
+  // q, qd and qdd again
+  Outputs nowhere = o;
+  nowhere.addPoint("nowhere", 11, {0, 0, 0});
+  CHECK_THROWS_WITH(dev.setOutputs(nowhere), Catch::Contains("output 'nowhere' names body 11, and the system has 11"));
   CHECK_THROWS_WITH(dev.setOutputs(o, {{"tip.x", "tip.w"}, true, false}), Catch::Contains("no column 'tip.w'"));
   CHECK_THROWS_WITH(dev.setOutputs(o, {{}, false, false}), Catch::Contains("nothing would come back"));
   CHECK_THROWS_WITH(dev.setOutputs(o, {cols, true, true, {{"tip.y", {0.0, 1.0}}}}),

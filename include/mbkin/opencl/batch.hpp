@@ -869,10 +869,12 @@ class DeviceBatchSolver {
   ///        residuals cross the bus (docs/batch.md, "Ask only for what you need"). q, qd and qdd of
   ///        the result have 0 rows. A pose the host solves again gets its outputs from the host's
   ///        solution by Outputs::evaluate; a failed pose's are NaN and it is left out of the envelope.
-  ///        The device computes points, distances and slides, exactly as Outputs::evaluate does.
-  /// \throws Error(ErrorKind::InvalidArgument) naming the output or column: an angle output (the
-  ///         device does not compute those), a body the system does not have, a column name that
-  ///         outputs.columnNames() does not have, no outputs, or neither perPose nor envelope
+  ///        The device computes points, distances, angles and slides with their rates as
+  ///        Outputs::evaluate does (angles in (-pi, pi], without its unwrapping against a previous pose).
+  /// \throws Error(ErrorKind::InvalidArgument) naming the output or column: a kind of output without a
+  ///         device form (deviceOutputRefusal()), a body the system does not have, a column name that
+  ///         outputs.columnNames() does not have, a histogram of a column not chosen or with bad edges,
+  ///         no outputs, or neither perPose nor envelope
   void setOutputs(const Outputs& outputs, DeviceOutputOptions options = {}) {
     const auto refuse = [](const std::string& why) {
       throw Error(ErrorKind::InvalidArgument, "mbkin::opencl::DeviceBatchSolver::setOutputs: " + why);

@@ -915,13 +915,19 @@ std::string batchSystemSource(const Sys& sys, const EliminationPlan& plan, doubl
   return o.str();
 }
 
-/// \brief Why the device batch cannot compute output \p o ("" when it can: points, distances, slides).
+/// \brief Why the device batch cannot compute output \p o ("" when it can): it computes every kind of
+///        mbkin::Outputs (points, distances, angles, slides); a kind added there without a device
+///        form here is refused by name.
 inline std::string deviceOutputRefusal(const OutputQuantity& o) {
-  if (o.type == OutputQuantity::Type::Angle)
-    return "output '" + o.name +
-           "' is an angle, which the device batch does not compute (it computes points, distances and slides); "
-           "return q, qd and qdd and evaluate it on the host with mbkin::Outputs::evaluate";
-  return "";
+  switch (o.type) {
+    case OutputQuantity::Type::Point:
+    case OutputQuantity::Type::Distance:
+    case OutputQuantity::Type::Angle:
+    case OutputQuantity::Type::Slide:
+      return "";
+  }
+  return "output '" + o.name + "' is of a kind the device batch does not compute; return q, qd and qdd and "
+         "evaluate it on the host with mbkin::Outputs::evaluate";
 }
 
 /// \brief The chosen-outputs program of \p sys (without kernels/batch_common.cl before it and
@@ -931,7 +937,8 @@ inline std::string deviceOutputRefusal(const OutputQuantity& o) {
 ///        (one the host solves, batch.hpp) gets status 3 if it had 0. Each body's A, G, omega and
 ///        Gdot phidot come from q and qd as in the evaluation functions (emitBodies, mbkin_euler), each
 ///        body-fixed point and vector through the BatchEmitter as in the constraints, the accelerations
-///        as in mbkin::Outputs: a point's rdd + (G phidd) x s + (Gdot phidot) x s + omega x (omega x s).
+///        as in mbkin::Outputs: a point's rdd + (G phidd) x s + (Gdot phidot) x s + omega x (omega x s);
+///        an angle atan2(g_i . f_j, f_i . f_j) in (-pi, pi] with its rates.
 /// \throws mbkin::Error for an output the device does not compute (deviceOutputRefusal()) or a column
 ///         out of range
 template <class Sys>
@@ -992,7 +999,21 @@ std::string batchOutputsSource(const Sys& sys, const Outputs& outputs, const std
                          ", and the system has " + I(nb));
     const auto at = [&](int k) { return "  v[" + I(c + k) + "] = "; };
     o << "  // " << q.name << "\n  {\n";
-    if (q.type == OutputQuantity::Type::Point) {
+    if (q.type == OutputQuantity::Type::Angle) {  // atan2(g_i . f_j, f_i . f_j), as Outputs::evaluate
+      const Moving u = direction(q.bodyI, q.fi), g = direction(q.bodyI, q.gi), w = direction(q.bodyJ, q.fj);
+      const auto dd = [&](const std::string& a, const std::string& b) { return "dot(" + a + ", " + b + ")"; };
+      const std::string sn = e.let(dd(g.x, w.x), "double"), cs = e.let(dd(u.x, w.x), "double");
+      const std::string sd = e.let(dd(g.v, w.x) + " + " + dd(g.x, w.v), "double");
+      const std::string cd = e.let(dd(u.v, w.x) + " + " + dd(u.x, w.v), "double");
+      const std::string sdd = e.let(dd(g.a, w.x) + " + 2.0 * " + dd(g.v, w.v) + " + " + dd(g.x, w.a), "double");
+      const std::string cdd = e.let(dd(u.a, w.x) + " + 2.0 * " + dd(u.v, w.v) + " + " + dd(u.x, w.a), "double");
+      const std::string r2 = e.let(sn + " * " + sn + " + " + cs + " * " + cs, "double");
+      const std::string n = e.let(cs + " * " + sd + " - " + sn + " * " + cd, "double");
+      o << at(0) << "atan2(" << sn << ", " << cs << ");\n  if (" << r2 << " > 0.0) {\n  " << at(1) << n << " / " << r2
+        << ";\n  " << at(2) << "((" << cs << " * " << sdd << " - " << sn << " * " << cdd << ") * " << r2 << " - " << n
+        << " * 2.0 * (" << sn << " * " << sd << " + " << cs << " * " << cd << ")) / (" << r2 << " * " << r2
+        << ");\n  } else {\n  " << at(1) << "NAN;\n  " << at(2) << "NAN;\n  }\n";
+    } else if (q.type == OutputQuantity::Type::Point) {
       const Moving m = point(q.bodyI, q.si);
       for (int k = 0; k < 3; ++k) {
         o << at(k) << m.x << detail::BatchEmitter::comp(k) << ";\n";
