@@ -225,6 +225,29 @@ void cpuVariants(benchmark::State& st) {
 }
 
 #ifdef MBKIN_BENCH_OPENCL
+// The device batch's timing summed over the benchmark's iterations, reported per iteration as
+// counters us_<part> (and host_poses, chunks of the last call).
+struct TimingSums {
+  double driverValues = 0, upload = 0, kernel = 0, download = 0, host = 0;
+  void add(const opencl::BatchTiming& t) {
+    driverValues += t.driverValues;
+    upload += t.upload;
+    kernel += t.kernel;
+    download += t.download;
+    host += t.host;
+  }
+  void report(benchmark::State& st, const opencl::BatchTiming& last) const {
+    const double n = static_cast<double>(st.iterations());
+    st.counters["host_poses"] = static_cast<double>(last.hostPoses);
+    st.counters["us_driver_values"] = 1e6 * driverValues / n;
+    st.counters["us_upload"] = 1e6 * upload / n;
+    st.counters["us_kernel"] = 1e6 * kernel / n;
+    st.counters["us_download"] = 1e6 * download / n;
+    st.counters["us_host"] = 1e6 * host / n;
+    st.counters["chunks"] = static_cast<double>(last.chunks);
+  }
+};
+
 // The bucket tip's position and velocity: what tip_only and tip_envelope ask for.
 const Outputs& tipOutputs() {
   static const Outputs o = [] {
@@ -261,26 +284,14 @@ void deviceBatch(benchmark::State& st, Guess g, int mode = 0) {
   const BatchVariants<Sys> variants = var ? BatchVariants<Sys>(*var) : BatchVariants<Sys>();
   BatchResult res;
   solver->solve(in, res, variants);  // warm-up: the kernel build, the buffers
-  double drv = 0, up = 0, kern = 0, down = 0, host = 0;
+  TimingSums sums;
   for (auto _ : st) {
     solver->solve(in, res, variants);
-    const opencl::BatchTiming& t = solver->timing();
-    drv += t.driverValues;
-    up += t.upload;
-    kern += t.kernel;
-    down += t.download;
-    host += t.host;
+    sums.add(solver->timing());
     benchmark::DoNotOptimize(res.qdd.data());
   }
   report(st, res, N);
-  const double n = static_cast<double>(st.iterations());
-  st.counters["host_poses"] = static_cast<double>(solver->timing().hostPoses);
-  st.counters["us_driver_values"] = 1e6 * drv / n;
-  st.counters["us_upload"] = 1e6 * up / n;
-  st.counters["us_kernel"] = 1e6 * kern / n;
-  st.counters["us_download"] = 1e6 * down / n;
-  st.counters["us_host"] = 1e6 * host / n;
-  st.counters["chunks"] = static_cast<double>(solver->timing().chunks);
+  sums.report(st, solver->timing());
   // up: the driver values (3 a driver), the guess, the varied model numbers; down: q, qd, qdd, the
   // status, the iterations and the residual
   const double upBytes = 8.0 * (3 * 3 + (in.guesses.size() > 0 ? Sys::kCoordinates : 0) + solver->variantNumbers() * (var ? 1 : 0));
@@ -362,22 +373,14 @@ void deviceSamples(benchmark::State& st, bool near, bool made) {
     st.SkipWithError(res.error.c_str());
     return;
   }
-  double drv = 0, kern = 0, host = 0;
+  TimingSums sums;
   for (auto _ : st) {
     once();
-    const opencl::BatchTiming& t = solver->timing();
-    drv += t.driverValues;
-    kern += t.kernel;
-    host += t.host;
+    sums.add(solver->timing());
     benchmark::DoNotOptimize(res.qdd.data());
   }
   report(st, res, N);
-  const double n = static_cast<double>(st.iterations());
-  st.counters["host_poses"] = static_cast<double>(solver->timing().hostPoses);
-  st.counters["us_driver_values"] = 1e6 * drv / n;
-  st.counters["us_kernel"] = 1e6 * kern / n;
-  st.counters["us_host"] = 1e6 * host / n;
-  st.counters["chunks"] = static_cast<double>(solver->timing().chunks);
+  sums.report(st, solver->timing());
   const double upBytes = 8.0 * ((made ? 0 : 3 * 3) + (near ? Sys::kCoordinates : 0));
   st.counters["bytes_per_pose"] = upBytes + 8.0 * 3 * Sys::kCoordinates + 4 + 4 + 8;
   st.SetLabel(solver->runtime().info().name + " / " + solver->runtime().info().driverVersion);
