@@ -225,6 +225,21 @@ void cpuVariants(benchmark::State& st) {
 }
 
 #ifdef MBKIN_BENCH_OPENCL
+// Opens \p solver on the benchmark's device the first time (MBKIN_BATCH_LOCAL sets its work-group
+// size); false, with the benchmark skipped and the reason, when the device cannot be opened.
+bool openDevice(benchmark::State& st, std::unique_ptr<opencl::DeviceBatchSolver<Sys>>& solver) {
+  try {
+    if (!solver) {
+      solver = std::make_unique<opencl::DeviceBatchSolver<Sys>>(model(), deviceSelector());
+      if (const char* l = std::getenv("MBKIN_BATCH_LOCAL")) solver->setLocalSize(std::atoi(l));
+    }
+  } catch (const opencl::Error& e) {
+    st.SkipWithError(e.what());
+    return false;
+  }
+  return true;
+}
+
 // The device batch's timing summed over the benchmark's iterations, reported per iteration as
 // counters us_<part> (and host_poses, chunks of the last call).
 struct TimingSums {
@@ -266,15 +281,7 @@ void deviceBatch(benchmark::State& st, Guess g, int mode = 0) {
   const BatchInputs& in = inputs(N, g);
   const std::vector<Sys>* var = mode == 2 ? &pinVariants(N) : nullptr;
   static std::unique_ptr<opencl::DeviceBatchSolver<Sys>> solver;
-  try {
-    if (!solver) {
-      solver = std::make_unique<opencl::DeviceBatchSolver<Sys>>(model(), deviceSelector());
-      if (const char* l = std::getenv("MBKIN_BATCH_LOCAL")) solver->setLocalSize(std::atoi(l));
-    }
-  } catch (const opencl::Error& e) {
-    st.SkipWithError(e.what());
-    return;
-  }
+  if (!openDevice(st, solver)) return;
   solver->setPinnedTransfers(mode != 1);
   solver->setChunk(mode == 3 ? 0 : opencl::DeviceBatchSolver<Sys>::kChunk);
   if (mode >= 4)
@@ -352,15 +359,7 @@ void deviceSamples(benchmark::State& st, bool near, bool made) {
   const long N = st.range(0);
   const SampleBatch& b = sampleBatch(N, near);
   static std::unique_ptr<opencl::DeviceBatchSolver<Sys>> solver;
-  try {
-    if (!solver) {
-      solver = std::make_unique<opencl::DeviceBatchSolver<Sys>>(model(), deviceSelector());
-      if (const char* l = std::getenv("MBKIN_BATCH_LOCAL")) solver->setLocalSize(std::atoi(l));
-    }
-  } catch (const opencl::Error& e) {
-    st.SkipWithError(e.what());
-    return;
-  }
+  if (!openDevice(st, solver)) return;
   BatchResult res;
   const auto once = [&] {
     if (made)
